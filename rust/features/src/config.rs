@@ -1,0 +1,111 @@
+//! Extractor settings, their defaults and their checks. Every default is documented here
+//! and in the crate docs; the Python `FeatureConfig` exposes the same fields.
+
+use crate::error::FeatureError;
+use crate::geometry::{UpAxis, Vec3};
+
+/// Where the heading (yaw) of the base frame comes from.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum HeadingSource {
+    /// The base orientation: its `forward_axis` projected on the floor.
+    Orientation,
+    /// No orientation: the heading is perpendicular to the low-passed left-to-right foot
+    /// vector (forward = (left - right) x up). Works for backward and sideways walking,
+    /// unlike the pelvis velocity; the low-pass averages out the feet's fore-aft swing.
+    Feet,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Config {
+    /// Up axis of the source world.
+    pub up: UpAxis,
+    pub heading: HeadingSource,
+    /// The base body's forward direction in its own (local) axes, as written in the source
+    /// (Bandai BVH hips and Motive bodies made facing +Z: `[0, 0, 1]`).
+    pub forward_axis: Vec3,
+    /// Cut-off of the two cascaded first-order low-passes on positions and orientation (Hz).
+    pub position_cutoff_hz: f64,
+    /// Cut-off of the low-pass after each differentiation (Hz).
+    pub derivative_cutoff_hz: f64,
+    /// Cut-off of the low-pass on the left-to-right foot vector (heading from feet, Hz).
+    pub feet_heading_cutoff_hz: f64,
+    /// Foot speed (m/s) at which the speed term of the contact probability is 0.5.
+    pub contact_speed: f64,
+    /// Width of that logistic (m/s).
+    pub contact_speed_width: f64,
+    /// Foot acceleration (m/s^2) above which a slow foot is not taken as still (jump apex).
+    pub still_acceleration: f64,
+    /// Width of that logistic (m/s^2).
+    pub still_acceleration_width: f64,
+    /// Height above the local ground (m) at which the height term is 0.5.
+    pub contact_height: f64,
+    /// Width of that logistic (m).
+    pub contact_height_width: f64,
+    /// Time constant (s) with which a still foot's ground estimate moves to the foot's height.
+    pub ground_time_constant_s: f64,
+    /// Horizon (s) of the maximum foot height.
+    pub max_height_horizon_s: f64,
+    /// Longest occlusion (s) bridged by extrapolation; longer gaps reset the body's filters.
+    pub max_gap_s: f64,
+    /// Time (s) after a start or a reset during which frames are marked invalid.
+    pub settle_s: f64,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Config {
+            up: UpAxis::Y,
+            heading: HeadingSource::Orientation,
+            forward_axis: [0.0, 0.0, 1.0],
+            position_cutoff_hz: 6.0,
+            derivative_cutoff_hz: 6.0,
+            feet_heading_cutoff_hz: 0.5,
+            contact_speed: 0.3,
+            contact_speed_width: 0.05,
+            still_acceleration: 2.0,
+            still_acceleration_width: 0.5,
+            contact_height: 0.04,
+            contact_height_width: 0.01,
+            ground_time_constant_s: 0.05,
+            max_height_horizon_s: 1.0,
+            max_gap_s: 0.1,
+            settle_s: 0.25,
+        }
+    }
+}
+
+impl Config {
+    pub fn validate(&self) -> Result<(), FeatureError> {
+        let positive = [
+            ("position_cutoff_hz", self.position_cutoff_hz),
+            ("derivative_cutoff_hz", self.derivative_cutoff_hz),
+            ("feet_heading_cutoff_hz", self.feet_heading_cutoff_hz),
+            ("contact_speed", self.contact_speed),
+            ("contact_speed_width", self.contact_speed_width),
+            ("still_acceleration", self.still_acceleration),
+            ("still_acceleration_width", self.still_acceleration_width),
+            ("contact_height", self.contact_height),
+            ("contact_height_width", self.contact_height_width),
+            ("ground_time_constant_s", self.ground_time_constant_s),
+            ("max_height_horizon_s", self.max_height_horizon_s),
+        ];
+        for (name, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(FeatureError::Config(format!("{name} must be a positive number, got {value}")));
+            }
+        }
+        for (name, value) in [("max_gap_s", self.max_gap_s), ("settle_s", self.settle_s)] {
+            if !(value.is_finite() && value >= 0.0) {
+                return Err(FeatureError::Config(format!("{name} must be zero or positive, got {value}")));
+            }
+        }
+        let n = crate::geometry::norm(self.forward_axis);
+        if !(n.is_finite() && n > 1e-6) {
+            return Err(FeatureError::Config(format!(
+                "forward_axis must be a non-zero vector, got {:?}",
+                self.forward_axis
+            )));
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,88 @@
+//! Foot contact from foot speed and height above a local, per-foot ground estimate.
+//!
+//! The ground under a foot is not one fixed floor (stairs, steps, ramps), so each foot
+//! keeps its own ground height `g`. While the foot is *still* (slow and not accelerating),
+//! `g` moves towards the foot's height with time constant `ground_time_constant_s`; a foot
+//! lower than `g` pulls `g` down at once (the ground cannot be above a foot). After a step
+//! up, the new tread becomes the ground as soon as the landing foot has settled; a step
+//! down is followed immediately. The acceleration gate keeps the apex of a jump, where the
+//! foot is slow but in free fall, from being taken for ground. A foot held perfectly still
+//! in the air is, kinematically, a foot standing on something, and is reported as such.
+//!
+//! ```text
+//! p_speed  = 1 / (1 + exp((|v| - contact_speed) / contact_speed_width))
+//! p_still  = p_speed / (1 + exp((|a| - still_acceleration) / still_acceleration_width))
+//! g       += (1 - exp(-dt / ground_time_constant_s)) * p_still * (z - g);  g = min(g, z)
+//! p_height = 1 / (1 + exp((z - g - contact_height) / contact_height_width))
+//! p_contact = p_speed * p_height
+//! ```
+//!
+//! A contact state with hysteresis (on above 0.6, off below 0.4) gives the support phase
+//! and the foot strikes (off -> on). Each foot's *footprint* is its position while in
+//! contact, held through the swing; the step metrics are taken between footprints.
+
+use crate::config::Config;
+use crate::geometry::Vec3;
+
+#[inline]
+fn logistic_below(x: f64, threshold: f64, width: f64) -> f64 {
+    1.0 / (1.0 + ((x - threshold) / width).exp())
+}
+
+const CONTACT_ON: f64 = 0.6;
+const CONTACT_OFF: f64 = 0.4;
+
+#[derive(Clone, Copy, Debug, Default)]
+pub struct ContactTrack {
+    ground: Option<f64>,
+    in_contact: bool,
+    footprint: Option<Vec3>,
+}
+
+#[derive(Clone, Copy, Debug)]
+pub struct ContactState {
+    pub probability: f64,
+    /// Height of the foot above its ground estimate (m).
+    pub height: f64,
+    pub in_contact: bool,
+    /// This frame is a foot strike (contact began).
+    pub strike: bool,
+}
+
+impl ContactTrack {
+    /// `position`, `speed`, `acceleration`: the foot's filtered position (canonical, Z up),
+    /// speed and acceleration magnitude; `ground_alpha`: the low-pass factor of the ground
+    /// time constant for this frame's interval.
+    #[inline]
+    pub fn update(&mut self, position: Vec3, speed: f64, acceleration: f64, ground_alpha: f64, cfg: &Config) -> ContactState {
+        let z = position[2];
+        let p_speed = logistic_below(speed, cfg.contact_speed, cfg.contact_speed_width);
+        let p_still = p_speed * logistic_below(acceleration, cfg.still_acceleration, cfg.still_acceleration_width);
+        let mut g = self.ground.unwrap_or(z);
+        g += ground_alpha * p_still * (z - g);
+        g = g.min(z);
+        self.ground = Some(g);
+        let height = z - g;
+        let probability = p_speed * logistic_below(height, cfg.contact_height, cfg.contact_height_width);
+        let was = self.in_contact;
+        self.in_contact = if was { probability >= CONTACT_OFF } else { probability > CONTACT_ON };
+        if self.in_contact {
+            self.footprint = Some(position);
+        }
+        ContactState { probability, height, in_contact: self.in_contact, strike: !was && self.in_contact }
+    }
+
+    /// Where the foot last stood (its current position if it never has).
+    pub fn footprint_or(&self, position: Vec3) -> Vec3 {
+        self.footprint.unwrap_or(position)
+    }
+}
+
+/// Support phase code of the state vector.
+pub fn support_phase(left: bool, right: bool) -> f64 {
+    match (left, right) {
+        (true, true) => 1.0,
+        (false, false) => 2.0,
+        _ => 0.0,
+    }
+}

@@ -1,0 +1,281 @@
+//! The stateful extractor: one frame in, its 34-value state vector out. The batch entry
+//! point runs the very same code over every frame, so both give identical results.
+
+use crate::config::{Config, HeadingSource};
+use crate::contact::{support_phase, ContactState, ContactTrack};
+use crate::error::FeatureError;
+use crate::filters::{alpha, time_constant, LowPass3, WindowMax};
+use crate::geometry::{is_finite3, norm, quat_normalize, quat_rotate, sub, wrap_angle, HeadingFrame, Quat, Vec3};
+use crate::tracks::{Alphas, OrientationTrack, PointTrack, Presence, Sample};
+
+pub const N_FEATURES: usize = 34;
+
+/// Bumped whenever a definition, default or the order of the state vector changes; models
+/// record the version they were trained on.
+pub const FEATURE_VERSION: u32 = 1;
+
+pub const FEATURE_NAMES: [&str; N_FEATURES] = [
+    "base_vel_x", "base_vel_y", "base_vel_z",
+    "base_angvel_x", "base_angvel_y", "base_angvel_z",
+    "base_acc_x", "base_acc_y", "base_acc_z",
+    "left_vel_x", "left_vel_y", "left_vel_z",
+    "left_acc_x", "left_acc_y", "left_acc_z",
+    "left_rel_x", "left_rel_y", "left_rel_z",
+    "right_vel_x", "right_vel_y", "right_vel_z",
+    "right_acc_x", "right_acc_y", "right_acc_z",
+    "right_rel_x", "right_rel_y", "right_rel_z",
+    "step_length", "step_width", "step_height", "max_foot_height",
+    "left_contact", "right_contact", "support_phase",
+];
+
+/// Index of the base, left foot and right foot in per-body arrays.
+pub const BASE: usize = 0;
+pub const LEFT: usize = 1;
+pub const RIGHT: usize = 2;
+
+/// One input frame in the source's units (metres) and axes.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Frame {
+    /// Time in seconds.
+    pub t: f64,
+    pub base: Vec3,
+    /// Base orientation `[x, y, z, w]`; `None` (or non-finite) when not measured.
+    pub base_quat: Option<Quat>,
+    pub left: Vec3,
+    pub right: Vec3,
+    /// Tracking-valid flag of base, left foot and right foot.
+    pub valid: [bool; 3],
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Output {
+    pub features: [f32; N_FEATURES],
+    /// All three bodies tracked (observed or bridged) and the filters settled.
+    pub valid: bool,
+}
+
+#[derive(Clone, Copy, Debug, Default)]
+struct Heading {
+    feet_lateral: LowPass3,
+    yaw: f64,
+    previous_yaw: Option<f64>,
+    yaw_rate: LowPass3,
+}
+
+#[derive(Clone, Debug)]
+pub struct Extractor {
+    config: Config,
+    forward: Vec3,
+    taus: [f64; 4],
+    last_t: Option<f64>,
+    presence: [Presence; 3],
+    points: [PointTrack; 3],
+    orientation: OrientationTrack,
+    contacts: [ContactTrack; 2],
+    heading: Heading,
+    steps: [f64; 3],
+    max_height: WindowMax,
+}
+
+impl Extractor {
+    pub fn new(config: Config) -> Result<Self, FeatureError> {
+        config.validate()?;
+        let forward = config.up.to_canonical(config.forward_axis);
+        let taus = [
+            time_constant(config.position_cutoff_hz),
+            time_constant(config.derivative_cutoff_hz),
+            time_constant(config.feet_heading_cutoff_hz),
+            config.ground_time_constant_s,
+        ];
+        Ok(Extractor {
+            config,
+            forward,
+            taus,
+            last_t: None,
+            presence: Default::default(),
+            points: Default::default(),
+            orientation: Default::default(),
+            contacts: Default::default(),
+            heading: Default::default(),
+            steps: [0.0; 3],
+            max_height: WindowMax::with_capacity(512),
+        })
+    }
+
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// Forget everything: the next frame starts a new stream.
+    pub fn reset(&mut self) {
+        *self = Extractor::new(self.config.clone()).expect("config was validated when first built");
+    }
+
+    /// The measurement of each body in canonical axes, `None` where occluded.
+    fn measurements(&self, f: &Frame) -> [Option<(Vec3, Option<Quat>)>; 3] {
+        let up = self.config.up;
+        let quat = f.base_quat.and_then(quat_normalize).map(|q| up.quat_to_canonical(q));
+        let needs_quat = self.config.heading == HeadingSource::Orientation;
+        let point = |valid: bool, x: &Vec3| (valid && is_finite3(x)).then(|| up.to_canonical(*x));
+        let base = point(f.valid[BASE], &f.base).filter(|_| quat.is_some() || !needs_quat).map(|x| (x, quat));
+        [base, point(f.valid[LEFT], &f.left).map(|x| (x, None)), point(f.valid[RIGHT], &f.right).map(|x| (x, None))]
+    }
+
+    pub fn push(&mut self, f: &Frame) -> Result<Output, FeatureError> {
+        self.push_indexed(f, None)
+    }
+
+    fn push_indexed(&mut self, f: &Frame, index: Option<usize>) -> Result<Output, FeatureError> {
+        let previous = self.last_t;
+        if !f.t.is_finite() || previous.is_some_and(|p| f.t <= p) {
+            return Err(FeatureError::Time { index, time: f.t, previous: previous.unwrap_or(f64::NAN) });
+        }
+        let dt = previous.map_or(0.0, |p| f.t - p);
+        self.last_t = Some(f.t);
+
+        let cfg = &self.config;
+        let measured = self.measurements(f);
+        let mut samples = [Sample::Absent; 3];
+        for b in 0..3 {
+            samples[b] = self.presence[b].resolve(f.t, measured[b], cfg.max_gap_s, cfg.settle_s);
+        }
+        if samples.iter().any(|s| *s == Sample::Absent) {
+            return Ok(Output { features: [0.0; N_FEATURES], valid: false });
+        }
+
+        let a = Alphas {
+            position: alpha(dt, self.taus[0]),
+            derivative: alpha(dt, self.taus[1]),
+            feet_heading: alpha(dt, self.taus[2]),
+            ground: alpha(dt, self.taus[3]),
+        };
+        for b in 0..3 {
+            if matches!(samples[b], Sample::Fresh(..)) {
+                self.restart_body(b);
+            }
+            let (x, q) = samples[b].value().expect("not absent");
+            self.points[b].update(x, dt, &a);
+            let lag = 2.0 * self.taus[0] + self.taus[1];
+            self.presence[b].note_velocity(&samples[b], self.points[b].vel, self.points[b].acc, lag);
+            if b == BASE {
+                if let Some(q) = q {
+                    self.orientation.update(q, dt, &a);
+                }
+            }
+        }
+        self.update_heading(dt, &a);
+        let frame = HeadingFrame::new(self.heading.yaw);
+
+        let mut contact = [None::<ContactState>; 2];
+        for (i, b) in [LEFT, RIGHT].into_iter().enumerate() {
+            let p = &self.points[b];
+            let (speed, acceleration) = (norm(p.vel), norm(p.acc));
+            contact[i] = Some(self.contacts[i].update(p.position, speed, acceleration, a.ground, &self.config));
+        }
+        let [cl, cr] = contact.map(|c| c.expect("both feet updated"));
+
+        let tracked = samples.iter().all(Sample::is_tracked);
+        if tracked {
+            // Step metrics at each foot strike: the striking foot's footprint minus the other
+            // foot's, in the heading frame.
+            for (striking, other, c) in [(0, 1, cl), (1, 0, cr)] {
+                if c.strike {
+                    let here = self.contacts[striking].footprint_or(self.points[1 + striking].position);
+                    let there = self.contacts[other].footprint_or(self.points[1 + other].position);
+                    let d = frame.apply(sub(here, there));
+                    self.steps = [d[0], d[1].abs(), d[2]];
+                }
+            }
+        }
+        let max_height = self.max_height.update(f.t, cl.height.max(cr.height), self.config.max_height_horizon_s);
+
+        let settled = self.presence.iter().all(|p| f.t >= p.settle_until);
+        let base = &self.points[BASE];
+        let omega = match self.config.heading {
+            HeadingSource::Orientation => self.orientation.omega,
+            HeadingSource::Feet => [0.0, 0.0, self.heading.yaw_rate.value().map_or(0.0, |r| r[0])],
+        };
+        let mut out = [0.0f64; N_FEATURES];
+        let mut put = |at: usize, v: Vec3| out[at..at + 3].copy_from_slice(&frame.apply(v));
+        put(0, base.vel);
+        put(3, omega);
+        put(6, base.acc);
+        for (at, b) in [(9, LEFT), (18, RIGHT)] {
+            let p = &self.points[b];
+            put(at, p.vel);
+            put(at + 3, p.acc);
+            put(at + 6, sub(p.position, base.position));
+        }
+        out[27..30].copy_from_slice(&self.steps);
+        out[30] = max_height;
+        out[31] = cl.probability;
+        out[32] = cr.probability;
+        out[33] = support_phase(cl.in_contact, cr.in_contact);
+
+        let mut features = [0.0f32; N_FEATURES];
+        for (o, v) in features.iter_mut().zip(out) {
+            // Finite by construction; the guard keeps a pathological input from leaking NaN.
+            *o = if v.is_finite() { v as f32 } else { 0.0 };
+        }
+        Ok(Output { features, valid: tracked && settled })
+    }
+
+    /// A body seen again after a long gap: its filters restart, and so does what depends on it.
+    fn restart_body(&mut self, b: usize) {
+        self.points[b] = PointTrack::default();
+        if b == BASE {
+            self.orientation = OrientationTrack::default();
+        } else {
+            self.contacts[b - 1] = ContactTrack::default();
+        }
+        if b == BASE || self.config.heading == HeadingSource::Feet {
+            let yaw = self.heading.yaw;
+            self.heading = Heading { yaw, ..Heading::default() };
+        }
+    }
+
+    fn update_heading(&mut self, dt: f64, a: &Alphas) {
+        let h = &mut self.heading;
+        match self.config.heading {
+            HeadingSource::Orientation => {
+                let f = quat_rotate(self.orientation.orientation, self.forward);
+                // Hold the last heading while the forward axis points (nearly) vertical.
+                if f[0].hypot(f[1]) > 0.2 {
+                    h.yaw = f[1].atan2(f[0]);
+                }
+            }
+            HeadingSource::Feet => {
+                let d = sub(self.points[LEFT].position, self.points[RIGHT].position);
+                let lateral = h.feet_lateral.update([d[0], d[1], 0.0], a.feet_heading);
+                if lateral[0].hypot(lateral[1]) > 0.02 {
+                    // forward = lateral x up = (ly, -lx, 0)
+                    h.yaw = (-lateral[0]).atan2(lateral[1]);
+                }
+                let rate = match h.previous_yaw {
+                    Some(p) if dt > 0.0 => wrap_angle(h.yaw - p) / dt,
+                    _ => 0.0,
+                };
+                h.previous_yaw = Some(h.yaw);
+                h.yaw_rate.update([rate, 0.0, 0.0], a.derivative);
+            }
+        }
+    }
+}
+
+/// The 34 features and validity of every frame, in order: `push` over the whole sequence.
+pub fn extract_batch<I>(config: &Config, frames: I) -> Result<(Vec<[f32; N_FEATURES]>, Vec<bool>), FeatureError>
+where
+    I: IntoIterator<Item = Frame>,
+{
+    let mut extractor = Extractor::new(config.clone())?;
+    let frames = frames.into_iter();
+    let (lower, _) = frames.size_hint();
+    let mut features = Vec::with_capacity(lower);
+    let mut valid = Vec::with_capacity(lower);
+    for (i, f) in frames.enumerate() {
+        let out = extractor.push_indexed(&f, Some(i))?;
+        features.push(out.features);
+        valid.push(out.valid);
+    }
+    Ok((features, valid))
+}
