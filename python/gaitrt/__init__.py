@@ -1,0 +1,26 @@
+"""gaitrt: which gait mode a person is in, frame by frame, from waist and foot motion capture.
+
+The data flows one way: source (`gaitrt.io`) -> frames (`Recording`) -> features (the Rust
+core, `gaitrt.features`) -> window -> model -> mode events -> sinks.
+"""
+
+from .errors import FeatureError, GaitrtError, ReadError
+from .features import FEATURE_NAMES, FEATURE_VERSION, N_FEATURES, FeatureConfig, FeatureExtractor, config_for, extract, recording_features
+from .io import read_recording
+from .recording import Recording
+
+__all__ = [
+    "FEATURE_NAMES",
+    "FEATURE_VERSION",
+    "N_FEATURES",
+    "FeatureConfig",
+    "FeatureError",
+    "FeatureExtractor",
+    "GaitrtError",
+    "ReadError",
+    "Recording",
+    "config_for",
+    "extract",
+    "read_recording",
+    "recording_features",
+]

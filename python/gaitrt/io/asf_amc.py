@@ -1,0 +1,261 @@
+"""ASF/AMC reader (Acclaim skeleton and motion, as used by HDM05 and CMU).
+
+- ASF: `:units` (`length L` means one unit is 1/L inch; `angle deg|rad`), `:root` (the
+  `order` of the root's AMC values and its `axis`), `:bonedata` (direction, length, axis
+  angles and order, dof) and `:hierarchy`.
+- AMC: a frame number line, then one line per bone with its dof values. Latin-1 text.
+- Forward kinematics (the Acclaim convention): a bone's world rotation is
+  parent @ C @ M @ C^-1, with C from the bone's `axis` angles and M from the frame's dof
+  angles, each composed in the written order (first written applied first); the bone ends
+  at its start + length * rotation @ direction.
+- Pelvis = the root (its translation and rotation); feet = the ankle, i.e. where the
+  `lfoot` / `rfoot` bone starts (or the toe, where the toe bone ends, with foot="toe").
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ReadError
+from ..recording import Recording
+from . import joints
+from .rotations import euler_rotation, matrix_to_quat
+
+INCH = 0.0254
+
+
+@dataclass
+class Bone:
+    name: str
+    direction: np.ndarray
+    length: float
+    axis: np.ndarray
+    axis_order: str
+    dof: list[str] = field(default_factory=list)
+
+
+@dataclass
+class Skeleton:
+    length_unit: float
+    degrees: bool
+    root_order: list[str]
+    root_axis: str
+    bones: dict[str, Bone]
+    parent: dict[str, str]
+
+    @property
+    def metres_per_unit(self) -> float:
+        return INCH / self.length_unit
+
+
+def _numbers(path: Path, line_no: int, parts: list[str], what: str) -> list[float]:
+    try:
+        return [float(p) for p in parts]
+    except ValueError:
+        raise ReadError(path, f"expected numbers for {what}, found {' '.join(parts)!r}", line_no) from None
+
+
+def parse_asf(path: str | Path, text: str | None = None) -> Skeleton:
+    path = Path(path)
+    if text is None:
+        text = path.read_text(encoding="latin-1")
+    length_unit, degrees = 1.0, True
+    root_order: list[str] = []
+    root_axis = "XYZ"
+    bones: dict[str, Bone] = {}
+    parent: dict[str, str] = {}
+    section = None
+    current: dict | None = None
+    for line_no, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        parts = line.split()
+        if line.startswith(":"):
+            section = parts[0][1:].lower()
+            continue
+        key = parts[0].lower()
+        if section == "units":
+            if key == "length":
+                (length_unit,) = _numbers(path, line_no, parts[1:2], "the length unit")
+            elif key == "angle":
+                degrees = parts[1].lower().startswith("deg")
+        elif section == "root":
+            if key == "order":
+                root_order = [p.lower() for p in parts[1:]]
+            elif key == "axis":
+                root_axis = parts[1].upper()
+        elif section == "bonedata":
+            if key == "begin":
+                current = {"line": line_no}
+            elif key == "end":
+                if current is None or "name" not in current:
+                    raise ReadError(path, "expected a bone with a name before 'end'", line_no)
+                missing = [k for k in ("direction", "length", "axis") if k not in current]
+                if missing:
+                    raise ReadError(path, f"bone {current['name']!r} lacks {', '.join(missing)}", line_no)
+                bones[current["name"]] = Bone(current["name"], np.array(current["direction"]), current["length"], np.array(current["axis"]), current["axis_order"], current.get("dof", []))
+                current = None
+            elif current is not None:
+                if key == "name":
+                    current["name"] = parts[1]
+                elif key == "direction":
+                    current["direction"] = _numbers(path, line_no, parts[1:4], "a direction")
+                elif key == "length":
+                    (current["length"],) = _numbers(path, line_no, parts[1:2], "a length")
+                elif key == "axis":
+                    current["axis"] = _numbers(path, line_no, parts[1:4], "axis angles")
+                    current["axis_order"] = parts[4].upper() if len(parts) > 4 else "XYZ"
+                elif key == "dof":
+                    current["dof"] = [p.lower() for p in parts[1:]]
+        elif section == "hierarchy":
+            if key in ("begin", "end"):
+                continue
+            for child in parts[1:]:
+                parent[child] = parts[0]
+    if not root_order:
+        raise ReadError(path, "expected a :root section with an 'order' line (e.g. order TX TY TZ RX RY RZ)")
+    unknown = sorted(set(parent) - set(bones))
+    if unknown:
+        raise ReadError(path, f"the hierarchy names bones the bonedata does not define: {', '.join(unknown)}")
+    return Skeleton(length_unit, degrees, root_order, root_axis, bones, parent)
+
+
+def parse_amc(path: Path, skeleton: Skeleton, text: str) -> dict[str, np.ndarray]:
+    """Per bone (and 'root') an array (frames, dof values)."""
+    widths = {name: len(b.dof) for name, b in skeleton.bones.items()}
+    widths["root"] = len(skeleton.root_order)
+    frames: list[dict[str, list[float]]] = []
+    for line_no, raw in enumerate(text.splitlines(), start=1):
+        line = raw.strip()
+        if not line or line.startswith("#") or line.startswith(":"):
+            continue
+        parts = line.split()
+        if len(parts) == 1 and parts[0].isdigit():
+            frames.append({})
+            continue
+        if not frames:
+            raise ReadError(path, f"expected a frame number before bone values, found {parts[0]!r}", line_no, 1)
+        name = parts[0]
+        if name not in widths:
+            raise ReadError(path, f"bone {name!r} is not in the skeleton", line_no, 1)
+        if len(parts) - 1 != widths[name]:
+            raise ReadError(path, f"expected {widths[name]} values for {name}, found {len(parts) - 1}", line_no)
+        frames[-1][name] = _numbers(path, line_no, parts[1:], name)
+    if not frames:
+        raise ReadError(path, "no frames found (expected a frame number line followed by bone values)")
+    out: dict[str, np.ndarray] = {}
+    for name, width in widths.items():
+        rows = [f.get(name) for f in frames]
+        if all(r is None for r in rows):
+            continue
+        if any(r is None for r in rows):
+            first = next(i for i, r in enumerate(rows) if r is None)
+            raise ReadError(path, f"frame {first + 1} has no values for {name}")
+        out[name] = np.array(rows, dtype=float).reshape(len(frames), width)
+    if "root" not in out:
+        raise ReadError(path, "no root values in any frame")
+    return out
+
+
+def _dof_rotation(dof: list[str], values: np.ndarray, degrees: bool) -> np.ndarray:
+    rot = [(k, d[1]) for k, d in enumerate(dof) if d in ("rx", "ry", "rz")]
+    angles = values[:, [k for k, _ in rot]]
+    if not degrees:
+        angles = np.rad2deg(angles)
+    return euler_rotation("".join(a for _, a in rot), angles, first_applied_last=False)
+
+
+def forward_kinematics(skeleton: Skeleton, motion: dict[str, np.ndarray], wanted: list[str]) -> dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]]:
+    """Per wanted bone: start (N, 3), end (N, 3) and world rotation (N, 3, 3), ASF units."""
+    root = motion["root"]
+    n = root.shape[0]
+    order = skeleton.root_order
+    translation = np.zeros((n, 3))
+    for k, d in enumerate(order):
+        if d in ("tx", "ty", "tz"):
+            translation[:, "xyz".index(d[1])] = root[:, k]
+    root_rot = _dof_rotation(order, root, skeleton.degrees)
+    cache: dict[str, tuple[np.ndarray, np.ndarray, np.ndarray]] = {"root": (translation, translation, root_rot)}
+
+    def world(name: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        if name in cache:
+            return cache[name]
+        bone = skeleton.bones[name]
+        _, start, parent_rot = world(skeleton.parent.get(name, "root"))
+        c = euler_rotation(bone.axis_order.lower(), bone.axis[None, :], first_applied_last=False)[0]
+        m = _dof_rotation(bone.dof, motion[name], skeleton.degrees) if name in motion else np.eye(3)
+        rot = parent_rot @ c @ m @ c.T
+        end = start + bone.length * np.einsum("nij,j->ni", rot, bone.direction)
+        cache[name] = (start, end, rot)
+        return cache[name]
+
+    return {name: world(name) for name in wanted}
+
+
+def find_asf(amc: Path) -> Path:
+    """The skeleton of an AMC: HDM_<actor>.asf beside it (HDM05 naming), else the only .asf there."""
+    parts = amc.stem.split("_")
+    if len(parts) > 2:
+        candidate = amc.with_name(f"{parts[0]}_{parts[1]}.asf")
+        if candidate.exists():
+            return candidate
+    found = sorted(amc.parent.glob("*.asf"))
+    if len(found) == 1:
+        return found[0]
+    raise ReadError(amc, f"cannot tell which skeleton (.asf) belongs to this motion ({len(found)} in its folder); pass asf=")
+
+
+def read_amc(
+    path: str | Path,
+    *,
+    asf: str | Path | None = None,
+    rate_hz: float | None = None,
+    foot: str = "ankle",
+    left: str | None = None,
+    right: str | None = None,
+    forward_axis: tuple[float, float, float] = (0.0, 0.0, 1.0),
+) -> Recording:
+    """Read an AMC motion with its ASF skeleton into a Recording (metres, Y up). The rate
+    is taken from a `_<rate>` suffix of the file name (HDM05: `..._120.amc`) unless given."""
+    path = Path(path)
+    if foot not in ("ankle", "toe"):
+        raise ValueError(f"foot must be 'ankle' or 'toe', got {foot!r}")
+    asf_path = Path(asf) if asf is not None else find_asf(path)
+    skeleton = parse_asf(asf_path)
+    motion = parse_amc(path, skeleton, path.read_text(encoding="latin-1"))
+    if rate_hz is None:
+        suffix = path.stem.rsplit("_", 1)[-1]
+        if not suffix.isdigit():
+            raise ReadError(path, "the frame rate is not in the file name (…_120.amc); pass rate_hz=")
+        rate_hz = float(suffix)
+    names = list(skeleton.bones)
+    if foot == "ankle":
+        lname = joints.pick(names, left, joints.LEFT_FOOT_NAMES)
+        rname = joints.pick(names, right, joints.RIGHT_FOOT_NAMES)
+    else:
+        lname = joints.pick(names, left, joints.LEFT_TOE_NAMES) or joints.pick(names, None, joints.LEFT_FOOT_NAMES)
+        rname = joints.pick(names, right, joints.RIGHT_TOE_NAMES) or joints.pick(names, None, joints.RIGHT_FOOT_NAMES)
+    if lname is None or rname is None:
+        raise ReadError(asf_path, f"no foot bones found; bones here: {', '.join(names)}")
+    fk = forward_kinematics(skeleton, motion, ["root", lname, rname])
+    pick_point = (lambda b: fk[b][0]) if foot == "ankle" else (lambda b: fk[b][1])
+    scale = skeleton.metres_per_unit
+    n = motion["root"].shape[0]
+    return Recording(
+        t=np.arange(n) / rate_hz,
+        base=fk["root"][0] * scale,
+        left=pick_point(lname) * scale,
+        right=pick_point(rname) * scale,
+        base_quat=matrix_to_quat(fk["root"][2]),
+        valid=np.ones((n, 3), dtype=bool),
+        rate_hz=rate_hz,
+        up="y",
+        forward_axis=forward_axis,
+        source=str(path),
+        format="amc",
+        metadata={"asf": str(asf_path), "bones": {"left": lname, "right": rname}, "foot": foot, "metres_per_unit": scale},
+    )

@@ -1,0 +1,56 @@
+"""Read any supported recording, choosing the reader from the file's content."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ..errors import ReadError
+from ..recording import Recording
+
+FORMATS = ("bvh", "amc", "motive_csv")
+
+
+def sniff_format(path: str | Path) -> str:
+    """The format of a file from its first bytes (the extension only breaks ties)."""
+    path = Path(path)
+    try:
+        with open(path, "rb") as f:
+            head = f.read(4096)
+    except OSError as e:
+        raise ReadError(path, f"cannot open: {e.strerror or e}") from None
+    if not head.strip():
+        raise ReadError(path, "the file is empty", 1)
+    text = head.decode("latin-1").lstrip("\ufeff").lstrip("\xef\xbb\xbf")
+    first = text.lstrip().split(None, 1)[0].upper() if text.strip() else ""
+    if first == "HIERARCHY":
+        return "bvh"
+    if text.startswith("Format Version") or ",Format Version" in text.split("\n", 1)[0]:
+        return "motive_csv"
+    lines = [line.strip() for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
+    if lines and lines[0].upper() in (":FULLY-SPECIFIED", ":DEGREES", ":RADIANS"):
+        return "amc"
+    suffix = path.suffix.lower()
+    by_suffix = {".bvh": "bvh", ".amc": "amc", ".csv": "motive_csv"}
+    if suffix in by_suffix:
+        return by_suffix[suffix]
+    raise ReadError(path, "not a recognised recording: expected a BVH (HIERARCHY), an AMC (:FULLY-SPECIFIED) or a Motive CSV (Format Version,...)", 1, 1)
+
+
+def read_recording(path: str | Path, *, format: str | None = None, **options: object) -> Recording:
+    """Read a recording of the waist and both feet. `format` overrides the content sniffing;
+    the other options go to the format's reader (body or joint names, units, ...)."""
+    path = Path(path)
+    fmt = format or sniff_format(path)
+    if fmt == "bvh":
+        from .bvh import read_bvh
+
+        return read_bvh(path, **options)  # type: ignore[arg-type]
+    if fmt == "amc":
+        from .asf_amc import read_amc
+
+        return read_amc(path, **options)  # type: ignore[arg-type]
+    if fmt == "motive_csv":
+        from .motive_csv import read_motive_csv
+
+        return read_motive_csv(path, **options)  # type: ignore[arg-type]
+    raise ValueError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")

@@ -1,0 +1,267 @@
+//! The Python face of the core (`gaitrt._features`): argument conversion and error mapping
+//! only. Arrays come in as read-only views (cast to float64 by NumPy where needed) and the
+//! features go out as one newly allocated array.
+
+use numpy::ndarray::{Array2, ArrayViewD};
+use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::{extract_batch, Config, Extractor, FeatureError, Frame, HeadingSource, UpAxis};
+use crate::{FEATURE_NAMES, FEATURE_VERSION, N_FEATURES};
+
+pyo3::create_exception!(
+    _features,
+    PyFeatureError,
+    PyValueError,
+    "Bad input to the feature extractor: wrong shapes, bad configuration, or time not increasing."
+);
+
+fn to_py(e: FeatureError) -> PyErr {
+    PyFeatureError::new_err(e.to_string())
+}
+
+fn parse_up(up: &str) -> PyResult<UpAxis> {
+    match up.to_ascii_lowercase().as_str() {
+        "y" => Ok(UpAxis::Y),
+        "z" => Ok(UpAxis::Z),
+        other => Err(PyFeatureError::new_err(format!("up must be 'y' or 'z', got {other:?}"))),
+    }
+}
+
+fn parse_heading(heading: &str) -> PyResult<HeadingSource> {
+    match heading {
+        "orientation" => Ok(HeadingSource::Orientation),
+        "feet" => Ok(HeadingSource::Feet),
+        other => Err(PyFeatureError::new_err(format!("heading must be 'orientation' or 'feet', got {other:?}"))),
+    }
+}
+
+/// Extractor settings. Every argument is keyword-only; omitted ones take the documented
+/// defaults of the Rust core (see the crate docs).
+#[pyclass(name = "FeatureConfig", module = "gaitrt._features", frozen, eq)]
+#[derive(Clone, PartialEq)]
+pub struct PyFeatureConfig {
+    inner: Config,
+}
+
+macro_rules! config_class {
+    ($($field:ident),* $(,)?) => {
+        #[pymethods]
+        impl PyFeatureConfig {
+            #[new]
+            #[pyo3(signature = (*, up = "y", heading = "orientation", forward_axis = None, $($field = None),*))]
+            #[allow(clippy::too_many_arguments)]
+            fn new(up: &str, heading: &str, forward_axis: Option<[f64; 3]>, $($field: Option<f64>),*) -> PyResult<Self> {
+                let d = Config::default();
+                let inner = Config {
+                    up: parse_up(up)?,
+                    heading: parse_heading(heading)?,
+                    forward_axis: forward_axis.unwrap_or(d.forward_axis),
+                    $($field: $field.unwrap_or(d.$field)),*
+                };
+                inner.validate().map_err(to_py)?;
+                Ok(PyFeatureConfig { inner })
+            }
+
+            $(
+                #[getter]
+                fn $field(&self) -> f64 {
+                    self.inner.$field
+                }
+            )*
+
+    #[getter]
+    fn up(&self) -> &'static str {
+        match self.inner.up {
+            UpAxis::Y => "y",
+            UpAxis::Z => "z",
+        }
+    }
+
+    #[getter]
+    fn heading(&self) -> &'static str {
+        match self.inner.heading {
+            HeadingSource::Orientation => "orientation",
+            HeadingSource::Feet => "feet",
+        }
+    }
+
+    #[getter]
+    fn forward_axis(&self) -> (f64, f64, f64) {
+        let [x, y, z] = self.inner.forward_axis;
+        (x, y, z)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("{:?}", self.inner).replacen("Config", "FeatureConfig", 1)
+    }
+
+            /// All settings as a plain dict (for metadata and logs).
+            fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+                let d = PyDict::new(py);
+                d.set_item("up", self.up())?;
+                d.set_item("heading", self.heading())?;
+                d.set_item("forward_axis", self.inner.forward_axis.to_vec())?;
+                $(d.set_item(stringify!($field), self.inner.$field)?;)*
+                Ok(d)
+            }
+        }
+    };
+}
+
+config_class!(
+    position_cutoff_hz,
+    derivative_cutoff_hz,
+    feet_heading_cutoff_hz,
+    contact_speed,
+    contact_speed_width,
+    still_acceleration,
+    still_acceleration_width,
+    contact_height,
+    contact_height_width,
+    ground_time_constant_s,
+    max_height_horizon_s,
+    max_gap_s,
+    settle_s,
+);
+
+fn config_or_default(config: Option<PyRef<'_, PyFeatureConfig>>) -> Config {
+    config.map(|c| c.inner.clone()).unwrap_or_default()
+}
+
+/// The stateful extractor: `push` one frame, get its 34 features and validity.
+#[pyclass(name = "FeatureExtractor", module = "gaitrt._features")]
+pub struct PyExtractor {
+    inner: Extractor,
+}
+
+#[pymethods]
+impl PyExtractor {
+    #[new]
+    #[pyo3(signature = (config = None))]
+    fn new(config: Option<PyRef<'_, PyFeatureConfig>>) -> PyResult<Self> {
+        Ok(PyExtractor { inner: Extractor::new(config_or_default(config)).map_err(to_py)? })
+    }
+
+    /// Features of one frame: `(float32 array of 34, valid)`. Positions in metres; a
+    /// missing orientation is `None`; `valid` is the tracking flag of base, left, right.
+    #[pyo3(signature = (t, base, left, right, base_quat = None, valid = (true, true, true)))]
+    fn push<'py>(
+        &mut self,
+        py: Python<'py>,
+        t: f64,
+        base: [f64; 3],
+        left: [f64; 3],
+        right: [f64; 3],
+        base_quat: Option<[f64; 4]>,
+        valid: (bool, bool, bool),
+    ) -> PyResult<(Bound<'py, PyArray1<f32>>, bool)> {
+        let frame = Frame { t, base, base_quat, left, right, valid: [valid.0, valid.1, valid.2] };
+        let out = self.inner.push(&frame).map_err(to_py)?;
+        Ok((PyArray1::from_slice(py, &out.features), out.valid))
+    }
+
+    /// Forget the stream: the next frame starts a new one.
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    #[getter]
+    fn config(&self) -> PyFeatureConfig {
+        PyFeatureConfig { inner: self.inner.config().clone() }
+    }
+}
+
+/// An array argument as float64 (or bool) with its shape checked: `(n,)` or `(n, cols)`.
+fn array_arg<'py, T>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+    n: Option<usize>,
+    cols: Option<usize>,
+) -> PyResult<PyArrayLikeDyn<'py, T, AllowTypeChange>>
+where
+    T: numpy::Element + pyo3::conversion::FromPyObjectOwned<'py> + 'py,
+{
+    let expected = match cols {
+        None => "(N,)".to_string(),
+        Some(c) => format!("(N, {c})"),
+    };
+    let kind = if std::any::type_name::<T>() == "bool" { "boolean" } else { "real-valued" };
+    let array = obj
+        .extract::<PyArrayLikeDyn<'py, T, AllowTypeChange>>()
+        .map_err(|e| PyFeatureError::new_err(format!("{name}: expected a {kind} array of shape {expected}; {e}")))?;
+    let shape = array.shape().to_vec();
+    let ok = match cols {
+        None => shape.len() == 1,
+        Some(c) => shape.len() == 2 && shape[1] == c,
+    } && n.is_none_or(|n| shape[0] == n);
+    if !ok {
+        let with_n = n.map(|n| format!(" with N = len(t) = {n}")).unwrap_or_default();
+        return Err(PyFeatureError::new_err(format!("{name}: expected shape {expected}{with_n}, got {shape:?}")));
+    }
+    Ok(array)
+}
+
+fn frames<'a>(
+    t: ArrayViewD<'a, f64>,
+    base: ArrayViewD<'a, f64>,
+    left: ArrayViewD<'a, f64>,
+    right: ArrayViewD<'a, f64>,
+    quat: Option<ArrayViewD<'a, f64>>,
+    valid: Option<ArrayViewD<'a, bool>>,
+) -> impl Iterator<Item = Frame> + 'a {
+    let row3 = |a: &ArrayViewD<'a, f64>, i: usize| [a[[i, 0]], a[[i, 1]], a[[i, 2]]];
+    (0..t.len()).map(move |i| Frame {
+        t: t[[i]],
+        base: row3(&base, i),
+        base_quat: quat.as_ref().map(|q| [q[[i, 0]], q[[i, 1]], q[[i, 2]], q[[i, 3]]]),
+        left: row3(&left, i),
+        right: row3(&right, i),
+        valid: valid.as_ref().map_or([true; 3], |v| [v[[i, 0]], v[[i, 1]], v[[i, 2]]]),
+    })
+}
+
+/// Features of a whole recording: `(float32 array (N, 34), bool array (N,))`. The same
+/// computation as pushing every frame through a new `FeatureExtractor`.
+#[pyfunction]
+#[pyo3(signature = (t, base, left, right, base_quat = None, valid = None, config = None))]
+#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+fn extract<'py>(
+    py: Python<'py>,
+    t: &Bound<'py, PyAny>,
+    base: &Bound<'py, PyAny>,
+    left: &Bound<'py, PyAny>,
+    right: &Bound<'py, PyAny>,
+    base_quat: Option<&Bound<'py, PyAny>>,
+    valid: Option<&Bound<'py, PyAny>>,
+    config: Option<PyRef<'py, PyFeatureConfig>>,
+) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<bool>>)> {
+    let config = config_or_default(config);
+    let t = array_arg::<f64>(t, "t", None, None)?;
+    let n = t.shape()[0];
+    let base = array_arg::<f64>(base, "base", Some(n), Some(3))?;
+    let left = array_arg::<f64>(left, "left", Some(n), Some(3))?;
+    let right = array_arg::<f64>(right, "right", Some(n), Some(3))?;
+    let quat = base_quat.map(|q| array_arg::<f64>(q, "base_quat", Some(n), Some(4))).transpose()?;
+    let valid = valid.map(|v| array_arg::<bool>(v, "valid", Some(n), Some(3))).transpose()?;
+    let views = (t.as_array(), base.as_array(), left.as_array(), right.as_array());
+    let (qv, vv) = (quat.as_ref().map(|q| q.as_array()), valid.as_ref().map(|v| v.as_array()));
+    let result = py.detach(|| extract_batch(&config, frames(views.0, views.1, views.2, views.3, qv, vv)));
+    let (features, flags) = result.map_err(to_py)?;
+    let features = Array2::from_shape_vec((n, N_FEATURES), features.into_flattened()).expect("n rows of N_FEATURES");
+    Ok((features.into_pyarray(py), flags.into_pyarray(py)))
+}
+
+#[pymodule]
+fn _features(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_class::<PyFeatureConfig>()?;
+    m.add_class::<PyExtractor>()?;
+    m.add_function(wrap_pyfunction!(extract, m)?)?;
+    m.add("FeatureError", m.py().get_type::<PyFeatureError>())?;
+    m.add("FEATURE_NAMES", FEATURE_NAMES.to_vec())?;
+    m.add("FEATURE_VERSION", FEATURE_VERSION)?;
+    m.add("N_FEATURES", N_FEATURES)?;
+    Ok(())
+}
