@@ -126,10 +126,7 @@ def _parse_joint(tok: _Tokens, parent: Joint | None, out: list[Joint], n_channel
 def parse_bvh(path: Path, text: str) -> tuple[list[Joint], np.ndarray, float]:
     """The joints (parents first), the motion array (frames, channels) and the frame time."""
     lines = text.splitlines()
-    try:
-        motion_at = next(i for i, line in enumerate(lines) if line.strip().upper() == "MOTION")
-    except StopIteration:
-        raise ReadError(path, "expected a MOTION section after the HIERARCHY", len(lines) or 1) from None
+    motion_at = next((i for i, line in enumerate(lines) if line.strip().upper() == "MOTION"), len(lines))
     tok = _Tokens(path, lines[:motion_at])
     tok.take("HIERARCHY")
     tok.take("ROOT")
@@ -138,6 +135,8 @@ def parse_bvh(path: Path, text: str) -> tuple[list[Joint], np.ndarray, float]:
     _parse_joint(tok, None, joint_list, n_channels)
     if tok.peek() is not None:
         raise tok.fail("MOTION after the root joint's closing '}'")
+    if motion_at == len(lines):
+        raise ReadError(path, "expected a MOTION section after the HIERARCHY", len(lines) or 1)
 
     def header(index: int, key: str) -> str:
         if index >= len(lines) or not lines[index].strip().lower().startswith(key.lower()):

@@ -9,9 +9,11 @@ use crate::geometry::{UpAxis, Vec3};
 pub enum HeadingSource {
     /// The base orientation: its `forward_axis` projected on the floor.
     Orientation,
-    /// No orientation: the heading is perpendicular to the low-passed left-to-right foot
-    /// vector (forward = (left - right) x up). Works for backward and sideways walking,
-    /// unlike the pelvis velocity; the low-pass averages out the feet's fore-aft swing.
+    /// No orientation. Moving (smoothed pelvis speed above 0.3 m/s): along the smoothed
+    /// pelvis velocity, reversed when the left foot is on the right of it (walking
+    /// backwards). Slower: perpendicular to the smoothed left-to-right foot vector
+    /// (forward = (left - right) x up). Both smoothings use `feet_heading_cutoff_hz`.
+    /// Sideways stepping reads as walking towards the side (no orientation to tell).
     Feet,
 }
 
@@ -27,7 +29,8 @@ pub struct Config {
     pub position_cutoff_hz: f64,
     /// Cut-off of the low-pass after each differentiation (Hz).
     pub derivative_cutoff_hz: f64,
-    /// Cut-off of the low-pass on the left-to-right foot vector (heading from feet, Hz).
+    /// Cut-off of the low-passes on the pelvis velocity and the left-to-right foot vector
+    /// (heading without orientation, Hz).
     pub feet_heading_cutoff_hz: f64,
     /// Foot speed (m/s) at which the speed term of the contact probability is 0.5.
     pub contact_speed: f64,

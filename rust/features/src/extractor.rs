@@ -10,6 +10,10 @@ use crate::tracks::{Alphas, OrientationTrack, PointTrack, Presence, Sample};
 
 pub const N_FEATURES: usize = 34;
 
+/// Without orientation: above this smoothed pelvis speed (m/s) the heading follows the
+/// walking direction, below it the line between the feet.
+pub const FEET_HEADING_MIN_SPEED: f64 = 0.3;
+
 /// Bumped whenever a definition, default or the order of the state vector changes; models
 /// record the version they were trained on.
 pub const FEATURE_VERSION: u32 = 1;
@@ -57,6 +61,7 @@ pub struct Output {
 #[derive(Clone, Copy, Debug, Default)]
 struct Heading {
     feet_lateral: LowPass3,
+    base_velocity: LowPass3,
     yaw: f64,
     previous_yaw: Option<f64>,
     yaw_rate: LowPass3,
@@ -68,6 +73,7 @@ pub struct Extractor {
     forward: Vec3,
     taus: [f64; 4],
     last_t: Option<f64>,
+    last_alphas: Option<(f64, Alphas)>,
     presence: [Presence; 3],
     points: [PointTrack; 3],
     orientation: OrientationTrack,
@@ -92,6 +98,7 @@ impl Extractor {
             forward,
             taus,
             last_t: None,
+            last_alphas: None,
             presence: Default::default(),
             points: Default::default(),
             orientation: Default::default(),
@@ -143,27 +150,22 @@ impl Extractor {
             return Ok(Output { features: [0.0; N_FEATURES], valid: false });
         }
 
-        let a = Alphas {
-            position: alpha(dt, self.taus[0]),
-            derivative: alpha(dt, self.taus[1]),
-            feet_heading: alpha(dt, self.taus[2]),
-            ground: alpha(dt, self.taus[3]),
-        };
+        let a = self.alphas(dt);
         for b in 0..3 {
             if matches!(samples[b], Sample::Fresh(..)) {
                 self.restart_body(b);
             }
             let (x, q) = samples[b].value().expect("not absent");
-            self.points[b].update(x, dt, &a);
+            self.points[b].update(x, &a);
             let lag = 2.0 * self.taus[0] + self.taus[1];
             self.presence[b].note_velocity(&samples[b], self.points[b].vel, self.points[b].acc, lag);
             if b == BASE {
                 if let Some(q) = q {
-                    self.orientation.update(q, dt, &a);
+                    self.orientation.update(q, &a);
                 }
             }
         }
-        self.update_heading(dt, &a);
+        self.update_heading(&a);
         let frame = HeadingFrame::new(self.heading.yaw);
 
         let mut contact = [None::<ContactState>; 2];
@@ -220,6 +222,26 @@ impl Extractor {
         Ok(Output { features, valid: tracked && settled })
     }
 
+    /// The filters' factors for this interval, reused while the interval stays the same to
+    /// a relative 1e-9 (timestamps like `i / rate` differ in their last bits; the factors
+    /// then differ by less than 1e-12, and the four `exp` calls are most of a frame's cost).
+    fn alphas(&mut self, dt: f64) -> Alphas {
+        if let Some((last_dt, a)) = self.last_alphas {
+            if (last_dt - dt).abs() <= 1e-9 * dt {
+                return a;
+            }
+        }
+        let a = Alphas {
+            inv_dt: if dt > 0.0 { 1.0 / dt } else { 0.0 },
+            position: alpha(dt, self.taus[0]),
+            derivative: alpha(dt, self.taus[1]),
+            feet_heading: alpha(dt, self.taus[2]),
+            ground: alpha(dt, self.taus[3]),
+        };
+        self.last_alphas = Some((dt, a));
+        a
+    }
+
     /// A body seen again after a long gap: its filters restart, and so does what depends on it.
     fn restart_body(&mut self, b: usize) {
         self.points[b] = PointTrack::default();
@@ -234,7 +256,7 @@ impl Extractor {
         }
     }
 
-    fn update_heading(&mut self, dt: f64, a: &Alphas) {
+    fn update_heading(&mut self, a: &Alphas) {
         let h = &mut self.heading;
         match self.config.heading {
             HeadingSource::Orientation => {
@@ -247,13 +269,22 @@ impl Extractor {
             HeadingSource::Feet => {
                 let d = sub(self.points[LEFT].position, self.points[RIGHT].position);
                 let lateral = h.feet_lateral.update([d[0], d[1], 0.0], a.feet_heading);
-                if lateral[0].hypot(lateral[1]) > 0.02 {
+                let v = self.points[BASE].vel;
+                let v = h.base_velocity.update([v[0], v[1], 0.0], a.feet_heading);
+                let speed = v[0].hypot(v[1]);
+                if speed > FEET_HEADING_MIN_SPEED {
+                    // Along the smoothed pelvis velocity, reversed when the left foot is on
+                    // its right (walking backwards).
+                    let side = v[0] * lateral[1] - v[1] * lateral[0];
+                    let sign = if side < 0.0 { -1.0 } else { 1.0 };
+                    h.yaw = (sign * v[1]).atan2(sign * v[0]);
+                } else if lateral[0].hypot(lateral[1]) > 0.02 {
                     // forward = lateral x up = (ly, -lx, 0)
                     h.yaw = (-lateral[0]).atan2(lateral[1]);
                 }
                 let rate = match h.previous_yaw {
-                    Some(p) if dt > 0.0 => wrap_angle(h.yaw - p) / dt,
-                    _ => 0.0,
+                    Some(p) => wrap_angle(h.yaw - p) * a.inv_dt,
+                    None => 0.0,
                 };
                 h.previous_yaw = Some(h.yaw);
                 h.yaw_rate.update([rate, 0.0, 0.0], a.derivative);

@@ -54,11 +54,12 @@ pub struct Differentiator {
 }
 
 impl Differentiator {
+    /// `inv_dt` is 1 / (the frame interval).
     #[inline]
-    pub fn update(&mut self, x: Vec3, dt: f64, alpha: f64) -> Vec3 {
+    pub fn update(&mut self, x: Vec3, inv_dt: f64, alpha: f64) -> Vec3 {
         let raw = match self.previous {
             None => [0.0; 3],
-            Some(p) => [(x[0] - p[0]) / dt, (x[1] - p[1]) / dt, (x[2] - p[2]) / dt],
+            Some(p) => [(x[0] - p[0]) * inv_dt, (x[1] - p[1]) * inv_dt, (x[2] - p[2]) * inv_dt],
         };
         self.previous = Some(x);
         self.smooth.update(raw, alpha)
@@ -145,7 +146,7 @@ mod tests {
         let a = alpha(0.01, time_constant(6.0));
         let mut v = [0.0; 3];
         for i in 0..200 {
-            v = d.update([0.5 * i as f64 * 0.01, 0.0, 0.0], 0.01, a);
+            v = d.update([0.5 * i as f64 * 0.01, 0.0, 0.0], 100.0, a);
         }
         assert!((v[0] - 0.5).abs() < 1e-9);
     }

@@ -11,9 +11,10 @@
 //! forward, y left, z up, i.e. the world vector rotated about the vertical by minus the
 //! base yaw. The same motion therefore gives the same features whichever way the person
 //! faces. The yaw comes from the base orientation (its `forward_axis` projected on the
-//! floor), or, without orientation ([`config::HeadingSource::Feet`]), from the low-passed
-//! left-to-right foot vector: forward = (left - right) x up. The feet are used rather than
-//! the pelvis velocity because the velocity points backwards when walking backwards.
+//! floor), or, without orientation ([`config::HeadingSource::Feet`]), from the smoothed
+//! pelvis velocity while moving, with the feet telling forward from backward (the left
+//! foot is on the left), and from the line between the feet when slow. The feet alone do
+//! not do while walking: their fore-aft swing (+-0.6 m) dwarfs their lateral spacing.
 //!
 //! ## Filtering (causal, real timestamps)
 //! Each position goes through two cascaded first-order low-passes (default cut-off 6 Hz,

@@ -2,7 +2,7 @@
 //! only. Arrays come in as read-only views (cast to float64 by NumPy where needed) and the
 //! features go out as one newly allocated array.
 
-use numpy::ndarray::{Array2, ArrayViewD};
+use numpy::ndarray::{Array2, ArrayViewD, Ix1, Ix2};
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -146,19 +146,27 @@ impl PyExtractor {
     }
 
     /// Features of one frame: `(float32 array of 34, valid)`. Positions in metres; a
-    /// missing orientation is `None`; `valid` is the tracking flag of base, left, right.
-    #[pyo3(signature = (t, base, left, right, base_quat = None, valid = (true, true, true)))]
+    /// missing orientation is `None`; `valid` is the tracking flag of base, left, right
+    /// (all tracked when omitted).
+    #[pyo3(signature = (t, base, left, right, base_quat = None, valid = None))]
+    #[allow(clippy::too_many_arguments)]
     fn push<'py>(
         &mut self,
         py: Python<'py>,
-        t: f64,
-        base: [f64; 3],
-        left: [f64; 3],
-        right: [f64; 3],
-        base_quat: Option<[f64; 4]>,
-        valid: (bool, bool, bool),
+        t: &Bound<'py, PyAny>,
+        base: &Bound<'py, PyAny>,
+        left: &Bound<'py, PyAny>,
+        right: &Bound<'py, PyAny>,
+        base_quat: Option<&Bound<'py, PyAny>>,
+        valid: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<(Bound<'py, PyArray1<f32>>, bool)> {
-        let frame = Frame { t, base, base_quat, left, right, valid: [valid.0, valid.1, valid.2] };
+        let t: f64 = fixed(t, "t", "a time in seconds")?;
+        let base = fixed(base, "base", "3 numbers (x, y, z) in metres")?;
+        let left = fixed(left, "left", "3 numbers (x, y, z) in metres")?;
+        let right = fixed(right, "right", "3 numbers (x, y, z) in metres")?;
+        let base_quat = base_quat.map(|q| fixed(q, "base_quat", "4 numbers (x, y, z, w) or None")).transpose()?;
+        let valid: [bool; 3] = valid.map(|v| fixed(v, "valid", "3 flags (base, left, right)")).transpose()?.unwrap_or([true; 3]);
+        let frame = Frame { t, base, base_quat, left, right, valid };
         let out = self.inner.push(&frame).map_err(to_py)?;
         Ok((PyArray1::from_slice(py, &out.features), out.valid))
     }
@@ -172,6 +180,11 @@ impl PyExtractor {
     fn config(&self) -> PyFeatureConfig {
         PyFeatureConfig { inner: self.inner.config().clone() }
     }
+}
+
+/// A fixed-size argument, with a ValueError that says what was expected.
+fn fixed<'py, T: pyo3::conversion::FromPyObjectOwned<'py>>(obj: &Bound<'py, PyAny>, name: &str, expected: &str) -> PyResult<T> {
+    obj.extract::<T>().map_err(|_| PyFeatureError::new_err(format!("{name}: expected {expected}, got {}", obj.repr().map(|r| r.to_string()).unwrap_or_default())))
 }
 
 /// An array argument as float64 (or bool) with its shape checked: `(n,)` or `(n, cols)`.
@@ -204,6 +217,12 @@ where
     Ok(array)
 }
 
+/// Rows of a checked (n, K) view as fixed-size arrays.
+fn rows<'a, T: Copy + 'a, const K: usize>(a: ArrayViewD<'a, T>) -> impl Iterator<Item = [T; K]> + 'a {
+    let a = a.into_dimensionality::<Ix2>().expect("shape checked by array_arg");
+    a.into_outer_iter().map(|r| std::array::from_fn(|k| r[k]))
+}
+
 fn frames<'a>(
     t: ArrayViewD<'a, f64>,
     base: ArrayViewD<'a, f64>,
@@ -212,14 +231,16 @@ fn frames<'a>(
     quat: Option<ArrayViewD<'a, f64>>,
     valid: Option<ArrayViewD<'a, bool>>,
 ) -> impl Iterator<Item = Frame> + 'a {
-    let row3 = |a: &ArrayViewD<'a, f64>, i: usize| [a[[i, 0]], a[[i, 1]], a[[i, 2]]];
-    (0..t.len()).map(move |i| Frame {
-        t: t[[i]],
-        base: row3(&base, i),
-        base_quat: quat.as_ref().map(|q| [q[[i, 0]], q[[i, 1]], q[[i, 2]], q[[i, 3]]]),
-        left: row3(&left, i),
-        right: row3(&right, i),
-        valid: valid.as_ref().map_or([true; 3], |v| [v[[i, 0]], v[[i, 1]], v[[i, 2]]]),
+    let t = t.into_dimensionality::<Ix1>().expect("shape checked by array_arg");
+    let mut quat = quat.map(rows::<f64, 4>);
+    let mut valid = valid.map(rows::<bool, 3>);
+    t.into_iter().zip(rows::<f64, 3>(base)).zip(rows::<f64, 3>(left)).zip(rows::<f64, 3>(right)).map(move |(((&t, base), left), right)| Frame {
+        t,
+        base,
+        base_quat: quat.as_mut().and_then(Iterator::next),
+        left,
+        right,
+        valid: valid.as_mut().and_then(Iterator::next).unwrap_or([true; 3]),
     })
 }
 

@@ -4,9 +4,10 @@
 use crate::filters::{Differentiator, LowPass3, QuatLowPass};
 use crate::geometry::{add, quat_conj, quat_mul, quat_to_rotvec, scale, sub, Quat, Vec3};
 
-/// Low-pass factors of one frame interval, computed once per frame.
+/// Low-pass factors of one frame interval, and its reciprocal, computed once per frame.
 #[derive(Clone, Copy, Debug)]
 pub struct Alphas {
+    pub inv_dt: f64,
     pub position: f64,
     pub derivative: f64,
     pub feet_heading: f64,
@@ -27,11 +28,11 @@ pub struct PointTrack {
 
 impl PointTrack {
     #[inline]
-    pub fn update(&mut self, x: Vec3, dt: f64, a: &Alphas) {
+    pub fn update(&mut self, x: Vec3, a: &Alphas) {
         let p = self.smooth[0].update(x, a.position);
         self.position = self.smooth[1].update(p, a.position);
-        self.vel = self.velocity.update(self.position, dt, a.derivative);
-        self.acc = self.acceleration.update(self.vel, dt, a.derivative);
+        self.vel = self.velocity.update(self.position, a.inv_dt, a.derivative);
+        self.acc = self.acceleration.update(self.vel, a.inv_dt, a.derivative);
     }
 }
 
@@ -48,12 +49,12 @@ pub struct OrientationTrack {
 
 impl OrientationTrack {
     #[inline]
-    pub fn update(&mut self, q: Quat, dt: f64, a: &Alphas) {
+    pub fn update(&mut self, q: Quat, a: &Alphas) {
         let f = self.smooth[0].update(q, a.position);
         let f = self.smooth[1].update(f, a.position);
         let raw = match self.previous {
             None => [0.0; 3],
-            Some(p) => scale(quat_to_rotvec(quat_mul(f, quat_conj(p))), 1.0 / dt),
+            Some(p) => scale(quat_to_rotvec(quat_mul(f, quat_conj(p))), a.inv_dt),
         };
         self.previous = Some(f);
         self.orientation = f;

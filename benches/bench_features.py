@@ -1,0 +1,88 @@
+"""Feature extractor speed on a real recording: time per `push()` called from Python, and
+frames per second of the batch call. Prints the figures and writes results/features.json.
+
+    python benches/bench_features.py [--quick]
+
+Targets (issue 2): at most 5 us per push from Python, at least 5 million frames/s in batch.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import numpy as np
+
+import gaitrt
+from _common import DATA, write
+
+RECORDING = "hdm05_subset/HDM_bd_jogLeftCircle4StepsRstart_001_120.amc"
+
+
+def tiled(rec: gaitrt.Recording, frames: int) -> dict:
+    """The recording repeated end to end (times continued) up to `frames` frames."""
+    reps = -(-frames // len(rec))
+    period = len(rec) / rec.rate_hz
+    t = np.concatenate([rec.t + k * period for k in range(reps)])[:frames]
+    tile = lambda a: np.tile(a, (reps, 1))[:frames]  # noqa: E731
+    return dict(t=t, base=tile(rec.base), left=tile(rec.left), right=tile(rec.right), base_quat=tile(rec.base_quat))
+
+
+def bench_push(rec: gaitrt.Recording, frames: int) -> dict:
+    cfg = gaitrt.config_for(rec)
+    a = tiled(rec, frames)
+    # Plain tuples: what a live source hands over; numpy rows: what a file replay does.
+    rows = list(zip(a["t"].tolist(), map(tuple, a["base"].tolist()), map(tuple, a["left"].tolist()), map(tuple, a["right"].tolist()), map(tuple, a["base_quat"].tolist())))
+    result = {}
+    for kind in ("tuples", "numpy_rows"):
+        x = gaitrt.FeatureExtractor(cfg)
+        per = np.empty(frames)
+        clock = time.perf_counter_ns
+        if kind == "tuples":
+            for i, (t, b, l, r, q) in enumerate(rows):
+                s = clock()
+                x.push(t, b, l, r, q)
+                per[i] = clock() - s
+        else:
+            t, b, l, r, q = a["t"], a["base"], a["left"], a["right"], a["base_quat"]
+            for i in range(frames):
+                bi, li, ri, qi = b[i], l[i], r[i], q[i]
+                s = clock()
+                x.push(t[i], bi, li, ri, qi)
+                per[i] = clock() - s
+        per /= 1000.0
+        result[kind] = {"p50_us": float(np.percentile(per, 50)), "p99_us": float(np.percentile(per, 99)), "mean_us": float(per.mean()), "max_us": float(per.max())}
+    return result
+
+
+def bench_batch(rec: gaitrt.Recording, frames: int, repeats: int) -> dict:
+    cfg = gaitrt.config_for(rec)
+    a = tiled(rec, frames)
+    gaitrt.extract(**a, config=cfg)  # warm-up
+    times = []
+    for _ in range(repeats):
+        s = time.perf_counter()
+        gaitrt.extract(**a, config=cfg)
+        times.append(time.perf_counter() - s)
+    best = min(times)
+    return {"frames": frames, "best_s": best, "frames_per_s": frames / best, "median_frames_per_s": frames / float(np.median(times))}
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--quick", action="store_true", help="seconds, for CI: fewer frames")
+    args = p.parse_args()
+    rec = gaitrt.read_recording(DATA / RECORDING)
+    push_frames, batch_frames, repeats = (5_000, 200_000, 3) if args.quick else (100_000, 2_000_000, 7)
+    push = bench_push(rec, push_frames)
+    batch = bench_batch(rec, batch_frames, repeats)
+    print(f"recording: {RECORDING} ({len(rec)} frames at {rec.rate_hz:g} Hz, tiled)")
+    for kind, r in push.items():
+        print(f"push from Python ({kind}, {push_frames} frames): p50 {r['p50_us']:.2f} us, p99 {r['p99_us']:.2f} us, mean {r['mean_us']:.2f} us  (target <= 5 us)")
+    print(f"batch: {batch['frames_per_s'] / 1e6:.2f} M frames/s best, {batch['median_frames_per_s'] / 1e6:.2f} M median over {repeats} runs of {batch_frames} frames  (target >= 5 M)")
+    path = write("features", {"recording": RECORDING, "push": push, "batch": batch, "quick": args.quick})
+    print(f"wrote {path}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,29 @@
+"""The command line: output on a real recording, one-line errors and exit codes on bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+from click.testing import CliRunner
+
+from conftest import BANDAI_WALK, data_path
+from gaitrt.cli import main
+
+
+def test_features_summarises_and_writes_csv(tmp_path):
+    out = tmp_path / "features.csv"
+    result = CliRunner().invoke(main, ["features", str(data_path(BANDAI_WALK)), "-o", str(out)])
+    assert result.exit_code == 0, result.output
+    assert "195 frames" in result.output and "base_vel_x" in result.output
+    table = np.loadtxt(out, delimiter=",", skiprows=1)
+    assert table.shape == (195, 36)
+
+
+def test_an_unreadable_file_is_one_line_and_exit_2(tmp_path):
+    bad = tmp_path / "broken.bvh"
+    bad.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")
+    result = CliRunner().invoke(main, ["features", str(bad)])
+    assert result.exit_code == 2
+    assert "Traceback" not in result.output
+    assert "broken.bvh:4" in result.output and "expected an OFFSET value" in result.output
+    missing = CliRunner().invoke(main, ["features", str(tmp_path / "nope.csv")])
+    assert missing.exit_code == 2 and "cannot open" in missing.output

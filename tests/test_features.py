@@ -1,0 +1,213 @@
+"""The Rust feature extractor from Python: equivalence, reference agreement, invariance,
+robustness and the errors on bad input."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from hypothesis.extra import numpy as hnp
+
+import gaitrt
+from gaitrt import FEATURE_NAMES, FeatureConfig, FeatureError, FeatureExtractor, Recording, config_for, extract, recording_features
+from reference_features import reference_features
+
+
+def push_all(rec: Recording, config: FeatureConfig) -> tuple[np.ndarray, np.ndarray]:
+    x = FeatureExtractor(config)
+    rows, flags = [], []
+    for i in range(len(rec)):
+        quat = None if rec.base_quat is None else rec.base_quat[i]
+        f, ok = x.push(rec.t[i], rec.base[i], rec.left[i], rec.right[i], quat, tuple(rec.valid[i]))
+        rows.append(f)
+        flags.append(ok)
+    return np.array(rows), np.array(flags)
+
+
+@pytest.mark.parametrize("which", ["bandai_walk", "hdm05_jog"])
+def test_batch_and_push_agree_on_a_real_recording(which, request):
+    rec = request.getfixturevalue(which)
+    config = config_for(rec)
+    batch, valid = recording_features(rec, config)
+    pushed, pushed_valid = push_all(rec, config)
+    assert batch.shape == (len(rec), 34) and batch.dtype == np.float32
+    assert np.max(np.abs(batch - pushed)) <= 1e-6
+    assert np.array_equal(valid, pushed_valid)
+
+
+@pytest.mark.parametrize("which", ["bandai_walk", "hdm05_jog"])
+def test_an_independent_numpy_reference_agrees(which, request):
+    rec = request.getfixturevalue(which)
+    features, valid = recording_features(rec)
+    expected, expected_valid = reference_features(rec)
+    assert np.array_equal(valid, expected_valid)
+    worst = np.abs(features - expected).max(axis=0)
+    bad = {FEATURE_NAMES[k]: float(worst[k]) for k in np.flatnonzero(worst > 1e-4)}
+    assert not bad, f"features off the reference by more than 1e-4: {bad}"
+
+
+def rotate_about_vertical(rec: Recording, angle: float) -> Recording:
+    """The whole recording turned by `angle` about the Y (up) axis."""
+    c, s = np.cos(angle), np.sin(angle)
+    r = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
+    h = np.array([0.0, np.sin(angle / 2), 0.0, np.cos(angle / 2)])
+    q = rec.base_quat
+    # Hamilton product h * q (x, y, z, w).
+    hv, hw, qv, qw = h[:3], h[3], q[:, :3], q[:, 3:]
+    turned = np.concatenate([hw * qv + qw * hv + np.cross(hv, qv), hw * qw - qv @ hv[:, None]], axis=1)
+    return Recording(
+        t=rec.t, base=rec.base @ r.T, left=rec.left @ r.T, right=rec.right @ r.T, base_quat=turned,
+        valid=rec.valid, rate_hz=rec.rate_hz, up=rec.up, forward_axis=rec.forward_axis,
+    )
+
+
+@pytest.mark.parametrize("angle", [0.7, -2.1, np.pi])
+def test_turning_the_whole_recording_leaves_the_features_unchanged(bandai_walk, angle):
+    a, _ = recording_features(bandai_walk)
+    b, _ = recording_features(rotate_about_vertical(bandai_walk, angle))
+    assert np.max(np.abs(a - b)) <= 1e-4
+
+
+def test_turning_the_recording_leaves_feet_heading_features_unchanged(bandai_walk):
+    config = FeatureConfig(heading="feet")
+    a, _ = recording_features(bandai_walk, config)
+    b, _ = recording_features(rotate_about_vertical(bandai_walk, 1.3), config)
+    assert np.max(np.abs(a - b)) <= 1e-4
+
+
+def test_walking_reads_forward_with_plausible_steps(bandai_walk):
+    f, valid = recording_features(bandai_walk)
+    col = {n: f[valid, i] for i, n in enumerate(FEATURE_NAMES)}
+    assert 0.9 < np.median(col["base_vel_x"]) < 1.5  # the clip walks at about 1.2 m/s
+    assert abs(np.median(col["base_vel_y"])) < 0.1
+    assert 0.4 < np.median(np.abs(col["step_length"])) < 0.9
+    assert set(np.unique(col["support_phase"])) <= {0.0, 1.0, 2.0}
+
+
+def test_no_orientation_falls_back_to_the_feet(bandai_walk):
+    rec = bandai_walk
+    no_quat = Recording(t=rec.t, base=rec.base, left=rec.left, right=rec.right, base_quat=None, valid=rec.valid, rate_hz=rec.rate_hz)
+    assert config_for(no_quat).heading == "feet"
+    f, valid = recording_features(no_quat)
+    assert np.all(np.isfinite(f))
+    assert 0.9 < np.median(f[valid, 0]) < 1.5, "forward speed without orientation"
+
+
+@pytest.mark.parametrize("heading", ["orientation", "feet"])
+def test_walking_backwards_reads_backwards(heading):
+    from conftest import data_path
+
+    rec = gaitrt.read_recording(data_path("bandai_namco_motiondataset/dataset-1/data/dataset-1_walk-back_normal_001.bvh"))
+    if heading == "feet":
+        rec = Recording(t=rec.t, base=rec.base, left=rec.left, right=rec.right, base_quat=None, valid=rec.valid, rate_hz=rec.rate_hz)
+    f, valid = recording_features(rec)
+    assert -1.2 < np.median(f[valid, 0]) < -0.5  # the walk-back clips move at 0.65 to 1.0 m/s
+    assert np.median(f[valid, FEATURE_NAMES.index("step_length")]) < 0
+
+
+finite = st.floats(-5, 5, allow_nan=False, allow_infinity=False)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    n=st.integers(1, 40),
+    data=st.data(),
+)
+def test_random_finite_input_gives_finite_output(n, data):
+    dt = data.draw(hnp.arrays(np.float64, n, elements=st.floats(1e-4, 0.5)))
+    t = np.cumsum(dt)
+    base, left, right = (data.draw(hnp.arrays(np.float64, (n, 3), elements=finite)) for _ in range(3))
+    quat = data.draw(hnp.arrays(np.float64, (n, 4), elements=st.floats(-1, 1)))
+    valid = data.draw(hnp.arrays(np.bool_, (n, 3)))
+    heading = data.draw(st.sampled_from(["orientation", "feet"]))
+    f, ok = extract(t, base, left, right, base_quat=quat, valid=valid, config=FeatureConfig(heading=heading, up=data.draw(st.sampled_from("yz"))))
+    assert f.shape == (n, 34) and ok.shape == (n,)
+    assert np.all(np.isfinite(f))
+
+
+def test_occluded_samples_never_give_nan(bandai_walk):
+    rec = bandai_walk
+    left, valid = rec.left.copy(), rec.valid.copy()
+    left[50:53] = np.nan  # 0.1 s at 30 Hz: bridged
+    left[100:130] = np.nan  # 1 s: lost, then restarted
+    valid[100:130, 1] = False
+    f, ok = extract(rec.t, rec.base, left, rec.right, base_quat=rec.base_quat, valid=valid, config=config_for(rec))
+    assert np.all(np.isfinite(f))
+    assert ok[52] and not ok[110] and not ok[131] and ok[-1]
+
+
+def test_time_going_backwards_is_an_error_naming_the_frame(bandai_walk):
+    rec = bandai_walk
+    t = rec.t.copy()
+    t[20] = t[19]
+    with pytest.raises(FeatureError, match="frame 20: .*not after"):
+        extract(t, rec.base, rec.left, rec.right, base_quat=rec.base_quat)
+    x = FeatureExtractor()
+    x.push(1.0, [0, 1, 0], [0.1, 0, 0], [-0.1, 0, 0], [0, 0, 0, 1])
+    with pytest.raises(FeatureError, match="not after"):
+        x.push(0.5, [0, 1, 0], [0.1, 0, 0], [-0.1, 0, 0], [0, 0, 0, 1])
+    x.push(1.1, [0, 1, 0], [0.1, 0, 0], [-0.1, 0, 0], [0, 0, 0, 1])  # still usable
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (dict(base=np.zeros((5, 2))), r"base: expected shape \(N, 3\) with N = len\(t\) = 5, got \[5, 2\]"),
+        (dict(left=np.zeros((4, 3))), r"left: expected shape \(N, 3\) with N = len\(t\) = 5"),
+        (dict(t=np.zeros((5, 1))), r"t: expected shape \(N,\)"),
+        (dict(base_quat=np.zeros((5, 3))), r"base_quat: expected shape \(N, 4\)"),
+        (dict(valid=np.ones((5, 2), bool)), r"valid: expected shape \(N, 3\)"),
+        (dict(right=[["a", "b", "c"]] * 5), r"right: expected a real-valued array"),
+    ],
+)
+def test_wrong_shapes_and_dtypes_say_what_was_expected(change, message):
+    args = dict(t=np.arange(5) * 0.01, base=np.zeros((5, 3)), left=np.zeros((5, 3)), right=np.zeros((5, 3)))
+    args.update(change)
+    with pytest.raises(ValueError, match=message):
+        extract(**args)
+
+
+def test_other_dtypes_and_lists_are_accepted():
+    t = list(np.arange(5) * 0.01)
+    pos = np.zeros((5, 3), dtype=np.float32)
+    f, ok = extract(t, pos, pos.astype(np.int64), pos.tolist(), valid=np.ones((5, 3), dtype=np.int8))
+    assert f.shape == (5, 34)
+
+
+@pytest.mark.parametrize(
+    "args, message",
+    [
+        ((0.0, [0, 0], [0, 0, 0], [0, 0, 0]), "base: expected 3 numbers"),
+        (("soon", [0, 0, 0], [0, 0, 0], [0, 0, 0]), "t: expected a time"),
+        ((0.0, [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 1]), "base_quat: expected 4 numbers"),
+    ],
+)
+def test_push_rejects_malformed_frames_with_a_value_error(args, message):
+    with pytest.raises(ValueError, match=message):
+        FeatureExtractor().push(*args)
+
+
+def test_bad_configuration_is_a_feature_error():
+    with pytest.raises(FeatureError, match="position_cutoff_hz"):
+        FeatureConfig(position_cutoff_hz=-1)
+    with pytest.raises(FeatureError, match="up must be"):
+        FeatureConfig(up="x")
+    assert issubclass(FeatureError, ValueError)
+
+
+def test_config_round_trips_and_reset_starts_over(bandai_walk):
+    cfg = FeatureConfig(position_cutoff_hz=4.0, up="z")
+    assert cfg.position_cutoff_hz == 4.0 and cfg.up == "z" and cfg.to_dict()["position_cutoff_hz"] == 4.0
+    assert FeatureConfig() == FeatureConfig() and FeatureConfig() != cfg
+    rec = bandai_walk
+    x = FeatureExtractor(config_for(rec))
+    first = [x.push(rec.t[i], rec.base[i], rec.left[i], rec.right[i], rec.base_quat[i])[0] for i in range(30)]
+    x.reset()
+    again = [x.push(rec.t[i], rec.base[i], rec.left[i], rec.right[i], rec.base_quat[i])[0] for i in range(30)]
+    assert np.array_equal(np.array(first), np.array(again))
+
+
+def test_feature_names_and_version_are_exported():
+    assert len(FEATURE_NAMES) == gaitrt.N_FEATURES == 34
+    assert FEATURE_NAMES[-1] == "support_phase" and isinstance(gaitrt.FEATURE_VERSION, int)
