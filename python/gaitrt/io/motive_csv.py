@@ -1,0 +1,169 @@
+"""OptiTrack Motive CSV reader (export formats 1.21 to 1.25).
+
+Layout: line 1 is key,value metadata (`Format Version`, `Export Frame Rate`, `Rotation
+Type`, `Length Units`, ...); then a blank or comma-only line; then header rows labelled in
+column 2 (`Type`, `Name`, `ID`, and `Parent` from 1.25; format 1.21 leaves the label out);
+a row naming `Rotation` / `Position` per column; and `Frame,Time (Seconds),X,Y,Z,W,...`.
+Rigid bodies (`Rigid Body`) and skeleton bones (`Bone`) are both bodies. Quaternions are
+X, Y, Z, W; empty cells are occluded samples (NaN, valid flag false). Units are converted
+from `Length Units` to metres (Motive before 1.22 wrote no unit and used metres). Motive
+is Y-up; the base's forward axis is its local +Z unless told otherwise.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ..errors import ReadError
+from ..recording import Recording
+from . import joints
+
+UNITS = {"meters": 1.0, "metres": 1.0, "centimeters": 0.01, "centimetres": 0.01, "millimeters": 0.001, "millimetres": 0.001}
+BODY_TYPES = {"rigid body", "bone"}
+
+
+@dataclass
+class Body:
+    name: str
+    kind: str
+    rotation: dict[str, int] = field(default_factory=dict)  # axis -> column
+    position: dict[str, int] = field(default_factory=dict)
+
+
+@dataclass
+class Header:
+    metadata: dict[str, str]
+    bodies: dict[str, Body]
+    time_column: int
+    first_data_line: int  # 1-based
+    width: int
+
+
+def _cells(line: str) -> list[str]:
+    return next(csv.reader([line]))
+
+
+def parse_header(path: Path, lines: list[str]) -> Header:
+    if not lines:
+        raise ReadError(path, "the file is empty", 1)
+    first = _cells(lines[0].lstrip("\ufeff"))
+    if not first or first[0].strip() != "Format Version":
+        raise ReadError(path, "expected the Motive metadata line (Format Version,...)", 1, 1)
+    metadata = {first[i].strip(): first[i + 1].strip() for i in range(0, len(first) - 1, 2) if first[i].strip()}
+    try:
+        frame_row = next(i for i, line in enumerate(lines[1:40], start=1) if line.startswith("Frame,"))
+    except StopIteration:
+        raise ReadError(path, "expected a header row starting with 'Frame,' within the first 40 lines", 2, 1) from None
+    header_rows = [(i, _cells(lines[i])) for i in range(1, frame_row) if lines[i].strip(", \r\n")]
+    axes = _cells(lines[frame_row])
+    if len(axes) < 2 or axes[1].strip() not in ("Time", "Time (Seconds)"):
+        raise ReadError(path, f"expected 'Time' or 'Time (Seconds)' in column 2, found {axes[1] if len(axes) > 1 else 'nothing'!r}", frame_row + 1, 2)
+    if len(header_rows) < 2:
+        raise ReadError(path, "expected the Type/Name/ID header rows and a Rotation/Position row above the 'Frame,' row", frame_row + 1)
+    *labelled, (kind_line, kinds) = header_rows
+    by_label = {row[1].strip(): row for _, row in labelled if len(row) > 1 and row[1].strip() in ("Type", "Name", "ID", "Parent")}
+    if "Type" not in by_label:  # format 1.21: type, name, ID in that order, unlabelled
+        by_label = dict(zip(("Type", "Name", "ID"), (row for _, row in labelled)))
+    types, names = by_label.get("Type", []), by_label.get("Name", [])
+    bodies: dict[str, Body] = {}
+    for col in range(2, len(axes)):
+        get = lambda row: row[col].strip() if col < len(row) else ""  # noqa: E731
+        kind, name, what, axis = get(types).lower(), get(names), get(kinds).lower(), axes[col].strip().upper()
+        if kind not in BODY_TYPES or not name or axis not in ("X", "Y", "Z", "W"):
+            continue
+        body = bodies.setdefault(name, Body(name, kind))
+        if what == "rotation":
+            body.rotation[axis] = col
+        elif what == "position":
+            body.position[axis] = col
+    return Header(metadata, bodies, 1, frame_row + 2, len(axes))
+
+
+def read_motive_csv(
+    path: str | Path,
+    *,
+    base: str | None = None,
+    left: str | None = None,
+    right: str | None = None,
+    forward_axis: tuple[float, float, float] = (0.0, 0.0, 1.0),
+) -> Recording:
+    """Read the waist and foot bodies of a Motive CSV export into a Recording (metres, Y up).
+    Bodies are found by name (waist/pelvis/hip/base; left/right foot) unless named here."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8-sig")
+    except UnicodeDecodeError as e:
+        raise ReadError(path, f"not UTF-8 text (byte {e.start})") from None
+    lines = text.splitlines()
+    h = parse_header(path, lines)
+    rotation_type = h.metadata.get("Rotation Type", "Quaternion")
+    if rotation_type.lower() != "quaternion":
+        raise ReadError(path, f"Rotation Type is {rotation_type!r}; export with Rotation Type 'Quaternion'", 1)
+    unit_name = h.metadata.get("Length Units", "Meters")
+    if unit_name.lower() not in UNITS:
+        raise ReadError(path, f"unknown Length Units {unit_name!r} (expected Meters, Centimeters or Millimeters)", 1)
+    scale = UNITS[unit_name.lower()]
+    complete = {n: b for n, b in h.bodies.items() if set(b.position) == {"X", "Y", "Z"}}
+    if not complete:
+        raise ReadError(path, "no rigid body or bone columns with a position (X, Y, Z): export rigid bodies or a skeleton", h.first_data_line - 1)
+    names = list(complete)
+    chosen = {
+        "base": joints.pick(names, base, joints.BASE_NAMES),
+        "left": joints.pick(names, left, joints.LEFT_FOOT_NAMES),
+        "right": joints.pick(names, right, joints.RIGHT_FOOT_NAMES),
+    }
+    missing = [role for role, name in chosen.items() if name is None]
+    if missing:
+        raise ReadError(path, f"no body for the {', '.join(missing)} (name them with base=/left=/right=); bodies here: {', '.join(names)}")
+    base_body = complete[chosen["base"]]  # type: ignore[index]
+    has_quat = set(base_body.rotation) == {"X", "Y", "Z", "W"}
+    columns = [h.time_column]
+    for role in ("base", "left", "right"):
+        columns += [complete[chosen[role]].position[a] for a in "XYZ"]  # type: ignore[index]
+    if has_quat:
+        columns += [base_body.rotation[a] for a in "XYZW"]
+    data = _read_columns(path, lines, h.first_data_line, columns)
+    t = data[:, 0]
+    pos = data[:, 1:10] * scale
+    quat = data[:, 10:14] if has_quat else None
+    finite = np.isfinite(pos).reshape(-1, 3, 3).all(axis=2)
+    if quat is not None:
+        finite[:, 0] &= np.isfinite(quat).all(axis=1)
+    rate = float(h.metadata.get("Export Frame Rate") or h.metadata.get("Capture Frame Rate") or 0) or (1.0 / np.median(np.diff(t)) if len(t) > 1 else 0.0)
+    return Recording(
+        t=t, base=pos[:, 0:3], left=pos[:, 3:6], right=pos[:, 6:9], base_quat=quat, valid=finite,
+        rate_hz=rate, up="y", forward_axis=forward_axis, source=str(path), format="motive_csv",
+        metadata={"bodies": chosen, "format_version": h.metadata.get("Format Version"), "length_units": unit_name, "take": h.metadata.get("Take Name")},
+    )
+
+
+def _read_columns(path: Path, lines: list[str], first_line: int, columns: list[int]) -> np.ndarray:
+    """The wanted columns of every data row as floats; empty cells are NaN."""
+    rows = lines[first_line - 1 :]
+    out = np.full((len(rows), len(columns)), np.nan)
+    need = max(columns) + 1
+    kept = 0
+    for k, line in enumerate(rows):
+        if not line.strip(", "):
+            continue
+        cells = line.split(",")
+        if len(cells) < need:
+            # Motive writes every column, even empty ones: a short row is a cut-off file.
+            raise ReadError(path, f"expected at least {need} cells, found {len(cells)} (truncated row?)", first_line + k)
+        for j, c in enumerate(columns):
+            cell = cells[c].strip()
+            if cell:
+                try:
+                    out[kept, j] = float(cell)
+                except ValueError:
+                    raise ReadError(path, f"expected a number, found {cell!r}", first_line + k, c + 1) from None
+        if not np.isfinite(out[kept, 0]):
+            raise ReadError(path, "expected a time in every row", first_line + k, columns[0] + 1)
+        kept += 1
+    if kept == 0:
+        raise ReadError(path, "no data rows after the header", first_line)
+    return out[:kept]

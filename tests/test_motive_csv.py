@@ -1,0 +1,112 @@
+"""Motive CSV: the genuine exports in ../shared/data and small files built here."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import gaitrt
+from conftest import data_path
+from gaitrt import ReadError
+
+SAMPLE = "motive_csv/cmuphyscomp_hmv-s16/sample_optitrack_take.csv"
+
+
+def test_the_genuine_1_21_take_reads_with_its_one_body_named():
+    path = data_path(SAMPLE)
+    with pytest.raises(ReadError, match="bodies here: Rigid Body 1"):
+        gaitrt.read_recording(path)
+    rec = gaitrt.read_recording(path, base="Rigid Body 1", left="Rigid Body 1", right="Rigid Body 1")
+    assert len(rec) == 250 and rec.rate_hz == 120.0 and rec.format == "motive_csv"
+    assert np.allclose(rec.base[0], [0.060002, 0.019150, 0.076611])
+    assert np.allclose(rec.base_quat[0], [0.000035, 0.000016, -0.000030, -1.0])
+    assert np.allclose(np.diff(rec.t), 1 / 120, atol=1e-5)
+
+
+def test_a_file_with_no_data_columns_says_so():
+    with pytest.raises(ReadError, match="no rigid body or bone columns"):
+        gaitrt.read_recording(data_path("motive_csv/ha5dzs_optitrack-motive-file-converter/test_default.csv"))
+
+
+def test_markers_only_says_so():
+    with pytest.raises(ReadError, match="no rigid body or bone columns"):
+        gaitrt.read_recording(data_path("motive_csv/ha5dzs_optitrack-motive-file-converter/test_markers_enabled.csv"))
+
+
+def motive_text(units="Millimeters", version="1.25", rows=None, bom=False, trailing=""):
+    """A small three-rigid-body export in the 1.23/1.25 layout."""
+    bodies = ["Waist", "LeftFoot", "RightFoot"]
+    cols = [(b, kind, axis) for b in bodies for kind, axes in (("Rotation", "XYZW"), ("Position", "XYZ")) for axis in axes]
+    lines = [
+        f"Format Version,{version},Take Name,t,Capture Frame Rate,120,Export Frame Rate,120,Rotation Type,Quaternion,Length Units,{units},Coordinate Space,Global",
+        "," * 5,
+        ",Type," + ",".join("Rigid Body" for _ in cols),
+        ",Name," + ",".join(b for b, _, _ in cols),
+        ",ID," + ",".join(str(bodies.index(b) + 1) for b, _, _ in cols),
+    ]
+    if version == "1.25":
+        lines.append(",Parent," + ",".join("" for _ in cols))
+    lines += [",," + ",".join(k for _, k, _ in cols), "Frame,Time (Seconds)," + ",".join(a for _, _, a in cols)]
+    if rows is None:
+        rows = []
+        for i in range(5):
+            vals = []
+            for b in bodies:
+                x = {"Waist": (0, 950, 0), "LeftFoot": (100, 80, 0), "RightFoot": (-100, 80, 0)}[b]
+                vals += ["0", "0", "0", "1", str(x[0]), str(x[1]), str(x[2] + 10 * i)]
+            rows.append(f"{i},{i / 120:.6f}," + ",".join(vals) + trailing)
+    text = "\n".join(lines + rows) + "\n"
+    return ("\ufeff" if bom else "") + text
+
+
+@pytest.mark.parametrize("version", ["1.23", "1.25"])
+def test_millimetres_bom_and_trailing_commas(tmp_path, version):
+    p = tmp_path / "take.csv"
+    p.write_text(motive_text(version=version, bom=True, trailing=",,"), encoding="utf-8")
+    rec = gaitrt.read_recording(p)
+    assert rec.metadata["bodies"] == {"base": "Waist", "left": "LeftFoot", "right": "RightFoot"}
+    assert np.allclose(rec.base[0], [0, 0.95, 0]) and np.allclose(rec.left[4], [0.1, 0.08, 0.04])
+    assert rec.valid.all()
+
+
+def test_blank_cells_are_occlusions(tmp_path):
+    text = motive_text(units="Meters")
+    lines = text.splitlines()
+    cells = lines[-2].split(",")
+    cells[2 + 7 + 4] = ""  # LeftFoot position X of frame 3
+    lines[-2] = ",".join(cells)
+    p = tmp_path / "gap.csv"
+    p.write_text("\n".join(lines) + "\n")
+    rec = gaitrt.read_recording(p)
+    assert not rec.valid[3, 1] and rec.valid[3, 0] and np.isnan(rec.left[3, 0])
+    f, ok = gaitrt.recording_features(rec)
+    assert np.all(np.isfinite(f))
+
+
+@pytest.mark.parametrize(
+    "mutate, message, line",
+    [
+        (lambda ls: ls[:-1] + [ls[-1][: len(ls[-1]) // 2]], "truncated row", 13),
+        (lambda ls: ls[:-1] + [ls[-1].replace("0.033333", "zz", 1)], "expected a number, found 'zz'", 13),
+        (lambda ls: [ls[0]] + [l for l in ls[1:] if not l.startswith("Frame,")], "header row starting with 'Frame,'", None),
+        (lambda ls: [ls[0].replace("Quaternion", "XYZ")] + ls[1:], "Rotation Type", 1),
+        (lambda ls: [ls[0].replace("Millimeters", "Furlongs")] + ls[1:], "unknown Length Units", 1),
+        (lambda ls: [l.replace("LeftFoot", "Hand") for l in ls], "no body for the left", None),
+    ],
+)
+def test_bad_files_name_the_line_and_what_was_expected(tmp_path, mutate, message, line):
+    lines = motive_text(version="1.25").splitlines()
+    p = tmp_path / "bad.csv"
+    p.write_text("\n".join(mutate(lines)) + "\n")
+    with pytest.raises(ReadError, match=message) as err:
+        gaitrt.read_recording(p)
+    if line is not None:
+        assert err.value.line == line, str(err.value)
+    assert str(p) in str(err.value)
+
+
+def test_an_empty_file_is_an_error(tmp_path):
+    p = tmp_path / "empty.csv"
+    p.write_text("")
+    with pytest.raises(ReadError, match="empty"):
+        gaitrt.read_recording(p)
