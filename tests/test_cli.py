@@ -27,3 +27,14 @@ def test_an_unreadable_file_is_one_line_and_exit_2(tmp_path):
     assert "broken.bvh:4" in result.output and "expected an OFFSET value" in result.output
     missing = CliRunner().invoke(main, ["features", str(tmp_path / "nope.csv")])
     assert missing.exit_code == 2 and "cannot open" in missing.output
+
+
+def test_a_non_numeric_bvh_cell_names_its_line_and_column(tmp_path):
+    import pytest
+
+    import gaitrt
+
+    bvh = tmp_path / "cell.bvh"
+    bvh.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Xposition Yposition Zposition\n  End Site\n  {\n    OFFSET 0 1 0\n  }\n}\nMOTION\nFrames: 2\nFrame Time: 0.01\n0 90 0\n0 9x 0\n")
+    with pytest.raises(gaitrt.ReadError, match=r"cell.bvh:15:3: expected a number in frame 1, found '9x'"):
+        gaitrt.read_recording(bvh, scale=0.01, left="Hips", right="Hips")

@@ -6,9 +6,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-BODIES = ("base", "left", "right")
-
-
 @dataclass(frozen=True, eq=False)
 class Recording:
     """Time and the waist (base) and foot bodies of one take.
@@ -52,7 +49,3 @@ class Recording:
     @property
     def duration_s(self) -> float:
         return float(self.t[-1] - self.t[0]) if len(self.t) else 0.0
-
-    @property
-    def up_index(self) -> int:
-        return 1 if self.up == "y" else 2

@@ -22,6 +22,7 @@ import numpy as np
 from ..errors import ReadError
 from ..recording import Recording
 from . import joints
+from .numbers import parse_numbers
 from .rotations import euler_rotation, matrix_to_quat
 
 INCH = 0.0254
@@ -52,10 +53,7 @@ class Skeleton:
 
 
 def _numbers(path: Path, line_no: int, parts: list[str], what: str) -> list[float]:
-    try:
-        return [float(p) for p in parts]
-    except ValueError:
-        raise ReadError(path, f"expected numbers for {what}, found {' '.join(parts)!r}", line_no) from None
+    return parse_numbers(path, line_no, parts, f"a number for {what}").tolist()
 
 
 def parse_asf(path: str | Path, text: str | None = None) -> Skeleton:

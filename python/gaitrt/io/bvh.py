@@ -24,6 +24,7 @@ import numpy as np
 from ..errors import ReadError
 from ..recording import Recording
 from . import joints
+from .numbers import parse_numbers
 from .rotations import euler_rotation, matrix_to_quat
 
 VALID_CHANNELS = {"xposition", "yposition", "zposition", "xrotation", "yrotation", "zrotation"}
@@ -160,23 +161,11 @@ def parse_bvh(path: Path, text: str) -> tuple[list[Joint], np.ndarray, float]:
         raise ReadError(path, f"the header announces {n_frames} frames but the file holds {len(rows)} (truncated?)", last_line)
     motion = np.empty((n_frames, width))
     for k, (i, line) in enumerate(rows[:n_frames]):
-        parts = line.split()
-        if len(parts) != width:
-            raise ReadError(path, f"expected {width} channel values in frame {k}, found {len(parts)}", i + 1)
-        try:
-            motion[k] = np.array(parts, dtype=float)
-        except ValueError:
-            col = next(j for j, p in enumerate(parts) if not _is_float(p))
-            raise ReadError(path, f"expected a number in frame {k}, found {parts[col]!r}", i + 1, line.index(parts[col]) + 1) from None
+        found = list(_token_re.finditer(line))
+        if len(found) != width:
+            raise ReadError(path, f"expected {width} channel values in frame {k}, found {len(found)}", i + 1)
+        motion[k] = parse_numbers(path, i + 1, [m.group() for m in found], f"a number in frame {k}", [m.start() + 1 for m in found])
     return joint_list, motion, frame_time
-
-
-def _is_float(s: str) -> bool:
-    try:
-        float(s)
-        return True
-    except ValueError:
-        return False
 
 
 def forward_kinematics(joint_list: list[Joint], motion: np.ndarray, names: list[str], add_offsets: bool = False) -> dict[str, tuple[np.ndarray, np.ndarray]]:

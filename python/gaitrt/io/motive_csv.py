@@ -21,6 +21,7 @@ import numpy as np
 from ..errors import ReadError
 from ..recording import Recording
 from . import joints
+from .numbers import parse_numbers
 
 UNITS = {"meters": 1.0, "metres": 1.0, "centimeters": 0.01, "centimetres": 0.01, "millimeters": 0.001, "millimetres": 0.001}
 BODY_TYPES = {"rigid body", "bone"}
@@ -40,7 +41,6 @@ class Header:
     bodies: dict[str, Body]
     time_column: int
     first_data_line: int  # 1-based
-    width: int
 
 
 def _cells(line: str) -> list[str]:
@@ -80,7 +80,7 @@ def parse_header(path: Path, lines: list[str]) -> Header:
             body.rotation[axis] = col
         elif what == "position":
             body.position[axis] = col
-    return Header(metadata, bodies, 1, frame_row + 2, len(axes))
+    return Header(metadata, bodies, 1, frame_row + 2)
 
 
 def read_motive_csv(
@@ -146,6 +146,7 @@ def _read_columns(path: Path, lines: list[str], first_line: int, columns: list[i
     rows = lines[first_line - 1 :]
     out = np.full((len(rows), len(columns)), np.nan)
     need = max(columns) + 1
+    reported = [c + 1 for c in columns]
     kept = 0
     for k, line in enumerate(rows):
         if not line.strip(", "):
@@ -154,13 +155,7 @@ def _read_columns(path: Path, lines: list[str], first_line: int, columns: list[i
         if len(cells) < need:
             # Motive writes every column, even empty ones: a short row is a cut-off file.
             raise ReadError(path, f"expected at least {need} cells, found {len(cells)} (truncated row?)", first_line + k)
-        for j, c in enumerate(columns):
-            cell = cells[c].strip()
-            if cell:
-                try:
-                    out[kept, j] = float(cell)
-                except ValueError:
-                    raise ReadError(path, f"expected a number, found {cell!r}", first_line + k, c + 1) from None
+        out[kept] = parse_numbers(path, first_line + k, [cells[c] for c in columns], columns=reported, empty_is_nan=True)
         if not np.isfinite(out[kept, 0]):
             raise ReadError(path, "expected a time in every row", first_line + k, columns[0] + 1)
         kept += 1

@@ -20,11 +20,11 @@ def sniff_format(path: str | Path) -> str:
         raise ReadError(path, f"cannot open: {e.strerror or e}") from None
     if not head.strip():
         raise ReadError(path, "the file is empty", 1)
-    text = head.decode("latin-1").lstrip("\ufeff").lstrip("\xef\xbb\xbf")
+    text = head.removeprefix(b"\xef\xbb\xbf").decode("latin-1")
     first = text.lstrip().split(None, 1)[0].upper() if text.strip() else ""
     if first == "HIERARCHY":
         return "bvh"
-    if text.startswith("Format Version") or ",Format Version" in text.split("\n", 1)[0]:
+    if text.startswith("Format Version"):
         return "motive_csv"
     lines = [line.strip() for line in text.splitlines() if line.strip() and not line.lstrip().startswith("#")]
     if lines and lines[0].upper() in (":FULLY-SPECIFIED", ":DEGREES", ":RADIANS"):

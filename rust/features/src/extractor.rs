@@ -2,7 +2,7 @@
 //! point runs the very same code over every frame, so both give identical results.
 
 use crate::config::{Config, HeadingSource};
-use crate::contact::{support_phase, ContactState, ContactTrack};
+use crate::contact::{support_phase, ContactTrack};
 use crate::error::FeatureError;
 use crate::filters::{alpha, time_constant, LowPass3, WindowMax};
 use crate::geometry::{is_finite3, norm, quat_normalize, quat_rotate, sub, wrap_angle, HeadingFrame, Quat, Vec3};
@@ -72,6 +72,9 @@ pub struct Extractor {
     config: Config,
     forward: Vec3,
     taus: [f64; 4],
+    /// Delay of the filtered velocity behind the motion (s): two position stages and one
+    /// derivative stage.
+    velocity_lag: f64,
     last_t: Option<f64>,
     last_alphas: Option<(f64, Alphas)>,
     presence: [Presence; 3],
@@ -97,6 +100,7 @@ impl Extractor {
             config,
             forward,
             taus,
+            velocity_lag: 2.0 * taus[0] + taus[1],
             last_t: None,
             last_alphas: None,
             presence: Default::default(),
@@ -157,8 +161,7 @@ impl Extractor {
             }
             let (x, q) = samples[b].value().expect("not absent");
             self.points[b].update(x, &a);
-            let lag = 2.0 * self.taus[0] + self.taus[1];
-            self.presence[b].note_velocity(&samples[b], self.points[b].vel, self.points[b].acc, lag);
+            self.presence[b].note_velocity(&samples[b], self.points[b].vel, self.points[b].acc, self.velocity_lag);
             if b == BASE {
                 if let Some(q) = q {
                     self.orientation.update(q, &a);
@@ -168,13 +171,11 @@ impl Extractor {
         self.update_heading(&a);
         let frame = HeadingFrame::new(self.heading.yaw);
 
-        let mut contact = [None::<ContactState>; 2];
-        for (i, b) in [LEFT, RIGHT].into_iter().enumerate() {
-            let p = &self.points[b];
-            let (speed, acceleration) = (norm(p.vel), norm(p.acc));
-            contact[i] = Some(self.contacts[i].update(p.position, speed, acceleration, a.ground, &self.config));
-        }
-        let [cl, cr] = contact.map(|c| c.expect("both feet updated"));
+        let mut contact_of = |foot: usize| {
+            let p = &self.points[LEFT + foot];
+            self.contacts[foot].update(p.position, norm(p.vel), norm(p.acc), a.ground, &self.config)
+        };
+        let (cl, cr) = (contact_of(0), contact_of(1));
 
         let tracked = samples.iter().all(Sample::is_tracked);
         if tracked {

@@ -72,31 +72,31 @@ macro_rules! config_class {
                 }
             )*
 
-    #[getter]
-    fn up(&self) -> &'static str {
-        match self.inner.up {
-            UpAxis::Y => "y",
-            UpAxis::Z => "z",
-        }
-    }
+            #[getter]
+            fn up(&self) -> &'static str {
+                match self.inner.up {
+                    UpAxis::Y => "y",
+                    UpAxis::Z => "z",
+                }
+            }
 
-    #[getter]
-    fn heading(&self) -> &'static str {
-        match self.inner.heading {
-            HeadingSource::Orientation => "orientation",
-            HeadingSource::Feet => "feet",
-        }
-    }
+            #[getter]
+            fn heading(&self) -> &'static str {
+                match self.inner.heading {
+                    HeadingSource::Orientation => "orientation",
+                    HeadingSource::Feet => "feet",
+                }
+            }
 
-    #[getter]
-    fn forward_axis(&self) -> (f64, f64, f64) {
-        let [x, y, z] = self.inner.forward_axis;
-        (x, y, z)
-    }
+            #[getter]
+            fn forward_axis(&self) -> (f64, f64, f64) {
+                let [x, y, z] = self.inner.forward_axis;
+                (x, y, z)
+            }
 
-    fn __repr__(&self) -> String {
-        format!("{:?}", self.inner).replacen("Config", "FeatureConfig", 1)
-    }
+            fn __repr__(&self) -> String {
+                format!("{:?}", self.inner).replacen("Config", "FeatureConfig", 1)
+            }
 
             /// All settings as a plain dict (for metadata and logs).
             fn to_dict<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
