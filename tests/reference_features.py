@@ -8,8 +8,8 @@ from __future__ import annotations
 import numpy as np
 
 D = dict(
-    position_cutoff_hz=6.0, derivative_cutoff_hz=6.0, contact_speed=0.3, contact_speed_width=0.05,
-    still_acceleration=2.0, still_acceleration_width=0.5, contact_height=0.04, contact_height_width=0.01,
+    position_cutoff_hz=6.0, derivative_cutoff_hz=6.0, contact_speed=0.5, contact_speed_width=0.05,
+    still_speed=0.2, still_acceleration=2.0, still_acceleration_width=0.5, contact_height=0.04, contact_height_width=0.01,
     ground_time_constant_s=0.05, max_height_horizon_s=1.0, settle_s=0.25,
 )
 
@@ -113,21 +113,27 @@ def reference_features(rec, **settings) -> tuple[np.ndarray, np.ndarray]:
         p, v, a = tracks[name]
         speed, accel = np.linalg.norm(v, axis=1), np.linalg.norm(a, axis=1)
         p_speed = logistic_below(speed, c["contact_speed"], c["contact_speed_width"])
-        p_still = p_speed * logistic_below(accel, c["still_acceleration"], c["still_acceleration_width"])
+        p_still = logistic_below(speed, c["still_speed"], c["contact_speed_width"]) * logistic_below(accel, c["still_acceleration"], c["still_acceleration_width"])
         g = p[0, 2]
-        prob, height, state, strike, footprint = [], [], [], [], []
-        on, fp = False, None
+        prob, height, state, planted, footprint = [], [], [], [], []
+        on, fp, pending = False, None, False
         for k in range(len(t)):
             g = min(g + a_g[k] * p_still[k] * (p[k, 2] - g), p[k, 2])
             h = p[k, 2] - g
             pk = p_speed[k] * logistic_below(h, c["contact_height"], c["contact_height_width"])
             was = on
             on = pk >= 0.4 if was else pk > 0.6
-            if on:
+            # A strike waits for the foot to come to rest; footprints are where it stands still.
+            pending = (pending or (on and not was)) and on
+            still = p_still[k] > 0.5
+            if still or (fp is None and on):
                 fp = p[k]
-            prob.append(pk), height.append(h), state.append(on), strike.append(on and not was)
+            planted.append(pending and still)
+            if pending and still:
+                pending = False
+            prob.append(pk), height.append(h), state.append(on)
             footprint.append(p[k] if fp is None else fp)
-        contact[name] = (np.array(prob), np.array(height), np.array(state), np.array(strike), np.array(footprint))
+        contact[name] = (np.array(prob), np.array(height), np.array(state), np.array(planted), np.array(footprint))
 
     steps = np.zeros((len(t), 3))
     current = np.zeros(3)

@@ -211,3 +211,25 @@ def test_config_round_trips_and_reset_starts_over(bandai_walk):
 def test_feature_names_and_version_are_exported():
     assert len(FEATURE_NAMES) == gaitrt.N_FEATURES == 34
     assert FEATURE_NAMES[-1] == "support_phase" and isinstance(gaitrt.FEATURE_VERSION, int)
+
+
+def support_shares(pattern: str) -> np.ndarray:
+    """Shares of single, double and flight over the valid frames of the matching clips."""
+    from conftest import DATA, data_path
+
+    data_path("hdm05_subset")
+    phases = []
+    for path in sorted(DATA.glob(pattern)):
+        f, valid = recording_features(gaitrt.read_recording(path))
+        phases.append(f[valid, FEATURE_NAMES.index("support_phase")])
+    p = np.concatenate(phases)
+    return np.array([np.mean(p == code) for code in (0.0, 1.0, 2.0)])
+
+
+def test_support_phase_on_real_walking_and_jogging():
+    # HDM05 (120 Hz optical mocap). Ground truth from the raw positions, heel or toe still
+    # (< 0.3 m/s): sneaking 22% double support, no flight; jogging about 36% flight.
+    single, double, flight = support_shares("hdm05_subset/*sneak2Steps*.amc")
+    assert 0.12 <= double <= 0.35 and flight <= 0.03, (single, double, flight)
+    single, double, flight = support_shares("hdm05_subset/*jogLeftCircle*.amc")
+    assert 0.2 <= flight <= 0.55 and double <= 0.15, (single, double, flight)

@@ -36,6 +36,8 @@ pub struct Config {
     pub contact_speed: f64,
     /// Width of that logistic (m/s).
     pub contact_speed_width: f64,
+    /// Foot speed (m/s) below which a foot can be still (ground follows it, footprint taken).
+    pub still_speed: f64,
     /// Foot acceleration (m/s^2) above which a slow foot is not taken as still (jump apex).
     pub still_acceleration: f64,
     /// Width of that logistic (m/s^2).
@@ -63,8 +65,9 @@ impl Default for Config {
             position_cutoff_hz: 6.0,
             derivative_cutoff_hz: 6.0,
             feet_heading_cutoff_hz: 0.5,
-            contact_speed: 0.3,
+            contact_speed: 0.5,
             contact_speed_width: 0.05,
+            still_speed: 0.2,
             still_acceleration: 2.0,
             still_acceleration_width: 0.5,
             contact_height: 0.04,
@@ -85,6 +88,7 @@ impl Config {
             ("feet_heading_cutoff_hz", self.feet_heading_cutoff_hz),
             ("contact_speed", self.contact_speed),
             ("contact_speed_width", self.contact_speed_width),
+            ("still_speed", self.still_speed),
             ("still_acceleration", self.still_acceleration),
             ("still_acceleration_width", self.still_acceleration_width),
             ("contact_height", self.contact_height),

@@ -1,7 +1,13 @@
 //! Foot contact from foot speed and height above a local, per-foot ground estimate.
 //!
+//! The contact speed threshold is generous (0.5 m/s) because a foot in contact is not
+//! still: after heel-off the ankle (or a foot body) rises and rolls over the toe. On HDM05
+//! sneaking it gives 23% double support against 22% from the raw heel-or-toe positions.
+//! Being *still* is stricter (below `still_speed` and not accelerating): only then does the
+//! ground follow the foot, and only then is its footprint taken.
+//!
 //! The ground under a foot is not one fixed floor (stairs, steps, ramps), so each foot
-//! keeps its own ground height `g`. While the foot is *still* (slow and not accelerating),
+//! keeps its own ground height `g`. While the foot is *still*,
 //! `g` moves towards the foot's height with time constant `ground_time_constant_s`; a foot
 //! lower than `g` pulls `g` down at once (the ground cannot be above a foot). After a step
 //! up, the new tread becomes the ground as soon as the landing foot has settled; a step
@@ -11,15 +17,18 @@
 //!
 //! ```text
 //! p_speed  = 1 / (1 + exp((|v| - contact_speed) / contact_speed_width))
-//! p_still  = p_speed / (1 + exp((|a| - still_acceleration) / still_acceleration_width))
+//! p_still  = 1 / (1 + exp((|v| - still_speed) / contact_speed_width))
+//!            / (1 + exp((|a| - still_acceleration) / still_acceleration_width))
 //! g       += (1 - exp(-dt / ground_time_constant_s)) * p_still * (z - g);  g = min(g, z)
 //! p_height = 1 / (1 + exp((z - g - contact_height) / contact_height_width))
 //! p_contact = p_speed * p_height
 //! ```
 //!
 //! A contact state with hysteresis (on above 0.6, off below 0.4) gives the support phase
-//! and the foot strikes (off -> on). Each foot's *footprint* is its position while in
-//! contact, held through the swing; the step metrics are taken between footprints.
+//! and the foot strikes (off -> on). Each foot's *footprint* is its position while still,
+//! held through the swing. After a strike, the step metrics are taken when the striking
+//! foot first comes to rest (`planted`), between footprints, so a foot still settling
+//! at the strike does not shorten the step.
 
 use crate::config::Config;
 use crate::geometry::Vec3;
@@ -37,6 +46,8 @@ pub struct ContactTrack {
     ground: Option<f64>,
     in_contact: bool,
     footprint: Option<Vec3>,
+    /// A strike whose foot has not come to rest yet.
+    strike_pending: bool,
 }
 
 #[derive(Clone, Copy, Debug)]
@@ -47,6 +58,8 @@ pub struct ContactState {
     pub in_contact: bool,
     /// This frame is a foot strike (contact began).
     pub strike: bool,
+    /// The foot that last struck has come to rest: its footprint is where it now stands.
+    pub planted: bool,
 }
 
 impl ContactTrack {
@@ -57,7 +70,8 @@ impl ContactTrack {
     pub fn update(&mut self, position: Vec3, speed: f64, acceleration: f64, ground_alpha: f64, cfg: &Config) -> ContactState {
         let z = position[2];
         let p_speed = logistic_below(speed, cfg.contact_speed, cfg.contact_speed_width);
-        let p_still = p_speed * logistic_below(acceleration, cfg.still_acceleration, cfg.still_acceleration_width);
+        let p_still = logistic_below(speed, cfg.still_speed, cfg.contact_speed_width)
+            * logistic_below(acceleration, cfg.still_acceleration, cfg.still_acceleration_width);
         let mut g = self.ground.unwrap_or(z);
         g += ground_alpha * p_still * (z - g);
         g = g.min(z);
@@ -66,10 +80,17 @@ impl ContactTrack {
         let probability = p_speed * logistic_below(height, cfg.contact_height, cfg.contact_height_width);
         let was = self.in_contact;
         self.in_contact = if was { probability >= CONTACT_OFF } else { probability > CONTACT_ON };
-        if self.in_contact {
+        let strike = !was && self.in_contact;
+        self.strike_pending = (self.strike_pending || strike) && self.in_contact;
+        let still = p_still > 0.5;
+        if still || self.footprint.is_none() && self.in_contact {
             self.footprint = Some(position);
         }
-        ContactState { probability, height, in_contact: self.in_contact, strike: !was && self.in_contact }
+        let planted = self.strike_pending && still;
+        if planted {
+            self.strike_pending = false;
+        }
+        ContactState { probability, height, in_contact: self.in_contact, strike, planted }
     }
 
     /// Where the foot last stood (its current position if it never has).

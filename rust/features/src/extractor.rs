@@ -179,10 +179,10 @@ impl Extractor {
 
         let tracked = samples.iter().all(Sample::is_tracked);
         if tracked {
-            // Step metrics at each foot strike: the striking foot's footprint minus the other
+            // Step metrics once a striking foot is planted: its footprint minus the other
             // foot's, in the heading frame.
             for (striking, other, c) in [(0, 1, cl), (1, 0, cr)] {
-                if c.strike {
+                if c.planted {
                     let here = self.contacts[striking].footprint_or(self.points[1 + striking].position);
                     let there = self.contacts[other].footprint_or(self.points[1 + other].position);
                     let d = frame.apply(sub(here, there));

@@ -36,10 +36,10 @@
 //!
 //! Angular velocity without orientation is `(0, 0, yaw rate of the feet heading)`.
 //!
-//! **Step metrics** are taken at each foot strike (a foot's contact state turning on) and
-//! held until the next: with `d` the striking foot's footprint minus the other foot's
-//! footprint (where it last stood), in the heading frame, step length = `d.x` (negative when stepping backwards), step width = `|d.y|`,
-//! step height = `d.z` (the stair rise when climbing step over step, negative going down).
+//! **Step metrics** are taken when a foot that struck (its contact state turned on) comes
+//! to rest, and held until the next: with `d` the striking foot's footprint minus the other
+//! foot's footprint (where each last stood still), in the heading frame, step length =
+//! `d.x` (negative when stepping backwards), step width = `|d.y|`, step height = `d.z` (the stair rise when climbing step over step, negative going down).
 //! They are zero until the first strike.
 //!
 //! **Maximum foot height** is the largest height of either foot above its own ground

@@ -117,6 +117,7 @@ config_class!(
     feet_heading_cutoff_hz,
     contact_speed,
     contact_speed_width,
+    still_speed,
     still_acceleration,
     still_acceleration_width,
     contact_height,

@@ -129,17 +129,19 @@ fn a_lifted_foot_gives_its_height_and_then_forgets_it() {
     assert!((at(2.9)[idx("max_foot_height")] as f64) < 0.005, "forgotten after the horizon");
 }
 
-/// The step metrics just after each foot strike, in order. A strike is a foot's contact
-/// probability rising past 0.6 after being below 0.4 (the extractor's hysteresis).
+/// The step metrics 0.3 s after each foot strike (once the striking foot has planted and
+/// before the next strike). A strike is a foot's contact probability rising past 0.6 after
+/// being below 0.4 (the extractor's hysteresis).
 fn strikes(frames: &[Frame]) -> Vec<(f64, f64, f64)> {
     let out = run(z_up(), frames);
     let mut seen = Vec::new();
     let mut down = [true, true];
-    for o in &out {
-        let f = &o.features;
+    let after = (0.3 * RATE) as usize;
+    for (i, o) in out.iter().enumerate() {
         for (k, name) in ["left_contact", "right_contact"].into_iter().enumerate() {
-            let p = f[idx(name)];
-            if down[k] && p > 0.6 {
+            let p = o.features[idx(name)];
+            if down[k] && p > 0.6 && i + after < out.len() {
+                let f = &out[i + after].features;
                 seen.push((f[idx("step_length")] as f64, f[idx("step_width")] as f64, f[idx("step_height")] as f64));
             }
             down[k] = if down[k] { p <= 0.6 } else { p < 0.4 };
