@@ -33,9 +33,19 @@
 use crate::config::Config;
 use crate::geometry::Vec3;
 
+/// 1 / (1 + exp((x - threshold) / width)). Beyond 37 widths the result is 0 or 1 to
+/// within 1e-16, and most frames are there (a swinging foot is far above the threshold),
+/// so the `exp` is skipped.
 #[inline]
 fn logistic_below(x: f64, threshold: f64, width: f64) -> f64 {
-    1.0 / (1.0 + ((x - threshold) / width).exp())
+    let z = (x - threshold) / width;
+    if z > 37.0 {
+        0.0
+    } else if z < -37.0 {
+        1.0
+    } else {
+        1.0 / (1.0 + z.exp())
+    }
 }
 
 const CONTACT_ON: f64 = 0.6;

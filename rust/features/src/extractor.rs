@@ -263,7 +263,7 @@ impl Extractor {
             HeadingSource::Orientation => {
                 let f = quat_rotate(self.orientation.orientation, self.forward);
                 // Hold the last heading while the forward axis points (nearly) vertical.
-                if f[0].hypot(f[1]) > 0.2 {
+                if f[0] * f[0] + f[1] * f[1] > 0.2 * 0.2 {
                     h.yaw = f[1].atan2(f[0]);
                 }
             }
@@ -272,14 +272,13 @@ impl Extractor {
                 let lateral = h.feet_lateral.update([d[0], d[1], 0.0], a.feet_heading);
                 let v = self.points[BASE].vel;
                 let v = h.base_velocity.update([v[0], v[1], 0.0], a.feet_heading);
-                let speed = v[0].hypot(v[1]);
-                if speed > FEET_HEADING_MIN_SPEED {
+                if v[0] * v[0] + v[1] * v[1] > FEET_HEADING_MIN_SPEED * FEET_HEADING_MIN_SPEED {
                     // Along the smoothed pelvis velocity, reversed when the left foot is on
                     // its right (walking backwards).
                     let side = v[0] * lateral[1] - v[1] * lateral[0];
                     let sign = if side < 0.0 { -1.0 } else { 1.0 };
                     h.yaw = (sign * v[1]).atan2(sign * v[0]);
-                } else if lateral[0].hypot(lateral[1]) > 0.02 {
+                } else if lateral[0] * lateral[0] + lateral[1] * lateral[1] > 0.02 * 0.02 {
                     // forward = lateral x up = (ly, -lx, 0)
                     h.yaw = (-lateral[0]).atan2(lateral[1]);
                 }
