@@ -110,3 +110,79 @@ def test_an_empty_file_is_an_error(tmp_path):
     p.write_text("")
     with pytest.raises(ReadError, match="empty"):
         gaitrt.read_recording(p)
+
+
+# --- the writer and the streaming reader -------------------------------------------------
+
+from gaitrt.io.motive_csv import iter_motive_csv  # noqa: E402
+from gaitrt.io.motive_csv_writer import write_motive_csv  # noqa: E402
+
+
+def _same(a, b, atol):
+    assert len(a) == len(b)
+    assert np.array_equal(a.valid, b.valid)
+    for name in ("t", "base", "left", "right"):
+        x, y = getattr(a, name), getattr(b, name)
+        ok = np.isfinite(x)
+        assert np.array_equal(ok, np.isfinite(y)), name
+        assert np.max(np.abs(x[ok] - y[ok]), initial=0) <= atol, name
+    if a.base_quat is None:
+        assert b.base_quat is None
+    else:
+        ok = a.valid[:, 0]
+        assert np.max(np.abs(a.base_quat[ok] - b.base_quat[ok])) <= 1e-6
+
+
+@pytest.mark.parametrize("units", ["Meters", "Millimeters"])
+def test_a_real_bvh_round_trips_through_the_writer_to_1e_6_m(tmp_path, bandai_walk, units):
+    path = write_motive_csv(bandai_walk, tmp_path / "walk.csv", units=units)
+    back = gaitrt.read_recording(path)
+    assert back.format == "motive_csv" and back.rate_hz == pytest.approx(bandai_walk.rate_hz)
+    _same(bandai_walk, back, atol=1e-6)
+
+
+def test_occlusions_and_a_missing_orientation_round_trip(tmp_path, hdm05_jog):
+    valid = hdm05_jog.valid.copy()
+    valid[10:20, 1] = False
+    valid[30:33, 0] = False
+    nan_where = lambda a, k: np.where(valid[:, [k]], a, np.nan)  # noqa: E731
+    rec = gaitrt.Recording(
+        t=hdm05_jog.t, base=nan_where(hdm05_jog.base, 0), left=nan_where(hdm05_jog.left, 1), right=hdm05_jog.right,
+        base_quat=None, valid=valid, rate_hz=hdm05_jog.rate_hz,
+    )
+    back = gaitrt.read_recording(write_motive_csv(rec, tmp_path / "jog.csv"))
+    _same(rec, back, atol=1e-6)
+
+
+def test_a_z_up_recording_is_written_y_up(tmp_path):
+    n = 4
+    rec = gaitrt.Recording(
+        t=np.arange(n) / 100.0, base=np.tile([1.0, 2.0, 0.9], (n, 1)), left=np.tile([1.0, 2.1, 0.05], (n, 1)),
+        right=np.tile([1.0, 1.9, 0.05], (n, 1)), base_quat=np.tile([0.0, 0.0, 0.0, 1.0], (n, 1)),
+        valid=np.ones((n, 3), bool), rate_hz=100.0, up="z",
+    )
+    back = gaitrt.read_recording(write_motive_csv(rec, tmp_path / "z.csv"))
+    assert back.up == "y" and np.allclose(back.base[0], [2.0, 0.9, 1.0])
+
+
+def test_the_streaming_reader_yields_the_same_frames(tmp_path, hdm05_jog):
+    path = write_motive_csv(hdm05_jog, tmp_path / "jog.csv")
+    whole = gaitrt.read_recording(path)
+    for chunk in (1, 7):
+        parts = list(iter_motive_csv(path, chunk=chunk))
+        assert all(len(p) <= chunk for p in parts)
+        assert np.array_equal(np.concatenate([p.base for p in parts]), whole.base)
+        assert np.array_equal(np.concatenate([p.t for p in parts]), whole.t)
+
+
+def test_the_streaming_reader_names_the_bad_line(tmp_path):
+    text = motive_text().splitlines()
+    text[-2] = text[-2].replace(",950,", ",9x0,", 1)
+    bad = tmp_path / "bad.csv"
+    bad.write_text("\n".join(text) + "\n")
+    with pytest.raises(ReadError) as whole:
+        gaitrt.read_recording(bad)
+    with pytest.raises(ReadError) as streamed:
+        list(iter_motive_csv(bad))
+    assert str(streamed.value) == str(whole.value)
+    assert whole.value.line == len(text) - 1 and "'9x0'" in str(whole.value)

@@ -49,5 +49,35 @@ def features(recording: Path, output: Path | None) -> None:
         click.echo(f"wrote {output}")
 
 
+@main.command()
+@click.option("--data", "data_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("../shared/data"), show_default=True, help="Folder with MANIFEST.csv.")
+@click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path), required=True, help="Folder for the label files.")
+def label(data_dir: Path, output: Path) -> None:
+    """Label every MANIFEST recording frame by frame (rule-based) and write label files."""
+    from .labelling import label_manifest_entry, minutes_per_class, read_manifest
+    from .labels import write_labels
+
+    if not (data_dir / "MANIFEST.csv").is_file():
+        click.echo(f"gaitrt: {data_dir / 'MANIFEST.csv'}: not found (give --data)", err=True)
+        sys.exit(2)
+    entries = [e for e in read_manifest(data_dir) if e.label]
+    labels, rates = [], []
+    with click.progressbar(entries, label="labelling", file=sys.stderr) as bar:
+        for entry in bar:
+            try:
+                rec, _, _, lab = label_manifest_entry(entry)
+            except (ReadError, FeatureError) as e:
+                click.echo(f"gaitrt: skipped: {e}", err=True)
+                continue
+            target = output / entry.path.relative_to(data_dir).with_suffix(".labels.csv")
+            target.parent.mkdir(parents=True, exist_ok=True)
+            write_labels(target, rec.t, lab, comment=f"gaitrt rule-based labels for {entry.path.name} (manifest: {entry.proposal})")
+            labels.append(lab)
+            rates.append(rec.rate_hz)
+    click.echo(f"wrote {len(labels)} label files under {output}")
+    for name, minutes in minutes_per_class(labels, rates).items():
+        click.echo(f"  {name:14s} {minutes:6.2f} min")
+
+
 if __name__ == "__main__":
     main()

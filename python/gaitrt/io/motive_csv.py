@@ -15,6 +15,7 @@ from __future__ import annotations
 import csv
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Iterator
 
 import numpy as np
 
@@ -83,30 +84,25 @@ def parse_header(path: Path, lines: list[str]) -> Header:
     return Header(metadata, bodies, 1, frame_row + 2)
 
 
-def read_motive_csv(
-    path: str | Path,
-    *,
-    base: str | None = None,
-    left: str | None = None,
-    right: str | None = None,
-    forward_axis: tuple[float, float, float] = (0.0, 0.0, 1.0),
-) -> Recording:
-    """Read the waist and foot bodies of a Motive CSV export into a Recording (metres, Y up).
-    Bodies are found by name (waist/pelvis/hip/base; left/right foot) unless named here."""
-    path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8-sig")
-    except UnicodeDecodeError as e:
-        raise ReadError(path, f"not UTF-8 text (byte {e.start})") from None
-    lines = text.splitlines()
-    h = parse_header(path, lines)
+@dataclass
+class Layout:
+    """Which columns of a Motive file hold the waist and feet, and how to scale them."""
+
+    columns: list[int]  # time, base xyz, left xyz, right xyz, then base quaternion xyzw if any
+    has_quat: bool
+    scale: float
+    chosen: dict[str, str]
+    rate_hz: float  # 0 when the file does not say
+    metadata: dict[str, str | None]
+
+
+def resolve_layout(path: Path, h: Header, base: str | None, left: str | None, right: str | None) -> Layout:
     rotation_type = h.metadata.get("Rotation Type", "Quaternion")
     if rotation_type.lower() != "quaternion":
         raise ReadError(path, f"Rotation Type is {rotation_type!r}; export with Rotation Type 'Quaternion'", 1)
     unit_name = h.metadata.get("Length Units", "Meters")
     if unit_name.lower() not in UNITS:
         raise ReadError(path, f"unknown Length Units {unit_name!r} (expected Meters, Centimeters or Millimeters)", 1)
-    scale = UNITS[unit_name.lower()]
     complete = {n: b for n, b in h.bodies.items() if set(b.position) == {"X", "Y", "Z"}}
     if not complete:
         raise ReadError(path, "no rigid body or bone columns with a position (X, Y, Z): export rigid bodies or a skeleton", h.first_data_line - 1)
@@ -126,24 +122,99 @@ def read_motive_csv(
         columns += [complete[chosen[role]].position[a] for a in "XYZ"]  # type: ignore[index]
     if has_quat:
         columns += [base_body.rotation[a] for a in "XYZW"]
-    data = _read_columns(path, lines, h.first_data_line, columns)
+    rate = float(h.metadata.get("Export Frame Rate") or h.metadata.get("Capture Frame Rate") or 0)
+    metadata = {"format_version": h.metadata.get("Format Version"), "length_units": unit_name, "take": h.metadata.get("Take Name")}
+    return Layout(columns, has_quat, UNITS[unit_name.lower()], chosen, rate, metadata)  # type: ignore[arg-type]
+
+
+def _to_recording(path: Path, layout: Layout, data: np.ndarray, forward_axis: tuple[float, float, float]) -> Recording:
     t = data[:, 0]
-    pos = data[:, 1:10] * scale
-    quat = data[:, 10:14] if has_quat else None
+    pos = data[:, 1:10] * layout.scale
+    quat = data[:, 10:14] if layout.has_quat else None
     finite = np.isfinite(pos).reshape(-1, 3, 3).all(axis=2)
     if quat is not None:
         finite[:, 0] &= np.isfinite(quat).all(axis=1)
-    rate = float(h.metadata.get("Export Frame Rate") or h.metadata.get("Capture Frame Rate") or 0) or (1.0 / np.median(np.diff(t)) if len(t) > 1 else 0.0)
+    rate = layout.rate_hz or (1.0 / np.median(np.diff(t)) if len(t) > 1 else 0.0)
     return Recording(
         t=t, base=pos[:, 0:3], left=pos[:, 3:6], right=pos[:, 6:9], base_quat=quat, valid=finite,
         rate_hz=rate, up="y", forward_axis=forward_axis, source=str(path), format="motive_csv",
-        metadata={"bodies": chosen, "format_version": h.metadata.get("Format Version"), "length_units": unit_name, "take": h.metadata.get("Take Name")},
+        metadata={"bodies": layout.chosen, **layout.metadata},
     )
 
 
-def _read_columns(path: Path, lines: list[str], first_line: int, columns: list[int]) -> np.ndarray:
-    """The wanted columns of every data row as floats; empty cells are NaN."""
+def _open_text(path: Path):
+    try:
+        return open(path, encoding="utf-8-sig")
+    except OSError as e:
+        raise ReadError(path, f"cannot open: {e.strerror or e}") from None
+
+
+def read_motive_csv(
+    path: str | Path,
+    *,
+    base: str | None = None,
+    left: str | None = None,
+    right: str | None = None,
+    forward_axis: tuple[float, float, float] = (0.0, 0.0, 1.0),
+) -> Recording:
+    """Read the waist and foot bodies of a Motive CSV export into a Recording (metres, Y up).
+    Bodies are found by name (waist/pelvis/hip/base; left/right foot) unless named here."""
+    path = Path(path)
+    try:
+        with _open_text(path) as f:
+            lines = f.read().splitlines()
+    except UnicodeDecodeError as e:
+        raise ReadError(path, f"not UTF-8 text (byte {e.start})") from None
+    h = parse_header(path, lines)
+    layout = resolve_layout(path, h, base, left, right)
+    data = _read_columns(path, lines, h.first_data_line, layout.columns)
+    return _to_recording(path, layout, data, forward_axis)
+
+
+def iter_motive_csv(
+    path: str | Path,
+    *,
+    base: str | None = None,
+    left: str | None = None,
+    right: str | None = None,
+    forward_axis: tuple[float, float, float] = (0.0, 0.0, 1.0),
+    chunk: int = 1,
+) -> Iterator[Recording]:
+    """Read a Motive CSV a few rows at a time without loading the file: yields Recordings of
+    up to `chunk` frames each (one frame by default), with the same values and errors as
+    `read_motive_csv`. The header is the first 40 lines at most."""
+    path = Path(path)
+    with _open_text(path) as f:
+        try:
+            head: list[str] = []
+            for line in f:
+                head.append(line.rstrip("\r\n"))
+                if line.startswith("Frame,") or len(head) >= 40:
+                    break
+            h = parse_header(path, head)
+            layout = resolve_layout(path, h, base, left, right)
+            pending: list[str] = []  # rows of this chunk, blank ones kept so line numbers hold
+            rows = 0
+            start = h.first_data_line
+            for line_no, line in enumerate(f, start=h.first_data_line):
+                if not pending:
+                    start = line_no
+                pending.append(line.rstrip("\r\n"))
+                rows += bool(line.strip(", \r\n"))
+                if rows >= chunk:
+                    yield _to_recording(path, layout, _read_columns(path, pending, 1, layout.columns, start), forward_axis)
+                    pending, rows = [], 0
+            if rows:
+                yield _to_recording(path, layout, _read_columns(path, pending, 1, layout.columns, start), forward_axis)
+        except UnicodeDecodeError as e:
+            raise ReadError(path, f"not UTF-8 text (byte {e.start})") from None
+
+
+def _read_columns(path: Path, lines: list[str], first_line: int, columns: list[int], line_offset: int | None = None) -> np.ndarray:
+    """The wanted columns of every data row from `lines[first_line - 1:]` as floats; empty
+    cells are NaN. Errors name line `line_offset + k` (default `first_line + k`)."""
     rows = lines[first_line - 1 :]
+    base_line = first_line if line_offset is None else line_offset
     out = np.full((len(rows), len(columns)), np.nan)
     need = max(columns) + 1
     reported = [c + 1 for c in columns]
@@ -154,11 +225,11 @@ def _read_columns(path: Path, lines: list[str], first_line: int, columns: list[i
         cells = line.split(",")
         if len(cells) < need:
             # Motive writes every column, even empty ones: a short row is a cut-off file.
-            raise ReadError(path, f"expected at least {need} cells, found {len(cells)} (truncated row?)", first_line + k)
-        out[kept] = parse_numbers(path, first_line + k, [cells[c] for c in columns], columns=reported, empty_is_nan=True)
+            raise ReadError(path, f"expected at least {need} cells, found {len(cells)} (truncated row?)", base_line + k)
+        out[kept] = parse_numbers(path, base_line + k, [cells[c] for c in columns], columns=reported, empty_is_nan=True)
         if not np.isfinite(out[kept, 0]):
-            raise ReadError(path, "expected a time in every row", first_line + k, columns[0] + 1)
+            raise ReadError(path, "expected a time in every row", base_line + k, columns[0] + 1)
         kept += 1
     if kept == 0:
-        raise ReadError(path, "no data rows after the header", first_line)
+        raise ReadError(path, "no data rows after the header", base_line)
     return out[:kept]

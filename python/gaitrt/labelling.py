@@ -1,0 +1,119 @@
+"""The rule-based labeller for the shared recordings (../shared/data/MANIFEST.csv).
+
+The manifest proposes one label per clip, from its file name. Clips mostly start or end
+with the performer standing, so per frame:
+
+1. The proposal maps to a class (`CLASS_OF_PROPOSAL`); `other_kick` and parser-only files
+   get no class. Bandai's `dash` (run_fast) joins `jog`: 15 clips, too few alone.
+2. A frame is *still* when the pelvis moves under `STILL_BASE` m/s horizontally and both
+   feet under `STILL_FOOT` m/s (the extractor's filtered velocities).
+3. Locomotion clips (walk, jog): the still runs touching the clip's start or end are
+   `stand`; still runs inside the clip (a pause) are left undecided; `MARGIN_S` of frames on
+   each side of every still run are undecided too (the mode is changing there).
+4. Standing clips: frames where the pelvis moves faster than `MOVING_BASE` m/s (a step
+   away) are undecided. Quasi-static clips: the same. Jumps keep their label.
+5. Frames whose features are not valid (start-up, gaps) are undecided.
+
+Undecided is the empty label: it never enters training or scoring.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from .features import FEATURE_NAMES
+from .labels import UNLABELLED
+from .recording import Recording
+
+CLASS_OF_PROPOSAL = {
+    "stand": "stand",
+    "walk": "walk",
+    "jog": "jog",
+    "run_fast": "jog",
+    "quasi-static": "quasi-static",
+    "other_hop": "jump",
+}
+LOCOMOTION = {"walk", "jog"}
+STILL_BASE = 0.15
+STILL_FOOT = 0.25
+MOVING_BASE = 0.3
+MARGIN_S = 0.2
+
+_BASE_VEL = [FEATURE_NAMES.index(f"base_vel_{a}") for a in "xy"]
+_LEFT_VEL = [FEATURE_NAMES.index(f"left_vel_{a}") for a in "xyz"]
+_RIGHT_VEL = [FEATURE_NAMES.index(f"right_vel_{a}") for a in "xyz"]
+
+
+@dataclass(frozen=True)
+class ManifestEntry:
+    path: Path
+    source: str
+    rate_hz: float
+    subject: str
+    proposal: str
+    direction: str
+
+    @property
+    def label(self) -> str | None:
+        return CLASS_OF_PROPOSAL.get(self.proposal)
+
+
+def read_manifest(data_dir: str | Path) -> list[ManifestEntry]:
+    """The rows of `data_dir/MANIFEST.csv`, with paths made absolute."""
+    data_dir = Path(data_dir)
+    with open(data_dir / "MANIFEST.csv", encoding="utf-8") as f:
+        return [
+            ManifestEntry(data_dir / row["file"], row["source"], float(row["rate_hz"] or 0), row["subject"], row["label"], row["direction"])
+            for row in csv.DictReader(f)
+        ]
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    """[start, end) index ranges where mask is true."""
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
+
+
+def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Per-frame labels of a clip whose whole-clip class is `label` (rules in the module doc)."""
+    n = len(t)
+    out = np.full(n, label, dtype=object)
+    base_speed = np.hypot(*features[:, _BASE_VEL].T)
+    foot_speed = np.maximum(np.linalg.norm(features[:, _LEFT_VEL], axis=1), np.linalg.norm(features[:, _RIGHT_VEL], axis=1))
+    if label in LOCOMOTION:
+        still = (base_speed < STILL_BASE) & (foot_speed < STILL_FOOT) & valid
+        dt = float(np.median(np.diff(t))) if n > 1 else 1.0
+        margin = int(round(MARGIN_S / dt))
+        for start, end in _runs(still):
+            touches_edge = start == 0 or end == n or not valid[:start].any() or not valid[end:].any()
+            out[start:end] = "stand" if touches_edge else UNLABELLED
+            out[max(0, start - margin) : start] = UNLABELLED
+            out[end : end + margin] = UNLABELLED
+    elif label in ("stand", "quasi-static"):
+        out[base_speed > MOVING_BASE] = UNLABELLED
+    out[~valid] = UNLABELLED
+    return out
+
+
+def label_manifest_entry(entry: ManifestEntry) -> tuple[Recording, np.ndarray, np.ndarray, np.ndarray]:
+    """Read one manifest recording: `(recording, features, valid, labels)`."""
+    from .features import recording_features
+    from .io import read_recording
+
+    recording = read_recording(entry.path)
+    features, valid = recording_features(recording)
+    labels = label_frames(entry.label or "", recording.t, features, valid) if entry.label else np.full(len(recording), UNLABELLED, dtype=object)
+    return recording, features, valid, labels
+
+
+def minutes_per_class(labels: list[np.ndarray], rates: list[float]) -> dict[str, float]:
+    totals: dict[str, float] = {}
+    for lab, rate in zip(labels, rates):
+        names, counts = np.unique(lab[lab != UNLABELLED].astype(str), return_counts=True)
+        for name, count in zip(names, counts):
+            totals[str(name)] = totals.get(str(name), 0.0) + float(count) / rate / 60.0
+    return dict(sorted(totals.items()))

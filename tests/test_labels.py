@@ -1,0 +1,111 @@
+"""Label files (both layouts, bad input) and the rule-based labeller."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitrt import ReadError
+from gaitrt.labelling import label_frames, read_manifest
+from gaitrt.labels import label_ranges, read_labels, write_labels
+
+T = np.arange(100) / 50.0  # 2 s at 50 Hz
+
+
+def test_ranges_round_trip_through_a_file(tmp_path):
+    labels = np.array(["stand"] * 20 + [""] * 5 + ["walk"] * 60 + ["stand"] * 15, dtype=object)
+    back = read_labels(write_labels(tmp_path / "a.csv", T, labels), T)
+    assert list(back) == list(labels)
+
+
+def test_a_hand_written_range_file_covers_its_frames(tmp_path):
+    path = tmp_path / "hand.csv"
+    path.write_text("# by hand\nstart_s,end_s,label\n0,0.5,stand\n0.5,1.98,walk\n")
+    lab = read_labels(path, T)
+    assert set(lab[:25]) == {"stand"} and set(lab[25:]) == {"walk"}  # the last range takes t == end
+
+
+def test_per_frame_layout(tmp_path):
+    path = tmp_path / "frames.csv"
+    path.write_text("t,label\n" + "".join(f"{t:.4f},{'walk' if k > 3 else ''}\n" for k, t in enumerate(T)))
+    lab = read_labels(path, T)
+    assert lab[0] == "" and lab[4] == "walk"
+
+
+@pytest.mark.parametrize(
+    "text, message, line",
+    [
+        ("", "empty", 1),
+        ("from,to,what\n0,1,walk\n", "expected the header", 1),
+        ("start_s,end_s,label\n0,x,walk\n", "expected a time in seconds, found 'x'", 2),
+        ("start_s,end_s,label\n0,1\n", "expected 3 cells", 2),
+        ("start_s,end_s,label\n1,0.5,walk\n", "is not after", 2),
+        ("start_s,end_s,label\n0,1,walk\n0.5,1.5,jog\n", "before the previous one ends", 3),
+        ("start_s,end_s,label\n5,6,walk\n", "outside the recording", 2),
+        ("start_s,end_s,label\n0,1,walk fast\n", "expected a label word", 2),
+        ("t,label\n0,walk\n", "one row per frame", 2),
+    ],
+)
+def test_bad_label_files_name_the_line(tmp_path, text, message, line):
+    path = tmp_path / "bad.csv"
+    path.write_text(text)
+    with pytest.raises(ReadError, match=message) as e:
+        read_labels(path, T)
+    assert e.value.line == line and str(path) in str(e.value)
+
+
+def test_label_ranges_leave_unlabelled_stretches_out():
+    labels = np.array(["", "", "walk", "walk", ""], dtype=object)
+    assert label_ranges(np.arange(5.0), labels) == [(2.0, 4.0, "walk")]
+
+
+def _features_with_speed(speed):
+    from gaitrt import FEATURE_NAMES
+
+    f = np.zeros((len(speed), len(FEATURE_NAMES)), np.float32)
+    f[:, FEATURE_NAMES.index("base_vel_x")] = speed
+    f[:, FEATURE_NAMES.index("left_vel_x")] = 1.5 * speed
+    return f
+
+
+def test_the_labeller_marks_standing_at_the_ends_of_a_walk_and_leaves_the_edges_undecided():
+    t = np.arange(500) / 100.0
+    speed = np.where((t > 1.0) & (t < 4.0), 1.2, 0.0)
+    lab = label_frames("walk", t, _features_with_speed(speed), np.ones(500, bool))
+    assert set(lab[:80]) == {"stand"} and set(lab[420:]) == {"stand"}
+    assert set(lab[121:380]) == {"walk"}
+    assert set(lab[101:121]) == {""}  # the 0.2 s margin after standing ends
+
+
+def test_a_pause_inside_a_walk_is_undecided_and_invalid_frames_are_unlabelled():
+    t = np.arange(500) / 100.0
+    speed = np.where((t > 2.0) & (t < 3.0), 0.0, 1.2)
+    valid = np.ones(500, bool)
+    valid[:25] = False
+    lab = label_frames("walk", t, _features_with_speed(speed), valid)
+    assert "stand" not in set(lab) and set(lab[:25]) == {""} and set(lab[220:280]) == {""}
+
+
+def test_a_standing_clip_that_steps_away_is_undecided_there():
+    t = np.arange(300) / 100.0
+    speed = np.where(t > 2.0, 0.8, 0.0)
+    lab = label_frames("stand", t, _features_with_speed(speed), np.ones(300, bool))
+    assert set(lab[:200]) == {"stand"} and set(lab[201:]) == {""}
+
+
+def test_the_labeller_on_real_clips(bandai_walk, hdm05_jog):
+    import gaitrt
+
+    for rec, label in ((bandai_walk, "walk"), (hdm05_jog, "jog")):
+        f, v = gaitrt.recording_features(rec)
+        lab = label_frames(label, rec.t, f, v)
+        assert np.mean(lab == label) > 0.85  # both clips move from their first to last frame
+
+
+def test_the_manifest_reads(tmp_path):
+    from conftest import DATA, data_path
+
+    data_path("MANIFEST.csv")
+    entries = read_manifest(DATA)
+    assert len(entries) > 700 and all(e.path.exists() for e in entries)
+    assert {e.label for e in entries} == {"stand", "walk", "jog", "quasi-static", "jump", None}
