@@ -79,5 +79,30 @@ def label(data_dir: Path, output: Path) -> None:
         click.echo(f"  {name:14s} {minutes:6.2f} min")
 
 
+@main.command()
+@click.argument("script")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True, help="Motive CSV to write; labels go beside it (.labels.csv).")
+@click.option("--rate", type=float, default=120.0, show_default=True, help="Frame rate, Hz.")
+@click.option("--noise-mm", type=float, default=0.0, show_default=True, help="Gaussian position noise per axis, mm.")
+@click.option("--gaps", type=int, default=0, show_default=True, help="Number of occlusion gaps.")
+@click.option("--drop", type=float, default=0.0, show_default=True, help="Fraction of frames dropped.")
+@click.option("--heading", type=float, default=None, help="Initial heading in degrees (default: random from the seed).")
+@click.option("--seed", type=int, default=0, show_default=True)
+def simulate(script: str, output: Path, rate: float, noise_mm: float, gaps: int, drop: float, heading: float | None, seed: int) -> None:
+    """Write a SIMULATED walker take of SCRIPT, e.g. "stand 2s, walk 5s, stairs-up 4s".
+
+    Modes: stand, walk, jog, walk-backward, sideways-left/right, turn-left/right,
+    stairs-up/down, step-up/down, squat; settings follow a duration (walk 5s speed=1.5)."""
+    from .simulate import Realism, simulate as run, write_simulated
+
+    try:
+        rec, labels = run(script, rate_hz=rate, realism=Realism(noise_mm=noise_mm, gaps=gaps, drop_fraction=drop, seed=seed), heading_deg=heading)
+    except ValueError as e:
+        click.echo(f"gaitrt: {e}", err=True)
+        sys.exit(2)
+    csv_path, label_path = write_simulated(rec, labels, output)
+    click.echo(f"wrote {csv_path} and {label_path}: SIMULATED, {len(rec)} frames, {rec.duration_s:.1f} s at {rate:g} Hz")
+
+
 if __name__ == "__main__":
     main()

@@ -25,6 +25,7 @@ import numpy as np
 from .errors import ReadError
 
 UNLABELLED = ""
+EPS = 1e-7  # s
 LABEL_WORD = re.compile(r"^[A-Za-z0-9_\-]+$")
 
 
@@ -83,7 +84,8 @@ def read_labels(path: str | Path, t: np.ndarray) -> np.ndarray:
             if len(t) and (start > t[-1] + tolerance or end < t[0] - tolerance):
                 raise ReadError(path, f"range {start:g}..{end:g} s lies outside the recording ({t[0]:g}..{t[-1]:g} s)", line, 1)
             last = k == len(body) - 1
-            out[(t >= start) & ((t < end) | (last & (t <= end + 1e-9)))] = label
+            # EPS absorbs the rounding of times written to the file; the last range is closed.
+            out[(t >= start - EPS) & ((t < end - EPS) | (last & (t <= end + EPS)))] = label
             previous_end = end
         return out
     if header[:2] == ["t", "label"]:
@@ -123,6 +125,6 @@ def write_labels(path: str | Path, t: np.ndarray, labels: np.ndarray, comment: s
     path = Path(path)
     ranges = label_ranges(np.asarray(t, dtype=float), np.asarray(labels, dtype=object))
     lines = [f"# {line}" for line in comment.splitlines()] + ["start_s,end_s,label"]
-    lines += [f"{a:.6f},{b:.6f},{label}" for a, b, label in ranges]
+    lines += [f"{a:.9f},{b:.9f},{label}" for a, b, label in ranges]
     path.write_text("\n".join(lines) + "\n", encoding="utf-8")
     return path

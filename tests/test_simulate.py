@@ -1,0 +1,130 @@
+"""The SIMULATED walker: gait parameters come out as asked, labels line up with the motion,
+realism switches do what they say. Measured through the feature extractor, like real data."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import gaitrt
+from gaitrt import FEATURE_NAMES
+from gaitrt.simulate import Realism, parse_script, simulate, write_simulated
+
+RATE = 120.0
+
+
+def col(name):
+    return FEATURE_NAMES.index(name)
+
+
+@pytest.fixture(scope="module")
+def take():
+    rec, labels = simulate("stand 2s, walk 6s, jog 5s, stand 2s, stairs-up 5s, stand 2s, squat 4s, walk-backward 4s", rate_hz=RATE)
+    f, v = gaitrt.recording_features(rec)
+    return rec, labels, f, v
+
+
+def settled(labels, mode, skip_s=1.0):
+    """Frames of `mode` at least `skip_s` after its segment started (the transition is over)."""
+    idx = np.flatnonzero(labels == mode)
+    start = idx[0]
+    return idx[idx >= start + int(skip_s * RATE)]
+
+
+def strikes_per_minute(f, frames):
+    contact = f[frames, col("left_contact")] > 0.5
+    strikes = np.count_nonzero(np.diff(contact.astype(int)) == 1)
+    return 2 * strikes / (len(frames) / RATE) * 60  # both feet step: cadence = 2 x left strikes
+
+
+@pytest.mark.parametrize("mode, speed, cadence", [("walk", 1.3, 110), ("jog", 2.6, 165)])
+def test_speed_and_cadence_come_out_as_asked(take, mode, speed, cadence):
+    rec, labels, f, v = take
+    frames = settled(labels, mode)
+    assert np.median(f[frames, col("base_vel_x")]) == pytest.approx(speed, rel=0.03)
+    assert strikes_per_minute(f, frames) == pytest.approx(cadence, rel=0.1)
+    assert np.median(f[frames, col("step_length")]) == pytest.approx(speed / (cadence / 60), rel=0.05)
+
+
+def test_stair_rise_and_tread_come_out_of_the_step_metrics(take):
+    rec, labels, f, v = take
+    frames = settled(labels, "stairs-up")
+    assert np.median(f[frames, col("step_height")]) == pytest.approx(0.17, abs=0.01)
+    assert np.median(f[frames, col("step_length")]) == pytest.approx(0.28, abs=0.02)
+
+
+def test_jogging_has_flight_and_walking_double_support(take):
+    rec, labels, f, v = take
+    phase = f[:, col("support_phase")]
+    assert np.mean(phase[settled(labels, "jog")] == 2) > 0.2
+    walk = phase[settled(labels, "walk")]
+    assert np.mean(walk == 1) > 0.1 and np.mean(walk == 2) == 0
+
+
+def test_labels_line_up_with_the_motion(take):
+    rec, labels, f, v = take
+    speed = np.abs(f[:, col("base_vel_x")])
+    switch = np.flatnonzero((labels[1:] == "walk") & (labels[:-1] == "stand"))[0] + 1
+    assert speed[switch - 1] < 0.05 and speed[switch + int(RATE)] > 0.9  # moving within 1 s of the label
+    assert np.all(speed[settled(labels, "stand", skip_s=1.5)[:50]] < 0.1)
+    squat = settled(labels, "squat", skip_s=0.0)
+    assert rec.base[squat, 1].min() < rec.base[squat[0], 1] - 0.3  # Y-up: the pelvis drops
+    assert np.median(f[settled(labels, "walk-backward"), col("base_vel_x")]) < -0.6
+
+
+def test_the_heading_does_not_change_the_features():
+    script = "stand 1s, walk 3s, turn-left 3s"
+    a, _ = simulate(script, heading_deg=0.0)
+    b, _ = simulate(script, heading_deg=137.0)
+    fa, va = gaitrt.recording_features(a)
+    fb, vb = gaitrt.recording_features(b)
+    assert np.array_equal(va, vb)
+    assert np.max(np.abs(fa - fb)) < 1e-3
+
+
+def test_noise_gaps_and_drops_appear_as_configured():
+    script = "stand 1s, walk 9s"
+    clean, _ = simulate(script)
+    noisy, _ = simulate(script, realism=Realism(noise_mm=2.0, seed=3))
+    assert np.std(noisy.left - clean.left) * 1000 == pytest.approx(2.0, rel=0.1)
+    gappy, _ = simulate(script, realism=Realism(gaps=4, gap_s=(0.1, 0.1), seed=5))
+    runs = sum(np.count_nonzero(np.diff(np.concatenate([[1], gappy.valid[:, k].astype(int), [1]])) == -1) for k in range(3))
+    assert 1 <= runs <= 4 and np.isnan(gappy.base[~gappy.valid[:, 0]]).all()
+    dropped, labels = simulate(script, realism=Realism(drop_fraction=0.05, seed=7))
+    assert len(dropped) == len(labels) == pytest.approx(0.95 * len(clean), rel=0.02)
+    assert np.diff(dropped.t).max() >= 2 / RATE - 1e-9
+
+
+def test_a_simulated_take_replays_through_the_motive_path(tmp_path):
+    from gaitrt.labels import read_labels
+
+    rec, labels = simulate("stand 1s, stairs-down 3s", rate_hz=240.0, realism=Realism(noise_mm=0.5, gaps=2, seed=1), heading_deg=None)
+    csv_path, label_path = write_simulated(rec, labels, tmp_path / "sim.csv")
+    back = gaitrt.read_recording(csv_path)
+    assert back.rate_hz == 240.0 and np.array_equal(back.valid, rec.valid)
+    assert list(read_labels(label_path, back.t)) == list(labels)
+    f, v = gaitrt.recording_features(back)
+    frames = np.flatnonzero(labels == "stairs-down")[240:]
+    assert np.median(f[frames, col("step_height")]) == pytest.approx(-0.17, abs=0.02)
+
+
+@pytest.mark.parametrize("script, message", [("", "empty"), ("walk", "expected 'MODE DURATION'"), ("fly 2s", "unknown mode"), ("walk 2", "") , ("walk -1s", "positive"), ("walk 2s pace=3", "KEY=VALUE")])
+def test_bad_scripts_say_what_is_wrong(script, message):
+    if script == "walk 2":  # a bare number is seconds
+        assert parse_script(script)[0].duration_s == 2.0
+        return
+    with pytest.raises(ValueError, match=message):
+        parse_script(script)
+
+
+def test_the_cli_writes_a_take_and_its_labels(tmp_path):
+    from click.testing import CliRunner
+
+    from gaitrt.cli import main
+
+    out = tmp_path / "demo.csv"
+    result = CliRunner().invoke(main, ["simulate", "stand 1s, walk 2s", "-o", str(out), "--noise-mm", "1"])
+    assert result.exit_code == 0 and "SIMULATED" in result.output
+    assert out.exists() and out.with_suffix(".labels.csv").exists()
+    bad = CliRunner().invoke(main, ["simulate", "moonwalk 2s", "-o", str(out)])
+    assert bad.exit_code == 2 and "unknown mode" in bad.output
