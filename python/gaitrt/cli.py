@@ -104,5 +104,121 @@ def simulate(script: str, output: Path, rate: float, noise_mm: float, gaps: int,
     click.echo(f"wrote {csv_path} and {label_path}: SIMULATED, {len(rec)} frames, {rec.duration_s:.1f} s at {rate:g} Hz")
 
 
+BUNDLED = {"window": "gaitrt-window.onnx", "streaming": "gaitrt-streaming.onnx"}
+
+
+def _classifier(source, model: Path | None, engine: str | None, threads: int, hold: int, hop: int):
+    from .model import ModelError, bundled_model_path, load_model
+    from .runtime import Classifier
+
+    path = model if model is not None else bundled_model_path(BUNDLED[engine or "streaming"])
+    loaded = load_model(path, threads=threads)
+    if engine is not None and loaded.kind != engine:
+        raise ModelError(f"{path}: a {loaded.kind} model cannot run the {engine} engine")
+    return Classifier.for_recording(source.head, loaded, hold=hold, hop=hop)
+
+
+def _fail(e: Exception) -> None:
+    click.echo(f"gaitrt: {e}", err=True)
+    sys.exit(2)
+
+
+_engine_options = [
+    click.option("--model", type=click.Path(dir_okay=False, path_type=Path), help="An exported gaitrt ONNX model (default: the bundled one)."),
+    click.option("--engine", type=click.Choice(["window", "streaming"]), help="Bundled model to use; default streaming."),
+    click.option("--threads", type=int, default=1, show_default=True, help="onnxruntime intra-op threads."),
+    click.option("--hold", type=int, default=12, show_default=True, help="Model frames a new mode must lead before it is reported (hysteresis)."),
+    click.option("--hop", type=int, default=10, show_default=True, help="Window engine: model frames between window runs."),
+]
+
+
+def engine_options(f):
+    for option in reversed(_engine_options):
+        f = option(f)
+    return f
+
+
+@main.command()
+@click.argument("recording", type=click.Path(dir_okay=False, path_type=Path), required=False)
+@click.option("--demo", is_flag=True, help="Stream the bundled SIMULATED demo take.")
+@click.option("--realtime/--fast", default=True, help="Pace by the recording's timestamps (default) or run as fast as possible.")
+@click.option("--json", "as_json", is_flag=True, help="One JSON object per mode change, then a summary object.")
+@engine_options
+def stream(recording: Path | None, demo: bool, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int) -> None:
+    """Replay RECORDING (Motive CSV, BVH or AMC) as a live stream and print mode changes."""
+    from .io.source import open_source
+    from .runtime.replay import replay
+    from .sinks import ConsoleSink, JsonLinesSink
+
+    if demo == (recording is not None):
+        _fail(click.UsageError("give a RECORDING or --demo"))
+    if demo:
+        from .simulate import demo_path
+
+        recording = demo_path()
+        if not as_json:
+            click.echo(f"demo: a SIMULATED take ({recording})")
+    try:
+        source = open_source(recording)
+        classifier = _classifier(source, model, engine, threads, hold, hop)
+        check = classifier.warmup()
+        if not check["fits"]:
+            click.echo(f"gaitrt: warning: this model's measured p99 {check['p99_ms']:.2f} ms exceeds the {check['budget_ms']:.2f} ms frame budget", err=True)
+        sink = JsonLinesSink() if as_json else ConsoleSink(total_s=source.head.metadata.get("duration_s"), budget_s=classifier.latency.budget_s)
+        summary = replay(source.frames(), classifier, realtime=realtime, sinks=[sink])
+    except (ReadError, FeatureError, GaitrtError) as e:
+        _fail(e)
+    if as_json:
+        sink.summary(summary)  # type: ignore[union-attr]
+        return
+    sink.close()  # type: ignore[union-attr]
+    lat = summary["latency"]
+    click.echo(f"{summary['frames']} frames, {summary['duration_s']:.1f} s; engine {summary['engine']} ({Path(summary['model']).name}); first prediction after {summary['first_prediction_s'] or float('nan'):.2f} s")
+    for mode, seconds in sorted(summary["time_per_mode_s"].items(), key=lambda kv: -kv[1]):
+        click.echo(f"  {mode:14s} {seconds:7.2f} s")
+    budget = f", budget {lat['budget_ms']:.2f} ms: {lat['misses']} misses" if lat.get("budget_ms") else ""
+    click.echo(f"latency per frame: p50 {lat['p50_ms']:.3f} ms, p99 {lat['p99_ms']:.3f} ms, max {lat['max_ms']:.3f} ms{budget}")
+
+
+@main.command()
+@click.argument("recording", type=click.Path(dir_okay=False, path_type=Path))
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True, help="CSV of per-frame predictions.")
+@engine_options
+def classify(recording: Path, output: Path, model: Path | None, engine: str | None, threads: int, hold: int, hop: int) -> None:
+    """Classify every frame of RECORDING; write t, mode, validity and probabilities as CSV."""
+    from .io.source import open_source
+    from .runtime.replay import replay
+    from .sinks import CsvSink
+
+    try:
+        source = open_source(recording)
+        classifier = _classifier(source, model, engine, threads, hold, hop)
+        with open(output, "w", newline="") as f:
+            summary = replay(source.frames(), classifier, realtime=False, sinks=[CsvSink(f, classifier.classes)])
+    except (ReadError, FeatureError, GaitrtError) as e:
+        _fail(e)
+    click.echo(f"wrote {output}: {summary['frames']} frames")
+
+
+def _add_training_commands() -> None:
+    try:
+        from gaitrt_train.cli import evaluate, train
+    except ImportError:
+        def missing(name: str):
+            @main.command(name=name, context_settings={"ignore_unknown_options": True, "allow_extra_args": True}, add_help_option=False)
+            def stub() -> None:
+                click.echo(f"gaitrt: '{name}' needs the training extra: pip install ./export (gaitrt-train, with PyTorch)", err=True)
+                sys.exit(2)
+
+        missing("train")
+        missing("evaluate")
+        return
+    main.add_command(train)
+    main.add_command(evaluate)
+
+
+_add_training_commands()
+
+
 if __name__ == "__main__":
     main()

@@ -16,7 +16,7 @@ from ..recording import Recording
 from .realism import Realism, apply_realism, rotate_about_up
 from .walker import MODES, Body, Mode, Segment, parse_script, walk
 
-__all__ = ["DEMO_SCRIPT", "MODES", "Body", "Mode", "Realism", "Segment", "parse_script", "simulate", "write_simulated"]
+__all__ = ["DEMO_SCRIPT", "demo_path", "MODES", "Body", "Mode", "Realism", "Segment", "parse_script", "simulate", "write_simulated"]
 
 DEMO_SCRIPT = "stand 3s, walk 8s, jog 6s, walk 4s, stand 3s, squat 5s, stand 3s, walk 5s, stand 3s"
 
@@ -53,6 +53,20 @@ def simulate(
         metadata={"simulated": True, "script": name, "heading_deg": math.degrees(heading), "realism": realism.__dict__},
     )
     return recording, take["labels"]
+
+
+def demo_path() -> Path:
+    """The bundled demo take (SIMULATED, `DEMO_SCRIPT` at 120 Hz with 1 mm noise), written
+    as a Motive CSV to the user's cache on first use and read back through the native path."""
+    import os
+
+    folder = Path(os.environ.get("GAITRT_CACHE", Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "gaitrt"))
+    path = folder / "demo-v1.csv"
+    if not path.exists():
+        folder.mkdir(parents=True, exist_ok=True)
+        rec, labels = simulate(DEMO_SCRIPT, rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=1), heading_deg=30.0)
+        write_simulated(rec, labels, path)
+    return path
 
 
 def write_simulated(recording: Recording, labels: np.ndarray, path: str | Path) -> tuple[Path, Path]:

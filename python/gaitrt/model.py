@@ -1,0 +1,151 @@
+"""Exported models: read an ONNX file's `gaitrt.*` metadata, check it against this gaitrt,
+and run it with onnxruntime set up for one sample at a time.
+
+Session settings (measured in benches/bench_runtime.py): intra-op threads set explicitly
+(1 by default: at batch 1 a second thread costs more in hand-offs than it saves, and it
+leaves the other core to the features), sequential execution, and thread spinning off by
+default, because spinning threads slow the feature extractor in the same process. The
+bundled default model ships in `gaitrt/models/` and is found with importlib.resources.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from .errors import GaitrtError
+from .features import FEATURE_NAMES, FEATURE_VERSION
+
+DEFAULT_MODEL = "gaitrt-streaming.onnx"
+
+
+class ModelError(GaitrtError, ValueError):
+    """A model file gaitrt cannot use (unreadable, missing metadata, other features)."""
+
+
+@dataclass(frozen=True)
+class ModelInfo:
+    kind: str  # "window" or "streaming"
+    classes: list[str]
+    rate_hz: float
+    window: int
+    min_context: int
+    feature_version: int
+    state: dict[str, list[int]] = field(default_factory=dict)
+    metadata: dict[str, str] = field(default_factory=dict)
+
+
+def bundled_model_path(name: str = DEFAULT_MODEL) -> Path:
+    path = resources.files("gaitrt") / "models" / name
+    return Path(str(path))
+
+
+def session_options(threads: int = 1, spinning: bool = False):
+    import onnxruntime as ort
+
+    so = ort.SessionOptions()
+    so.intra_op_num_threads = threads
+    so.inter_op_num_threads = 1
+    so.execution_mode = ort.ExecutionMode.ORT_SEQUENTIAL
+    so.graph_optimization_level = ort.GraphOptimizationLevel.ORT_ENABLE_ALL
+    so.add_session_config_entry("session.intra_op.allow_spinning", "1" if spinning else "0")
+    so.log_severity_level = 3
+    return so
+
+
+def _info(path: Path, meta: dict[str, str], rate_hz: float | None) -> ModelInfo:
+    def need(key: str) -> str:
+        if f"gaitrt.{key}" not in meta:
+            raise ModelError(f"{path}: not a gaitrt model (no 'gaitrt.{key}' metadata)")
+        return meta[f"gaitrt.{key}"]
+
+    version = int(need("feature_version"))
+    if version != FEATURE_VERSION:
+        raise ModelError(f"{path}: the model expects features version {version}, this gaitrt computes version {FEATURE_VERSION}; retrain or use a matching gaitrt")
+    names = json.loads(meta.get("gaitrt.feature_names", "[]"))
+    if names and names != list(FEATURE_NAMES):
+        raise ModelError(f"{path}: the model's feature names differ from this gaitrt's")
+    info = ModelInfo(
+        kind=need("kind"), classes=json.loads(need("classes")), rate_hz=float(need("rate_hz")), window=int(need("window")),
+        min_context=int(need("min_context")), feature_version=version, state=json.loads(meta.get("gaitrt.state", "{}")), metadata=meta,
+    )
+    if info.kind not in ("window", "streaming"):
+        raise ModelError(f"{path}: unknown model kind {info.kind!r}")
+    if not info.rate_hz > 0:
+        raise ModelError(f"{path}: the model rate must be positive, found {info.rate_hz}")
+    if rate_hz is not None and abs(rate_hz - info.rate_hz) > 1e-9:
+        raise ModelError(f"{path}: the model runs at {info.rate_hz:g} Hz, {rate_hz:g} Hz was asked for")
+    return info
+
+
+class WindowSession:
+    """The window model: (N, window, F) float32 -> (N, classes) probabilities."""
+
+    def __init__(self, session):
+        self.session = session
+
+    def run(self, windows: np.ndarray) -> np.ndarray:
+        return self.session.run(None, {"window": np.ascontiguousarray(windows, dtype=np.float32)})[0]
+
+
+class Stepper:
+    """The streaming model one frame at a time; its state lives here between calls."""
+
+    def __init__(self, session, info: ModelInfo):
+        self.session, self.info = session, info
+        self._names = list(info.state)
+        self.reset()
+
+    def reset(self) -> None:
+        self._feed = {"count": np.zeros(1, np.float32), **{n: np.zeros(s, np.float32) for n, s in self.info.state.items()}}
+
+    def step(self, features: np.ndarray) -> np.ndarray:
+        self._feed["features"] = np.asarray(features, dtype=np.float32).reshape(1, -1)
+        out = self.session.run(None, self._feed)
+        self._feed["count"] = out[1]
+        for name, value in zip(self._names, out[2:]):
+            self._feed[name] = value
+        return out[0][0]
+
+
+class LoadedModel:
+    def __init__(self, path: Path, info: ModelInfo, session, threads: int, spinning: bool):
+        self.path, self.info, self._session = path, info, session
+        self.threads, self.spinning = threads, spinning
+
+    @property
+    def kind(self) -> str:
+        return self.info.kind
+
+    def session(self):
+        return self._session
+
+    def window_session(self) -> WindowSession:
+        if self.kind != "window":
+            raise ModelError(f"{self.path}: a {self.kind} model has no window session")
+        return WindowSession(self._session)
+
+    def stepper(self) -> Stepper:
+        if self.kind != "streaming":
+            raise ModelError(f"{self.path}: a {self.kind} model cannot be stepped frame by frame")
+        return Stepper(self._session, self.info)
+
+
+def load_model(path: str | Path | None = None, *, threads: int = 1, spinning: bool = False, rate_hz: float | None = None) -> LoadedModel:
+    """A gaitrt ONNX model (the bundled default when `path` is None), checked, with its
+    onnxruntime session."""
+    import onnxruntime as ort
+
+    path = Path(path) if path is not None else bundled_model_path()
+    if not path.is_file():
+        raise ModelError(f"{path}: no such model file")
+    try:
+        session = ort.InferenceSession(str(path), session_options(threads, spinning), providers=["CPUExecutionProvider"])
+    except Exception as e:  # onnxruntime raises its own exception types for bad files
+        raise ModelError(f"{path}: not a readable ONNX model ({str(e).splitlines()[0][:120]})") from None
+    meta = dict(session.get_modelmeta().custom_metadata_map)
+    return LoadedModel(path, _info(path, meta, rate_hz), session, threads, spinning)

@@ -1,0 +1,153 @@
+"""The real-time classifier: one input frame in, one prediction out, inside a budget.
+
+    frame -> Resampler (model clock) -> FeatureExtractor (Rust) -> engine -> ModeTracker
+
+`Classifier.push(t, base, left, right, base_quat=None, valid=None)` takes one frame at any
+rate (it is resampled to the model's) and returns a `Prediction`: the current mode, the
+class probabilities, whether the input is valid, and the frame's end-to-end latency
+(resampling, features and inference; timed with perf_counter_ns). Frames whose latency
+exceeds the budget (default: the input frame period) are counted as misses.
+
+On invalid input (a body lost longer than the extractor bridges) the engine is reset and
+the mode is `unknown`; after recovery the first answer comes once the model has
+`min_context` valid frames (0.25 s for the shipped models), so a stream is never blind for
+a whole window. `first_prediction_s` reports how long that took from the stream's start.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..features import N_FEATURES, FeatureConfig, FeatureExtractor, config_for
+from ..frames import Frame, Resampler
+from ..model import LoadedModel, load_model
+from ..recording import Recording
+from .engines import make_engine
+from .events import UNKNOWN, ModeEvent, ModeTracker
+
+
+@dataclass(frozen=True)
+class Prediction:
+    t: float
+    mode: str
+    probabilities: np.ndarray | None
+    valid: bool
+    latency_s: float
+    event: ModeEvent | None = None
+
+
+@dataclass
+class LatencyLog:
+    """Every frame's latency, in a growing preallocated array (doubling, not per frame)."""
+
+    budget_s: float | None
+    _ns: np.ndarray = field(default_factory=lambda: np.zeros(4096, np.int64))
+    count: int = 0
+    misses: int = 0
+
+    def add(self, ns: int) -> None:
+        if self.count == len(self._ns):
+            self._ns = np.concatenate([self._ns, np.zeros_like(self._ns)])
+        self._ns[self.count] = ns
+        self.count += 1
+        if self.budget_s is not None and ns > self.budget_s * 1e9:
+            self.misses += 1
+
+    def seconds(self) -> np.ndarray:
+        return self._ns[: self.count] / 1e9
+
+    def summary(self) -> dict:
+        s = self.seconds()
+        if not len(s):
+            return {"frames": 0}
+        p50, p99, p999 = np.percentile(s, [50, 99, 99.9])
+        return {"frames": int(len(s)), "p50_ms": p50 * 1e3, "p99_ms": p99 * 1e3, "p999_ms": p999 * 1e3, "max_ms": s.max() * 1e3, "budget_ms": None if self.budget_s is None else self.budget_s * 1e3, "misses": self.misses}
+
+
+class Classifier:
+    def __init__(
+        self,
+        model: LoadedModel | str | None = None,
+        *,
+        config: FeatureConfig | None = None,
+        input_rate_hz: float | None = None,
+        budget_s: float | None = None,
+        hop: int = 10,
+        hold: int = 1,
+        threads: int = 1,
+        spinning: bool = False,
+    ):
+        self.model = model if isinstance(model, LoadedModel) else load_model(model, threads=threads, spinning=spinning)
+        self.info = self.model.info
+        self.classes = self.info.classes
+        self.config = config or FeatureConfig()
+        self.engine = make_engine(self.model, hop)
+        self.tracker = ModeTracker(self.classes, hold)
+        self.resampler = Resampler(self.info.rate_hz)
+        self.extractor = FeatureExtractor(self.config)
+        period = 1.0 / input_rate_hz if input_rate_hz else None
+        self.latency = LatencyLog(budget_s if budget_s is not None else period)
+        self._start_t: float | None = None
+        self.first_prediction_s: float | None = None
+        self._probabilities: np.ndarray | None = None
+        self._valid = False
+
+    @classmethod
+    def for_recording(cls, recording: Recording, model: LoadedModel | str | None = None, **options) -> "Classifier":
+        """A classifier set up for a recording's axes (up, forward, heading source) and rate."""
+        options.setdefault("input_rate_hz", recording.rate_hz or None)
+        return cls(model, config=config_for(recording), **options)
+
+    @property
+    def engine_name(self) -> str:
+        return self.engine.name
+
+    def reset(self) -> None:
+        self.engine.reset()
+        self.tracker.reset()
+        self.resampler.reset()
+        self.extractor.reset()
+        self._start_t = self.first_prediction_s = self._probabilities = None
+        self._valid = False
+
+    def push(self, t: float, base, left, right, base_quat=None, valid=None) -> Prediction:
+        start = time.perf_counter_ns()
+        frame = Frame(float(t), np.asarray(base, float), np.asarray(left, float), np.asarray(right, float), None if base_quat is None else np.asarray(base_quat, float), np.ones(3, bool) if valid is None else np.asarray(valid, bool))
+        if self._start_t is None:
+            self._start_t = frame.t
+        event = None
+        for tick in self.resampler.push(frame):
+            features, ok = self.extractor.push(tick.t, tick.base, tick.left, tick.right, base_quat=tick.base_quat, valid=tuple(bool(v) for v in tick.valid))
+            if ok:
+                self._probabilities = self.engine.push(features)
+            else:
+                if self._valid or self.engine.seen:
+                    self.engine.reset()
+                self._probabilities = None
+            self._valid = ok
+            event = self.tracker.update(tick.t, self._probabilities, ok) or event
+        if self.first_prediction_s is None and self._probabilities is not None:
+            self.first_prediction_s = frame.t - self._start_t
+        elapsed = time.perf_counter_ns() - start
+        self.latency.add(elapsed)
+        return Prediction(frame.t, self.tracker.mode, self._probabilities, self._valid, elapsed / 1e9, event)
+
+    def push_frame(self, frame: Frame) -> Prediction:
+        return self.push(frame.t, frame.base, frame.left, frame.right, frame.base_quat, frame.valid)
+
+    def warmup(self, frames: int = 200) -> dict:
+        """Time the engine on `frames` synthetic model frames (then reset) and say whether it
+        fits the budget: `{"p99_ms", "budget_ms", "fits"}`. Call before a live stream."""
+        times = []
+        row = np.zeros(N_FEATURES, np.float32)
+        for _ in range(frames):
+            t0 = time.perf_counter_ns()
+            self.engine.push(row)
+            times.append(time.perf_counter_ns() - t0)
+        self.engine.reset()
+        p99 = float(np.percentile(times, 99)) / 1e6
+        budget = self.latency.budget_s
+        return {"p50_ms": float(np.median(times)) / 1e6, "p99_ms": p99, "budget_ms": None if budget is None else budget * 1e3, "fits": budget is None or p99 < budget * 1e3}

@@ -1,0 +1,163 @@
+"""The runtime: both engines equal their offline references, invalid input gives `unknown`
+and recovers, `stream` and `classify` agree, the JSON output holds the latency summary, and
+bad input is one line with exit code 2. Uses the bundled models."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from click.testing import CliRunner
+
+import gaitrt
+from gaitrt.cli import main
+from gaitrt.frames import recording_frames, resample_recording
+from gaitrt.io import write_motive_csv
+from gaitrt.model import ModelError, bundled_model_path, load_model
+from gaitrt.runtime import Classifier, ModeTracker
+from gaitrt.simulate import Realism, simulate
+from gaitrt.window import RingBuffer, edge_pad, window_ending_at
+
+
+def offline_features(rec):
+    """The model-rate features of a recording from its first valid frame: what an engine sees."""
+    on_clock, _ = resample_recording(rec, 120.0)
+    f, v = gaitrt.recording_features(on_clock)
+    first = int(np.argmax(v))
+    return f[first:], v[first:]
+
+
+def run(rec, engine, **options):
+    c = Classifier.for_recording(rec, load_model(bundled_model_path(f"gaitrt-{engine}.onnx")), **options)
+    return c, [c.push_frame(f) for f in recording_frames(rec)]
+
+
+def test_the_streaming_engine_equals_the_offline_stepper(bandai_walk):
+    rec, _ = resample_recording(bandai_walk, 120.0)
+    c, preds = run(rec, "streaming")
+    f, v = offline_features(rec)
+    assert v.all()
+    stepper = load_model(bundled_model_path("gaitrt-streaming.onnx")).stepper()
+    want = np.stack([stepper.step(row) for row in f])
+    got = [p.probabilities for p in preds if p.probabilities is not None]
+    first = c.info.min_context - 1  # answers start once the minimum context is there
+    assert len(got) == len(want) - first
+    assert np.max(np.abs(np.stack(got) - want[first:])) < 1e-5
+
+
+def test_the_window_engine_equals_the_offline_windows(hdm05_jog):
+    hop = 7
+    c, preds = run(hdm05_jog, "window", hop=hop)
+    f, _ = offline_features(hdm05_jog)
+    session = load_model(bundled_model_path("gaitrt-window.onnx")).window_session()
+    answered = [p.probabilities for p in preds if p.probabilities is not None]
+    m = c.info.min_context
+    for k in range(0, len(answered), 13):
+        seen = m + k  # frames in the engine when this answer was given
+        last_run = seen - (k % hop)  # the window is rerun every `hop` frames after the first answer
+        want = session.run(window_ending_at(f, last_run, c.info.window)[None])[0]
+        assert np.max(np.abs(answered[k] - want)) < 1e-5
+
+
+def test_a_stream_is_never_blind_for_a_whole_window(hdm05_jog):
+    c, preds = run(hdm05_jog, "streaming")
+    assert c.first_prediction_s is not None and c.first_prediction_s < 0.6
+    assert preds[0].mode == "unknown" and preds[-1].mode != "unknown"
+
+
+def test_invalid_input_gives_unknown_and_recovers():
+    rec, _ = simulate("stand 2s, walk 6s", rate_hz=120.0)
+    valid = rec.valid.copy()
+    valid[400:520] = False  # all bodies lost for 1 s
+    lost = gaitrt.Recording(t=rec.t, base=np.where(valid[:, [0]], rec.base, np.nan), left=np.where(valid[:, [1]], rec.left, np.nan), right=np.where(valid[:, [2]], rec.right, np.nan), base_quat=np.where(valid[:, [0]], rec.base_quat, np.nan), valid=valid, rate_hz=120.0, up=rec.up, forward_axis=rec.forward_axis)
+    c, preds = run(lost, "streaming")
+    modes = [p.mode for p in preds]
+    assert "unknown" in modes[420:520] and all(p.probabilities is None for p in preds[430:520])
+    recovered = next(k for k in range(520, len(preds)) if preds[k].mode != "unknown")
+    assert (recovered - 520) / 120.0 < 0.8  # filters settle, then the minimum context
+
+
+def test_input_at_240_hz_is_resampled_to_the_model_clock():
+    rec, _ = simulate("stand 1s, walk 3s", rate_hz=240.0)
+    c, preds = run(rec, "streaming")
+    assert c.engine.seen == pytest.approx(len(rec) / 2 - 0.25 * 120 - 1, abs=2)
+    assert c.latency.count == len(rec) and c.latency.budget_s == pytest.approx(1 / 240)
+
+
+def test_mode_tracker_hysteresis():
+    tracker = ModeTracker(["a", "b"], hold=3)
+    a, b = np.array([0.9, 0.1]), np.array([0.2, 0.8])
+    assert tracker.update(0.0, a, True).mode == "a"
+    assert tracker.update(0.1, b, True) is None and tracker.update(0.2, b, True) is None
+    assert tracker.update(0.3, b, True).mode == "b"
+    assert tracker.update(0.4, a, False).mode == "unknown"
+    assert tracker.update(0.5, a, True).mode == "a"  # from unknown at once
+
+
+def test_ring_buffer_windows_match_the_offline_window():
+    rows = np.arange(50, dtype=np.float32).reshape(25, 2)
+    ring, out = RingBuffer(10, 2), np.zeros((10, 2), np.float32)
+    for k, row in enumerate(rows):
+        ring.push(row)
+        assert np.array_equal(ring.window(out), window_ending_at(rows, k + 1, 10))
+    with pytest.raises(ValueError):
+        edge_pad(rows[:0], 10)
+
+
+def test_models_that_do_not_fit_are_refused(tmp_path):
+    bad = tmp_path / "x.onnx"
+    bad.write_bytes(b"not onnx")
+    with pytest.raises(ModelError, match="not a readable ONNX model"):
+        load_model(bad)
+    with pytest.raises(ModelError, match="no such model"):
+        load_model(tmp_path / "missing.onnx")
+    with pytest.raises(ModelError, match="runs at 120 Hz"):
+        load_model(bundled_model_path("gaitrt-window.onnx"), rate_hz=100.0)
+
+
+def test_stream_fast_and_classify_agree_on_a_real_recording_through_motive_csv(tmp_path, bandai_walk):
+    path = write_motive_csv(bandai_walk, tmp_path / "walk.csv")
+    out = tmp_path / "pred.csv"
+    r = CliRunner().invoke(main, ["classify", str(path), "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    rows = out.read_text().splitlines()
+    assert len(rows) == len(bandai_walk) + 1
+    modes = [line.split(",")[1] for line in rows[1:]]
+    r = CliRunner().invoke(main, ["stream", str(path), "--fast", "--json"])
+    assert r.exit_code == 0, r.output
+    objects = [json.loads(line) for line in r.output.splitlines()]
+    events, summary = objects[:-1], objects[-1]
+    assert summary["type"] == "summary" and summary["frames"] == len(bandai_walk)
+    assert {"p50_ms", "p99_ms", "max_ms", "misses"} <= set(summary["latency"])
+    replayed = []  # the mode at each frame, rebuilt from the events
+    times = np.array([float(line.split(",")[0]) for line in rows[1:]])
+    mode, k = "unknown", 0
+    for t in times:
+        while k < len(events) and events[k]["t"] <= t + 1e-9:
+            mode = events[k]["mode"]
+            k += 1
+        replayed.append(mode)
+    assert replayed == modes
+
+
+def test_the_demo_streams_and_prints_mode_changes():
+    r = CliRunner().invoke(main, ["stream", "--demo", "--fast"])
+    assert r.exit_code == 0, r.output
+    assert "SIMULATED" in r.output and "->" in r.output and "latency per frame" in r.output
+
+
+@pytest.mark.parametrize("args, message", [(["stream", "missing.csv"], "cannot open"), (["stream"], "give a RECORDING"), (["classify", "missing.bvh", "-o", "x.csv"], "cannot open")])
+def test_bad_input_is_one_line_and_exit_code_2(args, message):
+    r = CliRunner().invoke(main, args)
+    assert r.exit_code == 2 and message in r.output and "Traceback" not in r.output
+
+
+def test_a_truncated_motive_file_fails_cleanly_mid_stream(tmp_path):
+    rec, _ = simulate("walk 2s")
+    path = write_motive_csv(rec, tmp_path / "cut.csv")
+    text = path.read_text().splitlines()
+    text[150] = text[150][:20]
+    path.write_text("\n".join(text) + "\n")
+    r = CliRunner().invoke(main, ["stream", str(path), "--fast"])
+    assert r.exit_code == 2 and ":151:" in r.output and "truncated" in r.output

@@ -1,0 +1,201 @@
+"""Training and export (gaitrt-train, needs PyTorch): the architectures, windows that never
+cross clips, the whole path to ONNX in seconds, and torch/onnxruntime parity on real data."""
+
+from __future__ import annotations
+
+import json
+import shutil
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+torch = pytest.importorskip("torch")
+
+from gaitrt_train.data import Clip  # noqa: E402
+from gaitrt_train.metrics import scores  # noqa: E402
+from gaitrt_train.models import Architecture, GaitTCN, Normalised, causal_max, causal_mean, receptive_field  # noqa: E402
+from gaitrt_train.onnx_export import export_step_model, export_window_model, parity  # noqa: E402
+from gaitrt_train.windows import make_windows, split_by_recording, window_ends  # noqa: E402
+
+import gaitrt  # noqa: E402
+from conftest import BANDAI_WALK, DATA, HDM05_JOG, data_path  # noqa: E402
+
+SMALL = dict(channels=(8, 16, 16), input_channels=8, head=32)
+EXPORT = Path(__file__).resolve().parents[1] / "export"
+
+
+def model(kind, **kw):
+    torch.manual_seed(0)
+    net = GaitTCN(34, 4, Architecture(kind=kind, **{**SMALL, **kw}))
+    for m in net.modules():  # non-trivial batch-norm statistics, as after training
+        if isinstance(m, torch.nn.BatchNorm1d):
+            m.running_mean.uniform_(-0.3, 0.3)
+            m.running_var.uniform_(0.5, 2.0)
+    return Normalised(net, torch.full((34,), -2.0), torch.full((34,), 2.0)).eval()
+
+
+def test_the_paper_tcn_has_the_reference_shape():
+    net = GaitTCN(34, 5)
+    assert [b.bn1.num_features for b in net.blocks] == [128, 256, 512]
+    assert [b.dilation for b in net.blocks] == [1, 2, 4] and all(b.kernel == 7 for b in net.blocks)
+    assert net.input[0].out_channels == 64 and net.head[0].out_features == 2048
+    assert net.blocks[0].se.fc1.out_features == 128 // 16
+    assert net(torch.zeros(2, 34, 200)).shape == (2, 5)
+    assert receptive_field(net.arch) == 1 + 2 * 6 * (1 + 2 + 4)
+    assert [b.dilation for b in GaitTCN(34, 5, Architecture(kind="cnn")).blocks] == [1, 1, 1]
+
+
+@pytest.mark.parametrize("kind, causal", [("tcn", True), ("streaming", True), ("bitcn", False), ("cnn", False)])
+def test_causal_convolutions_do_not_see_the_future(kind, causal):
+    net = model(kind).model
+    x = torch.randn(1, 34, 120)
+    y = x.clone()
+    y[..., 80:] += 5.0
+    conv = lambda v: net.blocks[1].conv2(net.blocks[1].conv1(net.input(v)))  # noqa: E731
+    with torch.no_grad():
+        assert torch.allclose(conv(x)[..., :80], conv(y)[..., :80], atol=1e-6) == causal
+
+
+def test_only_the_streaming_tcn_is_causal_end_to_end():
+    """The window TCN's squeeze-and-excitation averages the whole window: its encodings of
+    early frames change with later input. The streaming TCN's causal one does not."""
+    x = torch.randn(1, 34, 120)
+    y = x.clone()
+    y[..., 80:] += 5.0
+    with torch.no_grad():
+        for kind, causal in (("tcn", False), ("streaming", True)):
+            net = model(kind).model
+            assert torch.allclose(net.encode(x)[..., :80], net.encode(y)[..., :80], atol=1e-6) == causal
+
+
+def test_causal_pooling_over_the_available_frames():
+    x = torch.randn(2, 3, 50)
+    for t in (0, 5, 20, 49):
+        lo = max(0, t - 10 + 1)
+        assert torch.allclose(causal_mean(x, 10)[..., t], x[..., lo : t + 1].mean(-1), atol=1e-6)
+        assert torch.equal(causal_max(x, 10)[..., t], x[..., lo : t + 1].amax(-1))
+
+
+def test_windows_never_cross_clips_and_short_clips_are_edge_padded():
+    def clip(value, n, label):
+        return Clip(f"c{value}", "test", f"g{value}", np.full((n, 34), value, np.float32), np.ones(n, bool), np.array([label] * n, dtype=object))
+
+    clips = [clip(1.0, 130, "walk"), clip(2.0, 450, "jog"), clip(3.0, 20, "walk")]
+    w = make_windows(clips, ["walk", "jog"], length=200, stride=50, min_context=30)
+    for k in range(len(w)):
+        assert np.all(w.x[k] == w.x[k, 0, 0])  # one clip's values only, padding included
+        assert w.x[k, 0, 0] == w.clip[k] + 1
+    assert window_ends(450, 50, 30) == [30, 80, 130, 180, 230, 280, 330, 380, 430, 450]
+    assert list(w.y[w.clip == 1]) == [1] * 10 and (w.clip == 2).sum() == 1  # a clip under min_context still gives one window
+
+
+def test_the_split_by_recording_shares_no_recording():
+    clips = [Clip(f"r{i}", "s", f"r{i}", np.zeros((10, 34), np.float32), np.ones(10, bool), np.array(["ab"[i % 2]] * 10, dtype=object)) for i in range(40)]
+    train, val, test = split_by_recording(clips)
+    assert not (set(train) & set(test)) and not (set(val) & set(test)) and not (set(train) & set(val))
+    assert {clips[i].majority for i in test} == {"a", "b"}
+
+
+def test_scores_on_a_known_confusion():
+    y = np.array([0, 0, 1, 1])
+    p = np.array([[0.9, 0.1], [0.4, 0.6], [0.2, 0.8], [0.3, 0.7]])
+    s = scores(y, p, ["a", "b"])
+    assert s["accuracy"] == 0.75 and s["confusion"] == [[1, 1], [0, 2]]
+    assert s["specificity"] == pytest.approx((1.0 + 0.5) / 2) and s["auc"] == 1.0
+
+
+def real_features(frames: int) -> np.ndarray:
+    """At least `frames` model-rate feature frames of real recordings, clip after clip."""
+    from gaitrt.frames import resample_recording
+    from gaitrt.labelling import read_manifest
+
+    data_path(BANDAI_WALK)
+    parts, total = [], 0
+    for entry in read_manifest(DATA):
+        if entry.label in ("walk", "jog"):
+            rec, _ = resample_recording(gaitrt.read_recording(entry.path), 120.0)
+            f, _ = gaitrt.recording_features(rec)
+            parts.append(f)
+            total += len(f)
+            if total >= frames:
+                break
+    return np.concatenate(parts)[:frames]
+
+
+def test_streaming_onnx_stepped_over_10000_real_frames_equals_the_offline_torch_pass(tmp_path):
+    net = model("streaming", context=200)
+    path = export_step_model(net, tmp_path / "s.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {})
+    assert parity(net, path, real_features(10_000)) <= 1e-4
+
+
+def test_window_onnx_equals_torch_on_real_windows(tmp_path):
+    from gaitrt.window import window_ending_at
+
+    f = real_features(3000)
+    windows = np.stack([window_ending_at(f, end, 200) for end in range(40, 3000, 97)])
+    for kind in ("tcn", "bitcn", "cnn"):
+        net = model(kind)
+        path = export_window_model(net, tmp_path / f"{kind}.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {"note": "test"})
+        assert parity(net, path, windows) <= 1e-4
+        info = gaitrt.model.load_model(path).info
+        assert info.kind == "window" and info.classes == ["a", "b", "c", "d"] and info.rate_hz == 120.0
+        assert info.metadata["gaitrt.note"] == "test"
+
+
+def test_a_model_of_another_feature_version_is_refused(tmp_path):
+    import onnx
+
+    net = model("tcn")
+    path = export_window_model(net, tmp_path / "m.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {})
+    proto = onnx.load(str(path))
+    for p in proto.metadata_props:
+        if p.key == "gaitrt.feature_version":
+            p.value = "999"
+    onnx.save(proto, str(path))
+    with pytest.raises(gaitrt.model.ModelError, match="features version 999"):
+        gaitrt.model.load_model(path)
+
+
+def test_the_smoke_experiment_runs_the_whole_path_and_resumes(tmp_path):
+    from click.testing import CliRunner
+
+    from gaitrt.cli import main
+
+    data_path(HDM05_JOG)
+    config = tmp_path / "smoke.toml"
+    text = (EXPORT / "configs" / "smoke.toml").read_text().replace('dir = "../../../shared/data"', f'dir = "{DATA}"')
+    config.write_text(text)
+    r = CliRunner().invoke(main, ["train", "--config", str(config), "-o", str(tmp_path / "runs")])
+    assert r.exit_code == 0, r.output
+    for kind in ("tcn", "streaming"):
+        run = tmp_path / "runs" / "recording" / kind
+        metrics = json.loads((run / "metrics.json").read_text())
+        assert metrics["onnx_parity_max_abs"] <= 1e-4 and not metrics["leaky"]
+        assert {"accuracy", "precision", "recall", "f1", "sensitivity", "specificity", "auc", "mcc", "confusion"} <= set(metrics)
+        assert (run / "loss.png").exists() and (run / "confusion.png").exists() and (run / f"gaitrt-{kind}.onnx").exists()
+    assert "| recording | TCN |" in (tmp_path / "runs" / "table.md").read_text()
+    # One more epoch from the checkpoint: the history continues instead of restarting.
+    config.write_text(text.replace("epochs = 1", "epochs = 2"))
+    r = CliRunner().invoke(main, ["train", "--config", str(config), "-o", str(tmp_path / "runs"), "--resume"])
+    assert r.exit_code == 0, r.output
+    history = json.loads((tmp_path / "runs" / "recording" / "tcn" / "history.json").read_text())
+    assert len(history["train_loss"]) == 2
+    shutil.rmtree(tmp_path / "runs")
+
+
+def test_training_is_deterministic(tmp_path):
+    from gaitrt_train.train import TrainSettings, build_model, fit
+    from gaitrt_train.windows import Windows
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(40, 34, 60)).astype(np.float32)
+    y = rng.integers(0, 2, 40)
+    w = Windows(x, y, np.zeros(40, int), np.full(40, 60), np.full(40, 60))
+    losses = []
+    for k in range(2):
+        torch.manual_seed(0)
+        m = build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), x.min((0, 2)), x.max((0, 2)))
+        h = fit(m, w, w, 2, TrainSettings(epochs=2, batch=8, threads=1), tmp_path / str(k))
+        losses.append(h["train_loss"])
+    assert losses[0] == losses[1]
