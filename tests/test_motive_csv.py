@@ -186,3 +186,22 @@ def test_the_streaming_reader_names_the_bad_line(tmp_path):
         list(iter_motive_csv(bad))
     assert str(streamed.value) == str(whole.value)
     assert whole.value.line == len(text) - 1 and "'9x0'" in str(whole.value)
+
+
+def test_the_fast_parser_and_the_careful_one_agree(tmp_path, monkeypatch, hdm05_jog):
+    """Empty cells (runs of them, at a row's end) and trailing commas: the loadtxt path and
+    the row-by-row path give the same numbers."""
+    import gaitrt.io.motive_csv as motive
+
+    valid = hdm05_jog.valid.copy()
+    valid[5:9, 0] = valid[7:12, 2] = False
+    rec = gaitrt.Recording(t=hdm05_jog.t, base=np.where(valid[:, [0]], hdm05_jog.base, np.nan), left=hdm05_jog.left, right=np.where(valid[:, [2]], hdm05_jog.right, np.nan), base_quat=np.where(valid[:, [0]], hdm05_jog.base_quat, np.nan), valid=valid, rate_hz=120.0)
+    path = write_motive_csv(rec, tmp_path / "gaps.csv", units="Millimeters")
+    lines = path.read_text().splitlines()
+    path.write_text("\n".join(lines[:7] + [line + ",," for line in lines[7:]]) + "\n")
+    fast = gaitrt.read_recording(path)
+    monkeypatch.setattr(motive, "_fast_columns", lambda *a: None)
+    careful = gaitrt.read_recording(path)
+    for name in ("t", "base", "left", "right", "base_quat", "valid"):
+        assert np.array_equal(getattr(fast, name), getattr(careful, name), equal_nan=name != "valid")
+    assert not fast.valid[6, 0] and not fast.valid[10, 2]

@@ -199,3 +199,22 @@ def test_training_is_deterministic(tmp_path):
         h = fit(m, w, w, 2, TrainSettings(epochs=2, batch=8, threads=1), tmp_path / str(k))
         losses.append(h["train_loss"])
     assert losses[0] == losses[1]
+
+
+def test_a_masked_front_is_the_same_as_a_stream_starting_late():
+    """Training places short clips at the end of a sequence with the front masked; that must
+    be exactly what the runtime's zero-state stepper sees from the clip's first frame."""
+    from gaitrt_train.step import StepModel
+
+    net = model("streaming", context=50)
+    real = torch.randn(1, 34, 70)
+    padded = torch.cat([torch.randn(1, 34, 30) * 7, real], dim=-1)
+    mask = torch.cat([torch.zeros(1, 1, 30), torch.ones(1, 1, 70)], dim=-1)
+    with torch.no_grad():
+        offline = torch.softmax(net.model.sequence(net.normalise(padded), None, mask), -1)[0, 30:]
+        step, state, count = StepModel(net).eval(), StepModel(net).initial_state(), torch.zeros(1)
+        stepped = []
+        for t in range(70):
+            p, count, *state = step(real[0, :, t][None], count, *state)
+            stepped.append(p[0])
+    assert torch.max(torch.abs(torch.stack(stepped) - offline)) < 1e-5

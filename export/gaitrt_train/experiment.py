@@ -160,6 +160,16 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
             (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=1))
             results[f"{split}/{kind}"] = metrics
             print(f"{split:10s} {MODEL_NAMES[kind]:14s} acc {metrics['accuracy']:.3f}  F1 {metrics['f1']:.3f}  ({metrics['train_seconds']:.0f} s)")
+    write_table(out)
+    return results
+
+
+def write_table(out: Path) -> dict:
+    """Gather every run under `out` (several configs may share it) into table.md/json."""
+    order = {k: i for i, k in enumerate(MODEL_NAMES.values())}
+    runs = [json.loads(p.read_text()) for p in sorted(out.glob("*/*/metrics.json"))]
+    runs.sort(key=lambda m: (m["leaky"], m["split"], order.get(m["model"], 99)))
+    results = {f"{m['split']}/{m['model']}": m for m in runs}
     out.mkdir(parents=True, exist_ok=True)
     (out / "table.json").write_text(json.dumps(results, indent=1))
     (out / "table.md").write_text(table_markdown(results, gaitrt.FEATURE_VERSION))

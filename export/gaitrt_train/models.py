@@ -75,29 +75,36 @@ class SqueezeExcite(nn.Module):
     def gates(self, mean: torch.Tensor) -> torch.Tensor:  # (..., C) -> (..., C)
         return torch.sigmoid(self.fc2(F.relu(self.fc1(mean))))
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:  # (B, C, T)
+    def forward(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # (B, C, T)
         if self.context is None:
             return x * self.gates(x.mean(-1)).unsqueeze(-1)
-        mean = causal_mean(x, self.context)  # (B, C, T)
+        mean = causal_mean(x, self.context, mask)  # (B, C, T)
         return x * self.gates(mean.transpose(1, 2)).transpose(1, 2)
 
 
-def causal_mean(x: torch.Tensor, context: int) -> torch.Tensor:
-    """Mean of x[..., max(0, t-context+1) : t+1] at every t."""
-    c = torch.cumsum(x, dim=-1)
-    shifted = F.pad(c, (context, 0))[..., : c.shape[-1]]
-    count = torch.clamp(torch.arange(1, x.shape[-1] + 1, device=x.device, dtype=x.dtype), max=context)
-    return (c - shifted) / count
+def causal_mean(x: torch.Tensor, context: int, mask: torch.Tensor | None = None) -> torch.Tensor:
+    """Mean of x[..., max(0, t-context+1) : t+1] at every t, over the real frames only when
+    `mask` (B, 1, T; 1 = real) is given."""
+    if mask is None:
+        mask = torch.ones_like(x[:, :1])
+    c = torch.cumsum(x * mask, dim=-1)
+    n = torch.cumsum(mask, dim=-1)
+    window = lambda a: a - F.pad(a, (context, 0))[..., : a.shape[-1]]  # noqa: E731
+    return window(c) / torch.clamp(window(n), min=1.0)
 
 
-def causal_max(x: torch.Tensor, context: int) -> torch.Tensor:
-    """Max of x[..., max(0, t-context+1) : t+1] at every t (sparse-table doubling)."""
-    span, m = 1, x
+def causal_max(x: torch.Tensor, context: int, mask: torch.Tensor | None = None) -> torch.Tensor:
+    """Max of x[..., max(0, t-context+1) : t+1] at every t (sparse-table doubling), over the
+    real frames only when `mask` is given."""
+    m = x if mask is None else torch.where(mask > 0, x, torch.full_like(x, float("-inf")))
+    span = 1
     while span * 2 <= context:
         m = torch.maximum(m, F.pad(m, (span, 0), value=float("-inf"))[..., : m.shape[-1]])
         span *= 2
     if span < context:  # cover [t-context+1, t] with two overlapping spans
         m = torch.maximum(m, F.pad(m, (context - span, 0), value=float("-inf"))[..., : m.shape[-1]])
+    if mask is not None:  # no real frame in reach (a masked front): 0, not -inf, so no NaN flows
+        m = torch.where(torch.isneginf(m), torch.zeros_like(m), m)
     return m
 
 
@@ -113,10 +120,13 @@ class TemporalBlock(nn.Module):
         self.se = SqueezeExcite(cout, reduction, se_context)
         self.residual = nn.Sequential(nn.Conv1d(cin, cout, 1), nn.BatchNorm1d(cout)) if cin != cout else nn.Identity()
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        y = self.drop(F.relu(self.bn1(self.conv1(x))))
-        y = self.drop(F.relu(self.bn2(self.conv2(y))))
-        return F.relu(self.se(y) + self.residual(x))
+    def forward(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        # With a mask, frames before a sequence's start are zero at every conv input: the
+        # same as zero padding, and as the zero state the streaming step starts from.
+        m = (lambda a: a) if mask is None else (lambda a: a * mask)  # noqa: E731
+        y = self.drop(F.relu(self.bn1(self.conv1(m(x)))))
+        y = self.drop(F.relu(self.bn2(self.conv2(m(y)))))
+        return F.relu(self.se(y, mask) + self.residual(x))
 
 
 class GaitTCN(nn.Module):
@@ -134,8 +144,11 @@ class GaitTCN(nn.Module):
         self.blocks = nn.Sequential(*blocks)
         self.head = nn.Sequential(nn.Linear(2 * cin, arch.head), nn.BatchNorm1d(arch.head), nn.ReLU(), nn.Dropout(arch.dropout), nn.Linear(arch.head, n_classes))
 
-    def encode(self, x: torch.Tensor) -> torch.Tensor:
-        return self.blocks(self.input(x))
+    def encode(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        h = self.input(x)
+        for block in self.blocks:
+            h = block(h, mask)
+        return h
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         h = self.encode(x)
@@ -143,19 +156,20 @@ class GaitTCN(nn.Module):
             return self.per_frame(h, torch.tensor([h.shape[-1] - 1]))[:, -1]  # a window's answer is its last frame's
         return self.head(torch.cat([h.mean(-1), h.amax(-1)], dim=1))
 
-    def per_frame(self, h: torch.Tensor, frames: torch.Tensor | None = None) -> torch.Tensor:
+    def per_frame(self, h: torch.Tensor, frames: torch.Tensor | None = None, mask: torch.Tensor | None = None) -> torch.Tensor:
         """Streaming: (B, C, T) encodings -> (B, T', classes), pooled causally, at `frames`
         (indices into T; all by default: the head at every frame is costly in training)."""
-        pooled = torch.cat([causal_mean(h, self.arch.context), causal_max(h, self.arch.context)], dim=1)  # (B, 2C, T)
+        pooled = torch.cat([causal_mean(h, self.arch.context, mask), causal_max(h, self.arch.context, mask)], dim=1)  # (B, 2C, T)
         if frames is not None:
             pooled = pooled[..., frames]
         b, c, t = pooled.shape
         return self.head(pooled.transpose(1, 2).reshape(b * t, c)).reshape(b, t, -1)
 
-    def sequence(self, x: torch.Tensor, frames: torch.Tensor | None = None) -> torch.Tensor:
+    def sequence(self, x: torch.Tensor, frames: torch.Tensor | None = None, mask: torch.Tensor | None = None) -> torch.Tensor:
         """Streaming only: logits at every frame (or at `frames`) of whole sequences,
-        (B, F, T) -> (B, T', classes)."""
-        return self.per_frame(self.encode(x), frames)
+        (B, F, T) -> (B, T', classes). `mask` (B, 1, T) marks real frames: a sequence that
+        starts late is then seen as a stream starting there, from zero state."""
+        return self.per_frame(self.encode(x, mask), frames, mask)
 
 
 def receptive_field(arch: Architecture) -> int:

@@ -57,15 +57,17 @@ def seed_everything(seed: int, threads: int) -> None:
 
 class StreamingBatches:
     """Sequences for the streaming TCN: each window extended by `warmup` earlier frames of
-    its clip, with per-frame targets (-1 where unlabelled)."""
+    its clip, with per-frame targets (-1 where unlabelled) and a mask of real frames. A
+    clip shorter than the sequence is placed at its end with the front masked out, which
+    the model treats exactly as a stream starting at the clip's first frame."""
 
     def __init__(self, windows: Windows, clips: list[Clip], classes: list[str], length: int, warmup: int):
         self.windows, self.clips, self.length, self.warmup = windows, clips, length, warmup
         self.index = {c: i for i, c in enumerate(classes)}
 
-    def get(self, rows: np.ndarray) -> tuple[torch.Tensor, torch.Tensor]:
+    def get(self, rows: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         total = self.length + self.warmup
-        xs, ys = [], []
+        xs, ys, masks = [], [], []
         for r in rows:
             clip = self.clips[self.windows.clip[r]]
             end = self.windows.end[r]
@@ -74,13 +76,17 @@ class StreamingBatches:
             pad = total - min(end, total)
             labels[:pad] = -1  # padding frames are never scored
             ys.append(labels)
-        return torch.from_numpy(np.stack(xs).astype(np.float32)), torch.from_numpy(np.stack(ys).astype(np.int64))
+            mask = np.ones(total, np.float32)
+            mask[:pad] = 0.0
+            masks.append(mask)
+        x = torch.from_numpy(np.stack(xs).astype(np.float32))
+        return x, torch.from_numpy(np.stack(ys).astype(np.int64)), torch.from_numpy(np.stack(masks))[:, None]
 
 
-def _loss(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, weights: torch.Tensor, streaming: bool, frames: torch.Tensor | None):
+def _loss(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, weights: torch.Tensor, streaming: bool, frames: torch.Tensor | None, mask: torch.Tensor | None = None):
     if not streaming:
         return F.cross_entropy(model(x), y, weight=weights)
-    logits = model.model.sequence(model.normalise(x), frames)  # (B, T', C)
+    logits = model.model.sequence(model.normalise(x), frames, mask)  # (B, T', C)
     target = y[:, frames]
     return F.cross_entropy(logits.reshape(-1, logits.shape[-1]), target.reshape(-1), weight=weights, ignore_index=-1)
 
@@ -135,8 +141,8 @@ def fit(
         for rows in tqdm(batches, desc=f"epoch {epoch + 1}/{settings.epochs}", unit="batch", leave=False):
             if len(rows) < 2:
                 continue  # batch norm needs two samples
-            x, y = stream_data[0].get(rows) if streaming else (torch.from_numpy(train.x[rows]), torch.from_numpy(train.y[rows]))
-            loss = _loss(model, x, y, weights, streaming, scored)
+            x, y, mask = stream_data[0].get(rows) if streaming else (torch.from_numpy(train.x[rows]), torch.from_numpy(train.y[rows]), None)
+            loss = _loss(model, x, y, weights, streaming, scored, mask)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -178,9 +184,9 @@ def evaluate_loss(model, windows: Windows, weights, settings: TrainSettings, str
             correct += int((logits.argmax(1) == y).sum())
             n += len(rows)
         else:
-            x, y = stream.get(rows)
-            total += float(_loss(model, x, y, weights, True, scored)) * len(rows)
-            last = model.model.sequence(model.normalise(x), torch.tensor([x.shape[-1] - 1]))[:, -1]
+            x, y, mask = stream.get(rows)
+            total += float(_loss(model, x, y, weights, True, scored, mask)) * len(rows)
+            last = model.model.sequence(model.normalise(x), torch.tensor([x.shape[-1] - 1]), mask)[:, -1]
             correct += int((last.argmax(1) == torch.from_numpy(windows.y[rows])).sum())
             n += len(rows)
     return total / max(n, 1), correct / max(n, 1)
@@ -196,8 +202,8 @@ def predict(model, windows: Windows, stream: StreamingBatches | None = None) -> 
         if stream is None:
             logits = model(torch.from_numpy(windows.x[rows]))
         else:
-            x, _ = stream.get(rows)
-            logits = model.model.sequence(model.normalise(x), torch.tensor([x.shape[-1] - 1]))[:, -1]
+            x, _, mask = stream.get(rows)
+            logits = model.model.sequence(model.normalise(x), torch.tensor([x.shape[-1] - 1]), mask)[:, -1]
         out.append(torch.softmax(logits, 1).numpy())
     return np.concatenate(out) if out else np.zeros((0, 0))
 

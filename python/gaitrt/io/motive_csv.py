@@ -13,6 +13,7 @@ is Y-up; the base's forward axis is its local +Z unless told otherwise.
 from __future__ import annotations
 
 import csv
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Iterator
@@ -210,9 +211,41 @@ def iter_motive_csv(
             raise ReadError(path, f"not UTF-8 text (byte {e.start})") from None
 
 
+def _fill_empty_cells(text: str) -> str:
+    """Every empty cell as "nan": str.replace is far faster than a regex here. Two passes
+    over ",," suffice: the first leaves no run of three commas."""
+    text = text.replace(",,", ",nan,").replace(",,", ",nan,")
+    text = text.replace(",\n", ",nan\n").replace("\n,", "\nnan,")
+    if text.endswith(","):
+        text += "nan"
+    return "nan" + text if text.startswith(",") else text
+
+
+def _fast_columns(lines: list[str], first_line: int, columns: list[int]) -> np.ndarray | None:
+    """The common case in C (numpy's loadtxt): empty cells become NaN first. Any surprise
+    (a short row, a bad cell, a blank row) returns None, and the careful row-by-row reader
+    below finds it and names its line and column."""
+    rows = lines[first_line - 1 :]
+    if not rows:
+        return None
+    text = _fill_empty_cells("\n".join(rows))
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")  # an empty input is a warning in numpy; treat as a surprise
+            data = np.loadtxt(text.split("\n"), delimiter=",", usecols=columns, dtype=float, ndmin=2, comments=None)
+    except (ValueError, UserWarning):
+        return None
+    if len(data) != len(rows) or not np.isfinite(data[:, 0]).all():
+        return None
+    return data
+
+
 def _read_columns(path: Path, lines: list[str], first_line: int, columns: list[int], line_offset: int | None = None) -> np.ndarray:
     """The wanted columns of every data row from `lines[first_line - 1:]` as floats; empty
     cells are NaN. Errors name line `line_offset + k` (default `first_line + k`)."""
+    fast = _fast_columns(lines, first_line, columns)
+    if fast is not None:
+        return fast
     rows = lines[first_line - 1 :]
     base_line = first_line if line_offset is None else line_offset
     out = np.full((len(rows), len(columns)), np.nan)

@@ -1,0 +1,280 @@
+"""Readers on every shared recording (plausible values), forward kinematics against small
+hand-built files with known answers, and mutated Motive files (a Recording or the
+documented error, nothing else)."""
+
+from __future__ import annotations
+
+import csv
+import math
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+import gaitrt
+from conftest import DATA
+from gaitrt import ReadError
+from test_motive_csv import motive_text
+
+
+def manifest_rows():
+    path = DATA / "MANIFEST.csv"
+    if not path.exists():
+        return [pytest.param(None, marks=pytest.mark.skip(reason="no shared data"))]
+    with open(path, encoding="utf-8") as f:
+        return [pytest.param(row, id=row["file"].rsplit("/", 1)[-1]) for row in csv.DictReader(f)]
+
+
+@pytest.mark.parametrize("row", manifest_rows())
+def test_every_shared_recording_reads_with_plausible_values(row):
+    path = DATA / row["file"]
+    if row["label"] == "parser_test_only":
+        with pytest.raises(ReadError):  # markers or one body only: no waist and feet
+            gaitrt.read_recording(path)
+        return
+    rec = gaitrt.read_recording(path)
+    assert rec.rate_hz == pytest.approx(float(row["rate_hz"]))
+    assert rec.duration_s == pytest.approx(float(row["duration_s"]), abs=2 / rec.rate_hz)
+    assert rec.valid.all() and np.isfinite(rec.base).all() and np.isfinite(rec.base_quat).all()
+    up = 1  # Y up
+    feet = np.minimum(rec.left[:, up], rec.right[:, up])
+    pelvis = np.median(rec.base[:, up])
+    assert 0.03 < feet.min() < 0.2  # the ankles just above the floor at their lowest
+    if row["label"] == "stand":
+        assert 0.7 < pelvis < 1.2  # a standing adult's pelvis
+    else:
+        assert 0.6 < pelvis < 1.3  # squats dip, hops rise
+    assert np.allclose(np.linalg.norm(rec.base_quat, axis=1), 1.0, atol=1e-6)
+
+
+# --- BVH forward kinematics on a hand-built file --------------------------------------
+
+BVH = """HIERARCHY
+ROOT Hips
+{
+  OFFSET 0 0 0
+  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation
+  JOINT LeftUpLeg
+  {
+    OFFSET 10 0 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    JOINT LeftLeg
+    {
+      OFFSET 0 -45 0
+      CHANNELS 3 Zrotation Xrotation Yrotation
+      JOINT LeftFoot
+      {
+        OFFSET 0 -45 0
+        CHANNELS 3 Zrotation Xrotation Yrotation
+        End Site
+        {
+          OFFSET 0 0 10
+        }
+      }
+    }
+  }
+  JOINT RightUpLeg
+  {
+    OFFSET -10 0 0
+    CHANNELS 3 Zrotation Xrotation Yrotation
+    JOINT RightLeg
+    {
+      OFFSET 0 -45 0
+      CHANNELS 3 Zrotation Xrotation Yrotation
+      JOINT RightFoot
+      {
+        OFFSET 0 -45 0
+        CHANNELS 3 Zrotation Xrotation Yrotation
+        End Site
+        {
+          OFFSET 0 0 10
+        }
+      }
+    }
+  }
+}
+MOTION
+Frames: 3
+Frame Time: 0.01
+"""
+
+
+def bvh_frame(hips=(0, 100, 0), hips_rot=(0, 0, 0), left_hip=(0, 0, 0)):
+    zero = [0, 0, 0]
+    values = [*hips, *hips_rot, *left_hip, *zero, *zero, *zero, *zero, *zero]
+    return " ".join(str(v) for v in values)
+
+
+def test_bvh_forward_kinematics_has_the_known_answers(tmp_path):
+    text = BVH + "\n".join([bvh_frame(), bvh_frame(hips_rot=(0, 0, 90)), bvh_frame(left_hip=(0, 90, 0))]) + "\n"
+    path = tmp_path / "legs.bvh"
+    path.write_text(text)
+    rec = gaitrt.read_recording(path)  # 100 units of pelvis height: centimetres
+    assert rec.rate_hz == 100.0 and rec.metadata["scale"] == 0.01
+    assert np.allclose(rec.base[0], [0, 1.0, 0]) and np.allclose(rec.left[0], [0.1, 0.1, 0]) and np.allclose(rec.right[0], [-0.1, 0.1, 0])
+    # Frame 2: the hips turn 90 degrees about Y (channel order Z X Y, only Y non-zero): x -> -z.
+    assert np.allclose(rec.left[1], [0, 0.1, -0.1], atol=1e-9) and np.allclose(rec.right[1], [0, 0.1, 0.1], atol=1e-9)
+    s = math.sqrt(0.5)
+    assert np.allclose(np.abs(rec.base_quat[1]), [0, s, 0, s])
+    # Frame 3: the left hip flexes 90 degrees about X: the leg (0, -90, 0) cm swings to (0, 0, -90).
+    assert np.allclose(rec.left[2], [0.1, 1.0, -0.9], atol=1e-9) and np.allclose(rec.right[2], rec.right[0])
+
+
+def test_a_bvh_with_a_broken_hierarchy_names_the_line(tmp_path):
+    path = tmp_path / "broken.bvh"
+    path.write_text(BVH.replace("    OFFSET 10 0 0\n", "    OFFSET 10 zero 0\n"))
+    with pytest.raises(ReadError) as e:
+        gaitrt.read_recording(path)
+    assert (e.value.line, e.value.column) == (8, 15) and "expected an OFFSET value" in str(e.value)
+
+
+# --- ASF/AMC forward kinematics on a hand-built skeleton --------------------------------
+
+ASF = """:version 1.10
+:name test
+:units
+  mass 1.0
+  length 0.0254
+  angle deg
+:root
+   order TX TY TZ RX RY RZ
+   axis XYZ
+   position 0 0 0
+   orientation 0 0 0
+:bonedata
+  begin
+     name lhipjoint
+     direction 1 0 0
+     length 0.1
+     axis 0 0 0 XYZ
+  end
+  begin
+     name lfemur
+     direction 0 -1 0
+     length 0.45
+     axis 0 90 0 XYZ
+     dof rx
+  end
+  begin
+     name ltibia
+     direction 0 -1 0
+     length 0.45
+     axis 0 0 0 XYZ
+     dof rx
+  end
+  begin
+     name lfoot
+     direction 0 0 1
+     length 0.1
+     axis 0 0 0 XYZ
+  end
+  begin
+     name rhipjoint
+     direction -1 0 0
+     length 0.1
+     axis 0 0 0 XYZ
+  end
+  begin
+     name rfemur
+     direction 0 -1 0
+     length 0.45
+     axis 0 0 0 XYZ
+     dof rx
+  end
+  begin
+     name rtibia
+     direction 0 -1 0
+     length 0.45
+     axis 0 0 0 XYZ
+     dof rx
+  end
+  begin
+     name rfoot
+     direction 0 0 1
+     length 0.1
+     axis 0 0 0 XYZ
+  end
+:hierarchy
+  begin
+    root lhipjoint rhipjoint
+    lhipjoint lfemur
+    lfemur ltibia
+    ltibia lfoot
+    rhipjoint rfemur
+    rfemur rtibia
+    rtibia rfoot
+  end
+"""
+
+
+def amc_frame(k, root=(0, 1, 0, 0, 0, 0), lfemur=0.0, rfemur=0.0):
+    return f"{k}\nroot {' '.join(map(str, root))}\nlfemur {lfemur}\nltibia 0\nrfemur {rfemur}\nrtibia 0\n"
+
+
+def test_amc_forward_kinematics_has_the_known_answers(tmp_path):
+    (tmp_path / "skeleton.asf").write_text(ASF)
+    path = tmp_path / "test_motion_120.amc"
+    path.write_text(":FULLY-SPECIFIED\n:DEGREES\n" + amc_frame(1) + amc_frame(2, lfemur=90, rfemur=90) + amc_frame(3, root=(0, 1, 0, 0, 90, 0)))
+    rec = gaitrt.read_recording(path)  # length 0.0254: one unit is a metre
+    assert rec.rate_hz == 120.0 and rec.metadata["metres_per_unit"] == pytest.approx(1.0)
+    assert np.allclose(rec.left[0], [0.1, 0.1, 0]) and np.allclose(rec.right[0], [-0.1, 0.1, 0])
+    # Frame 2, right: rx 90 about the bone's own x (axis 0 0 0): the leg swings to -z.
+    assert np.allclose(rec.right[1], [-0.1, 1.0, -0.9], atol=1e-9)
+    # Frame 2, left: the femur's axis is turned 90 degrees about Y, so its local x is world
+    # -z, and rx 90 turns the leg about -z: from -y to -x.
+    assert np.allclose(rec.left[1], [0.1 - 0.9, 1.0, 0], atol=1e-9)
+    # Frame 3: the root turns 90 degrees about Y: the left hip (+x) goes to -z.
+    assert np.allclose(rec.left[2], [0, 0.1, -0.1], atol=1e-9)
+    s = math.sqrt(0.5)
+    assert np.allclose(np.abs(rec.base_quat[2]), [0, s, 0, s])
+
+
+def test_an_amc_with_a_short_bone_line_names_the_line(tmp_path):
+    (tmp_path / "skeleton.asf").write_text(ASF)
+    path = tmp_path / "bad_120.amc"
+    path.write_text(":FULLY-SPECIFIED\n:DEGREES\n" + amc_frame(1).replace("root 0 1 0 0 0 0", "root 0 1 0 0 0"))
+    with pytest.raises(ReadError, match="expected 6 values for root") as e:
+        gaitrt.read_recording(path)
+    assert e.value.line == 4
+
+
+# --- mutated Motive files ------------------------------------------------------------------
+
+BASE_TEXT = motive_text(rows=None)
+
+
+@st.composite
+def mutated(draw):
+    text = BASE_TEXT
+    for _ in range(draw(st.integers(1, 4))):
+        kind = draw(st.sampled_from(["delete", "insert", "truncate", "duplicate_line", "drop_line"]))
+        pos = draw(st.integers(0, max(0, len(text) - 1)))
+        if kind == "delete":
+            text = text[:pos] + text[pos + 1 :]
+        elif kind == "insert":
+            text = text[:pos] + draw(st.sampled_from([",", ".", "x", "-", "\n", " ", "nan", "1e999", '"'])) + text[pos:]
+        elif kind == "truncate":
+            text = text[:pos]
+        else:
+            lines = text.split("\n")
+            k = draw(st.integers(0, len(lines) - 1))
+            lines = lines[: k + 1] + lines[k:] if kind == "duplicate_line" else lines[:k] + lines[k + 1 :]
+            text = "\n".join(lines)
+    return text
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(text=mutated())
+def test_mutated_motive_files_give_a_recording_or_the_documented_error(tmp_path, text):
+    path = tmp_path / "mutated.csv"
+    path.write_text(text)
+    try:
+        rec = gaitrt.read_recording(path)
+    except ReadError as e:
+        assert str(path) in str(e) and e.message
+        return
+    assert len(rec) >= 1 and rec.t.shape == (len(rec),)
+    for body, k in (("base", 0), ("left", 1), ("right", 2)):
+        a = getattr(rec, body)
+        assert np.all(np.isfinite(a[rec.valid[:, k]]))  # what is called valid is a number
