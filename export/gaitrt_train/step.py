@@ -50,8 +50,10 @@ class StepModel(nn.Module):
         return [torch.zeros(s) for s in self.state_shapes().values()]
 
     def forward(self, features: torch.Tensor, count: torch.Tensor, *state: torch.Tensor):
+        # No mask is needed over the buffers: slots not yet filled hold zeros, which add
+        # nothing to a sum, and every buffered value is a ReLU output (>= 0), so zeros do
+        # not change a maximum either.
         count = torch.clamp(count + 1.0, max=float(self.context))
-        mask = (torch.arange(self.context, dtype=torch.float32) >= (self.context - count)).to(torch.float32).reshape(1, 1, -1)
         x = self.norm.normalise(features.reshape(1, -1, 1))
         h = self.net.input(x)
         new_state = []
@@ -64,12 +66,12 @@ class StepModel(nn.Module):
             y, c2 = _conv_step(block.conv2[0], c2, y)
             y = F.relu(block.bn2(y))
             se_buf = _push(se_buf, y)
-            mean = (se_buf * mask).sum(-1) / count  # (1, C)
+            mean = se_buf.sum(-1) / count  # (1, C)
             y = y * block.se.gates(mean).unsqueeze(-1)
             h = F.relu(y + block.residual(h))
             new_state += [c1, c2, se_buf]
         pool = _push(state[k], h)
-        avg = (pool * mask).sum(-1) / count
-        peak = torch.where(mask > 0, pool, torch.full_like(pool, float("-inf"))).amax(-1)
+        avg = pool.sum(-1) / count
+        peak = pool.amax(-1)
         logits = self.net.head(torch.cat([avg, peak], dim=1))
         return (torch.softmax(logits, dim=1), count, *new_state, pool)

@@ -104,7 +104,7 @@ def simulate(script: str, output: Path, rate: float, noise_mm: float, gaps: int,
     click.echo(f"wrote {csv_path} and {label_path}: SIMULATED, {len(rec)} frames, {rec.duration_s:.1f} s at {rate:g} Hz")
 
 
-BUNDLED = {"window": "gaitrt-window.onnx", "streaming": "gaitrt-streaming.onnx"}
+BUNDLED = {"window": "gaitrt-window.onnx", "streaming": "gaitrt-streaming.onnx", "classical": "gaitrt-classical.npz"}
 
 
 def _classifier(source, model: Path | None, engine: str | None, threads: int, hold: int, hop: int):
@@ -125,7 +125,7 @@ def _fail(e: Exception) -> None:
 
 _engine_options = [
     click.option("--model", type=click.Path(dir_okay=False, path_type=Path), help="An exported gaitrt ONNX model (default: the bundled one)."),
-    click.option("--engine", type=click.Choice(["window", "streaming"]), help="Bundled model to use; default streaming."),
+    click.option("--engine", type=click.Choice(["window", "streaming", "classical"]), help="Bundled model to use; default streaming."),
     click.option("--threads", type=int, default=1, show_default=True, help="onnxruntime intra-op threads."),
     click.option("--hold", type=int, default=12, show_default=True, help="Model frames a new mode must lead before it is reported (hysteresis)."),
     click.option("--hop", type=int, default=10, show_default=True, help="Window engine: model frames between window runs."),

@@ -135,14 +135,32 @@ class LoadedModel:
         return Stepper(self._session, self.info)
 
 
+class ClassicalModel:
+    """The stride-wise KNN (`gaitrt-classical.npz`), in the shape the runtime expects."""
+
+    kind = "classical"
+
+    def __init__(self, path: Path):
+        from .classical import load_stride_knn
+
+        self.path = path
+        try:
+            self.knn = load_stride_knn(path)
+        except GaitrtError as e:
+            raise ModelError(str(e)) from None
+        self.info = ModelInfo("classical", self.knn.classes, self.knn.rate_hz, 0, 0, FEATURE_VERSION, metadata=self.knn.metadata)
+
+
 def load_model(path: str | Path | None = None, *, threads: int = 1, spinning: bool = False, rate_hz: float | None = None) -> LoadedModel:
-    """A gaitrt ONNX model (the bundled default when `path` is None), checked, with its
-    onnxruntime session."""
+    """A gaitrt model (the bundled default when `path` is None), checked: an ONNX file with
+    its onnxruntime session, or the classical recognizer's .npz."""
     import onnxruntime as ort
 
     path = Path(path) if path is not None else bundled_model_path()
     if not path.is_file():
         raise ModelError(f"{path}: no such model file")
+    if path.suffix == ".npz":
+        return ClassicalModel(path)  # type: ignore[return-value]
     try:
         session = ort.InferenceSession(str(path), session_options(threads, spinning), providers=["CPUExecutionProvider"])
     except Exception as e:  # onnxruntime raises its own exception types for bad files

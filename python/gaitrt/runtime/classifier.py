@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 
@@ -80,7 +81,7 @@ class Classifier:
         threads: int = 1,
         spinning: bool = False,
     ):
-        self.model = model if isinstance(model, LoadedModel) else load_model(model, threads=threads, spinning=spinning)
+        self.model = load_model(model, threads=threads, spinning=spinning) if model is None or isinstance(model, (str, Path)) else model
         self.info = self.model.info
         self.classes = self.info.classes
         self.config = config or FeatureConfig()

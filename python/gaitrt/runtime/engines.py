@@ -68,5 +68,66 @@ class StreamingEngine:
         return p if self.seen >= self.info.min_context else None
 
 
-def make_engine(model: LoadedModel, hop: int = 10):
+
+
+class ClassicalEngine:
+    """The second reference's recognizer, live: a stride-wise weighted KNN. It decides when a
+    left heel strike completes a stride (strides as in `gaitrt.classical.strides`) and holds
+    that decision until the next stride; after `MAX_STRIDE_S` without one it has no answer
+    (it knows no class for standing still). `decision_ms` lists the time of each decision."""
+
+    name = "classical"
+
+    def __init__(self, knn, info):
+        from ..classical import segment_strides, stride_vector
+        from ..classical.strides import LEFT, MAX_STRIDE_S, OFF, ON
+
+        self.knn, self.info = knn, info
+        self._segment, self._vector = segment_strides, stride_vector
+        self._left, self._on, self._off = LEFT, ON, OFF
+        self.max_frames = int(MAX_STRIDE_S * info.rate_hz) + 2
+        self.ring = RingBuffer(2 * self.max_frames, N_FEATURES)
+        self.decision_ms: list[float] = []
+        self.reset()
+
+    def reset(self) -> None:
+        self.ring.reset()
+        self.seen = 0
+        self._down = False
+        self._since_strike: int | None = None  # frames since the last left strike
+        self._last: np.ndarray | None = None
+        self._since_decision = 0
+
+    def push(self, features: np.ndarray) -> np.ndarray | None:
+        import time
+
+        self.ring.push(features)
+        self.seen += 1
+        self._since_decision += 1
+        p = features[self._left]
+        strike = not self._down and p >= self._on and self.seen > 1
+        if not self._down and p >= self._on:
+            self._down = True
+        elif self._down and p < self._off:
+            self._down = False
+        if self._since_strike is not None:
+            self._since_strike += 1
+        if strike:
+            if self._since_strike is not None and self._since_strike <= self.max_frames:
+                t0 = time.perf_counter_ns()
+                span = self.ring.last()[-(self._since_strike + 2) :]  # from just before the last strike to now
+                strides = self._segment(span, np.ones(len(span), bool), self.info.rate_hz)
+                if strides:
+                    self._last = self.knn.predict_proba(self._vector(span, strides[-1], self.info.rate_hz)[None])[0]
+                    self._since_decision = 0
+                self.decision_ms.append((time.perf_counter_ns() - t0) / 1e6)
+            self._since_strike = 0
+        if self._since_decision > self.max_frames:
+            self._last = None
+        return self._last
+
+
+def make_engine(model, hop: int = 10):
+    if getattr(model, "kind", None) == "classical":
+        return ClassicalEngine(model.knn, model.info)
     return StreamingEngine(model) if model.kind == "streaming" else WindowEngine(model, hop)

@@ -1,0 +1,112 @@
+"""The classical recognizer: strides on real walking, the genetic algorithm on a toy problem
+with a known best subset, the 12 models, the shipped KNN against scikit-learn, and the
+stride-wise engine in a stream."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import gaitrt
+from gaitrt.classical import STRIDE_FEATURES, StrideKNN, segment_strides, stride_table
+from gaitrt.frames import recording_frames, resample_recording
+from gaitrt.simulate import simulate
+
+
+def strides_of(rec):
+    on_clock, _ = resample_recording(rec, 120.0)
+    f, v = gaitrt.recording_features(on_clock)
+    return f, segment_strides(f, v, 120.0)
+
+
+def test_strides_on_a_real_walk_have_a_plausible_count_and_cadence(bandai_walk):
+    f, strides = strides_of(bandai_walk)
+    table = stride_table(f, strides, 120.0)
+    # 6.5 s of walking at about 1.2 m/s: 5 or 6 left strides of about 1.1 s.
+    assert 4 <= len(strides) <= 6
+    cadence = table[:, STRIDE_FEATURES.index("cadence")]
+    assert np.all((cadence > 90) & (cadence < 130))
+    stance = table[:, STRIDE_FEATURES.index("stance_s")] / table[:, STRIDE_FEATURES.index("stride_s")]
+    assert np.all((stance > 0.3) & (stance < 0.75))
+
+
+def test_strides_on_the_walker_match_its_cadence():
+    rec, _ = simulate("walk 12s", rate_hz=120.0)
+    f, strides = strides_of(rec)
+    cadence = stride_table(f, strides, 120.0)[:, STRIDE_FEATURES.index("cadence")]
+    assert len(strides) >= 9 and np.median(cadence) == pytest.approx(110, rel=0.03)
+
+
+def test_standing_gives_no_strides_and_a_dropped_strike_is_not_a_stride():
+    rec, _ = simulate("stand 5s", rate_hz=120.0)
+    assert strides_of(rec)[1] == []
+    f = np.zeros((600, 34), np.float32)
+    left, right = gaitrt.FEATURE_NAMES.index("left_contact"), gaitrt.FEATURE_NAMES.index("right_contact")
+    for start in (10, 130, 250, 490):  # strikes every 1 s, one missing (370): a 2 s gap
+        f[start : start + 60, left] = 1.0
+        f[start + 60 : start + 120, right] = 1.0
+    strides = segment_strides(f, np.ones(600, bool), 120.0)
+    assert [(s.start, s.end) for s in strides] == [(10, 130), (130, 250)]  # 250..490 spans a missed strike
+
+
+sklearn = pytest.importorskip("sklearn")
+
+
+def test_the_genetic_algorithm_finds_the_informative_pair():
+    from gaitrt_train.classical import genetic_selection, model_zoo
+
+    rng = np.random.default_rng(0)
+    n = 240
+    y = rng.integers(0, 4, n)  # two bits: feature 2 carries one, feature 5 the other
+    x = rng.normal(size=(n, 8)) * 3.0
+    x[:, 2] = y % 2 + rng.normal(size=n) * 0.05
+    x[:, 5] = y // 2 + rng.normal(size=n) * 0.05
+    result = genetic_selection(model_zoo(8)["weighted KNN"], x, y, population=30, generations=20, seed=1, folds=5)
+    assert set(np.flatnonzero(result.mask)) == {2, 5}  # either alone leaves half the classes; noise only hurts
+    assert result.error < 0.01 and result.history[-1] <= result.history[0]
+
+
+def test_every_model_fits_and_predicts():
+    from gaitrt_train.classical import model_zoo
+
+    rng = np.random.default_rng(1)
+    y = np.repeat([0, 1, 2], 60)
+    x = rng.normal(size=(180, 4)) + y[:, None] * 2.0
+    zoo = model_zoo(4)
+    assert len(zoo) == 12
+    for name, model in zoo.items():
+        accuracy = np.mean(model.fit(x, y).predict(x) == y)
+        assert accuracy > (0.3 if name == "coarse KNN" else 0.6), name  # chance is 0.33
+
+
+def test_the_shipped_knn_equals_scikit_learn():
+    from gaitrt_train.classical import model_zoo
+
+    rng = np.random.default_rng(2)
+    x = rng.normal(size=(150, len(STRIDE_FEATURES)))
+    y = rng.integers(0, 3, 150)
+    cols = np.array([0, 3, 7])
+    mean, std = x[:, cols].mean(0), x[:, cols].std(0)
+    z = (x[:, cols] - mean) / std
+    knn = StrideKNN(["a", "b", "c"], cols, mean, std, z, y, 10, 120.0, {})
+    ref = model_zoo(3)["weighted KNN"].fit(z, y)
+    queries = rng.normal(size=(40, len(STRIDE_FEATURES)))
+    assert np.array_equal(knn.predict_proba(queries).argmax(1), ref.predict((queries[:, cols] - mean) / std))
+
+
+def test_the_classical_engine_decides_at_each_stride(tmp_path):
+    from gaitrt.runtime import Classifier
+
+    rec, _ = simulate("walk 6s, jog 6s", rate_hz=120.0)
+    f, strides = strides_of(rec)
+    table = stride_table(f, strides, 120.0)
+    labels = np.array([0 if s.start < 720 else 1 for s in strides])
+    cols = np.array([STRIDE_FEATURES.index("cadence"), STRIDE_FEATURES.index("forward_speed")])
+    mean, std = table[:, cols].mean(0), table[:, cols].std(0)
+    path = StrideKNN(["walk", "jog"], cols, mean, std, (table[:, cols] - mean) / std, labels, 3, 120.0, {}).save(tmp_path / "k.npz")
+    c = Classifier.for_recording(rec, str(path))
+    preds = [c.push_frame(fr) for fr in recording_frames(rec)]
+    events = [(p.t, p.event.mode) for p in preds if p.event]
+    assert [m for _, m in events] == ["walk", "jog"]
+    assert 6.0 < events[1][0] < 8.0  # the first jogging stride completes about a stride after the switch
+    assert len(c.engine.decision_ms) >= len(strides) - 1
