@@ -107,7 +107,7 @@ def simulate(script: str, output: Path, rate: float, noise_mm: float, gaps: int,
 BUNDLED = {"window": "gaitrt-window.onnx", "streaming": "gaitrt-streaming.onnx", "classical": "gaitrt-classical.npz"}
 
 
-def _classifier(source, model: Path | None, engine: str | None, threads: int, hold: int, hop: int):
+def _classifier(config, rate_hz: float | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int):
     from .model import ModelError, bundled_model_path, load_model
     from .runtime import Classifier
 
@@ -115,7 +115,19 @@ def _classifier(source, model: Path | None, engine: str | None, threads: int, ho
     loaded = load_model(path, threads=threads)
     if engine is not None and loaded.kind != engine:
         raise ModelError(f"{path}: a {loaded.kind} model cannot run the {engine} engine")
-    return Classifier.for_recording(source.head, loaded, hold=hold, hop=hop)
+    return Classifier(loaded, config=config, input_rate_hz=rate_hz, hold=hold, hop=hop)
+
+
+def _file_classifier(source, *options):
+    from .features import config_for
+
+    return _classifier(config_for(source.head), source.head.rate_hz or None, *options)
+
+
+def _live_config():
+    from .features import FeatureConfig
+
+    return FeatureConfig(up="y", forward_axis=(0.0, 0.0, 1.0), heading="orientation")  # Motive/NatNet: Y up, +Z forward
 
 
 def _fail(e: Exception) -> None:
@@ -141,11 +153,20 @@ def engine_options(f):
 @main.command()
 @click.argument("recording", type=click.Path(dir_okay=False, path_type=Path), required=False)
 @click.option("--demo", is_flag=True, help="Stream the bundled SIMULATED demo take.")
+@click.option("--send", "send", multiple=True, help="Also send each mode event as JSON to udp://HOST:PORT (a robot controller).")
+@click.option("--multicast", default="239.255.42.99", show_default=True, help="natnet:// only: multicast group, or 'none' for unicast.")
+@click.option("--data-port", type=int, default=1511, show_default=True, help="natnet:// only: the data port.")
+@click.option("--rate", type=float, default=120.0, show_default=True, help="natnet:// only: the stream's frame rate (sets the latency budget).")
+@click.option("--idle-s", type=float, default=5.0, show_default=True, help="natnet:// only: stop after this long without frames.")
+@click.option("--base", "base_name", help="Rigid body name of the waist (natnet:// and Motive CSV).")
+@click.option("--left", "left_name", help="Rigid body name of the left foot.")
+@click.option("--right", "right_name", help="Rigid body name of the right foot.")
 @click.option("--realtime/--fast", default=True, help="Pace by the recording's timestamps (default) or run as fast as possible.")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per mode change, then a summary object.")
 @engine_options
-def stream(recording: Path | None, demo: bool, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int) -> None:
-    """Replay RECORDING (Motive CSV, BVH or AMC) as a live stream and print mode changes."""
+def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast: str, data_port: int, rate: float, idle_s: float, base_name: str | None, left_name: str | None, right_name: str | None, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int) -> None:
+    """Replay RECORDING (Motive CSV, BVH or AMC) as a live stream and print mode changes;
+    or, with natnet://HOST[:PORT], classify OptiTrack's live stream."""
     from .io.source import open_source
     from .runtime.replay import replay
     from .sinks import ConsoleSink, JsonLinesSink
@@ -158,15 +179,27 @@ def stream(recording: Path | None, demo: bool, realtime: bool, as_json: bool, mo
         recording = demo_path()
         if not as_json:
             click.echo(f"demo: a SIMULATED take ({recording})")
+    names = {k: v for k, v in (("base", base_name), ("left", left_name), ("right", right_name)) if v}
     try:
-        source = open_source(recording)
-        classifier = _classifier(source, model, engine, threads, hold, hop)
+        if str(recording).startswith("natnet:"):
+            from .live.natnet_client import NatNetSource, parse_natnet_url
+
+            host, port = parse_natnet_url(str(recording).replace("natnet:/", "natnet://", 1) if "natnet://" not in str(recording) else str(recording))
+            live = NatNetSource(host, port, data_port=data_port, multicast=None if multicast == "none" else multicast, idle_s=idle_s, **names)
+            classifier = _classifier(_live_config(), rate, model, engine, threads, hold, hop)
+            frames, total = live.frames(), None
+            realtime = False  # live frames arrive at their own pace
+        else:
+            source = open_source(recording, **names)
+            classifier = _file_classifier(source, model, engine, threads, hold, hop)
+            frames, total = source.frames(), source.head.metadata.get("duration_s")
         check = classifier.warmup()
         if not check["fits"]:
             click.echo(f"gaitrt: warning: this model's measured p99 {check['p99_ms']:.2f} ms exceeds the {check['budget_ms']:.2f} ms frame budget", err=True)
-        sink = JsonLinesSink() if as_json else ConsoleSink(total_s=source.head.metadata.get("duration_s"), budget_s=classifier.latency.budget_s)
-        summary = replay(source.frames(), classifier, realtime=realtime, sinks=[sink])
-    except (ReadError, FeatureError, GaitrtError) as e:
+        sink = JsonLinesSink() if as_json else ConsoleSink(total_s=total, budget_s=classifier.latency.budget_s)
+        sinks = [sink] + [_udp_event_sink(url) for url in send]
+        summary = replay(frames, classifier, realtime=realtime, sinks=sinks)
+    except (ReadError, FeatureError, GaitrtError, ValueError) as e:
         _fail(e)
     if as_json:
         sink.summary(summary)  # type: ignore[union-attr]
@@ -192,12 +225,60 @@ def classify(recording: Path, output: Path, model: Path | None, engine: str | No
 
     try:
         source = open_source(recording)
-        classifier = _classifier(source, model, engine, threads, hold, hop)
+        classifier = _file_classifier(source, model, engine, threads, hold, hop)
         with open(output, "w", newline="") as f:
             summary = replay(source.frames(), classifier, realtime=False, sinks=[CsvSink(f, classifier.classes)])
     except (ReadError, FeatureError, GaitrtError) as e:
         _fail(e)
     click.echo(f"wrote {output}: {summary['frames']} frames")
+
+
+def _udp_event_sink(url: str):
+    import time
+
+    from .live.messages import encode_event
+    from .live.server import UdpJsonSink
+
+    udp = UdpJsonSink(url)
+    return lambda p: udp(encode_event(p.event, time.time())) if p.event is not None else None
+
+
+@main.command()
+@click.option("--host", default="127.0.0.1", show_default=True, help="Address to bind (loopback unless told otherwise).")
+@click.option("--udp", "udp_port", type=int, default=5005, show_default=True, help="UDP port for frames (JSON or binary); 0 for any free port.")
+@click.option("--tcp", "tcp_port", type=int, default=5006, show_default=True, help="TCP port for JSON-lines frames; -1 to disable.")
+@click.option("--up", type=click.Choice(["y", "z"]), default="y", show_default=True, help="The senders' up axis.")
+@click.option("--rate", type=float, default=120.0, show_default=True, help="Expected frame rate (sets the latency budget).")
+@click.option("--send", "send", multiple=True, help="Also send every event to udp://HOST:PORT.")
+@engine_options
+def serve(host: str, udp_port: int, tcp_port: int, up: str, rate: float, send: tuple[str, ...], model: Path | None, engine: str | None, threads: int, hold: int, hop: int) -> None:
+    """Classify frames sent over UDP or TCP (format in gaitrt/live/messages.py) and send mode
+    events back to each sender, until interrupted."""
+    import asyncio
+
+    from .features import FeatureConfig
+    from .live.server import FrameServer, UdpJsonSink
+
+    config = FeatureConfig(up=up, forward_axis=(0.0, 0.0, 1.0) if up == "y" else (1.0, 0.0, 0.0), heading="orientation")
+    try:
+        _classifier(config, rate, model, engine, threads, hold, hop)  # fail now, not at the first frame
+        sinks = [UdpJsonSink(url) for url in send]
+    except (GaitrtError, ValueError) as e:
+        _fail(e)
+    server = FrameServer(lambda: _classifier(config, rate, model, engine, threads, hold, hop), sinks)
+
+    async def run() -> None:
+        ports = await server.start(host, udp_port, None if tcp_port < 0 else tcp_port)
+        click.echo(f"gaitrt serve: listening on {host} " + ", ".join(f"{k} {v}" for k, v in ports.items()), err=True)
+        while True:
+            await asyncio.sleep(3600)
+
+    try:
+        asyncio.run(run())
+    except KeyboardInterrupt:
+        pass
+    finally:
+        click.echo(f"gaitrt serve: {server.stats.as_dict()}", err=True)
 
 
 def _add_training_commands() -> None:

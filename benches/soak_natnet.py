@@ -1,0 +1,108 @@
+"""Soak run, loopback only and bounded in time: a NatNet replay server sends 240 frames per
+second (a SIMULATED walker take, repeated) to the NatNet client, which feeds the runtime;
+mode events go out as UDP JSON to a local receiver. Reports frames sent and received,
+dropped frames, per-frame latency p50/p99/max, budget misses, and the process's memory at
+the start and the end. Writes results/soak.json.
+
+    python benches/soak_natnet.py [--minutes 10] [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import socket
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from _common import write
+from gaitrt.features import FeatureConfig
+from gaitrt.live.messages import encode_event
+from gaitrt.live.natnet_client import NatNetSource
+from gaitrt.live.natnet_replay import NatNetReplay
+from gaitrt.live.server import UdpJsonSink
+from gaitrt.model import bundled_model_path
+from gaitrt.runtime import Classifier
+from gaitrt.simulate import Realism, simulate
+
+
+def rss_mb() -> float:
+    for line in Path("/proc/self/status").read_text().splitlines():
+        if line.startswith("VmRSS:"):
+            return int(line.split()[1]) / 1024
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--quick", action="store_true", help="20 seconds")
+    args = ap.parse_args()
+    seconds = 20.0 if args.quick else args.minutes * 60
+    take, _ = simulate("stand 3s, walk 15s, jog 10s, walk 10s, stand 4s, squat 6s, walk 12s", rate_hz=240.0, realism=Realism(noise_mm=1.0, gaps=6, seed=9), heading_deg=None)
+    repeat = int(np.ceil(seconds / (take.duration_s + 1 / 240)))
+    server = NatNetReplay(take, version=(4, 1))
+    client = NatNetSource("127.0.0.1", server.port, data_port=0, multicast=None, idle_s=2.0)
+    receiver = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    receiver.bind(("127.0.0.1", 0))
+    receiver.settimeout(0.5)
+    received_events: list[float] = []
+
+    def receive():
+        while True:
+            try:
+                data = receiver.recv(4096)
+            except socket.timeout:
+                if not sender.is_alive():
+                    return
+                continue
+            received_events.append(time.time())
+            del data
+
+    sink = UdpJsonSink(f"udp://127.0.0.1:{receiver.getsockname()[1]}")
+    classifier = Classifier(bundled_model_path("gaitrt-streaming.onnx"), config=FeatureConfig(up="y", forward_axis=(0.0, 0.0, 1.0), heading="orientation"), input_rate_hz=240.0, hold=12)
+    classifier.warmup()
+    sender = threading.Thread(target=server.stream_to, args=(("127.0.0.1", client.data_port),), kwargs={"realtime": True, "repeat": repeat})
+    listener = threading.Thread(target=receive)
+    memory = [(0.0, rss_mb())]
+    start = time.perf_counter()
+    sender.start()
+    listener.start()
+    frames = events = 0
+    last_t = -1.0
+    late = 0
+    for frame in client.frames():
+        if frame.t <= last_t:
+            late += 1  # out of order on the wire: dropped, as the runtime needs increasing time
+            continue
+        last_t = frame.t
+        p = classifier.push_frame(frame)
+        frames += 1
+        if p.event is not None:
+            sink(encode_event(p.event, time.time()))
+            events += 1
+        if frames % (240 * 60) == 0:
+            memory.append((time.perf_counter() - start, rss_mb()))
+        if time.perf_counter() - start > seconds:
+            break
+    server.close()
+    sender.join(5)
+    listener.join(5)
+    memory.append((time.perf_counter() - start, rss_mb()))
+    lat = classifier.latency.summary()
+    result = {
+        "seconds": time.perf_counter() - start, "rate_hz": 240.0, "frames_sent": server.sent, "frames_classified": frames, "out_of_order": late,
+        "dropped": max(0, server.sent - frames - late - client.dropped), "unparsed_packets": client.dropped, "events_sent": events, "events_received": len(received_events),
+        "latency": lat, "memory_mb": memory, "stream": "SIMULATED walker take at 240 Hz, repeated",
+    }
+    print(f"{result['seconds']:.0f} s: sent {server.sent} frames, classified {frames}, dropped {result['dropped']}; events {events} sent, {len(received_events)} received")
+    print(f"latency per frame p50 {lat['p50_ms']:.3f} ms, p99 {lat['p99_ms']:.3f} ms, max {lat['max_ms']:.3f} ms; budget {lat['budget_ms']:.2f} ms, misses {lat['misses']}")
+    print(f"memory: {memory[0][1]:.0f} MB at start, {memory[-1][1]:.0f} MB at the end")
+    print(f"wrote {write('soak_quick' if args.quick else 'soak', result)}")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,214 @@
+"""OptiTrack NatNet packets: frames of data and model descriptions, NatNet 3.0 to 4.1.
+
+Decoding keeps what gaitrt needs (rigid bodies: id, position, quaternion x y z w, the
+tracking-valid flag; the frame number and timestamp; rigid body names from the description
+packet) and steps over everything else with the sizes the protocol gives. Encoding writes
+the same layouts, so a replay server can stand in for Motive in tests.
+
+Layout (little-endian), as the NatNet SDK's direct depacketization sample reads it:
+
+    packet      message id u16, payload size u16, payload
+    frame (7)   frame i32; marker sets: n i32 [4.1+: bytes i32] (name\\0, n i32, n x 3f);
+                legacy markers: n i32 [size] n x 3f; rigid bodies: n i32 [size], each
+                id i32, pos 3f, quat 4f, mean error f32, params i16 (bit 0: tracking valid);
+                skeletons: n i32 [size] (id i32, n i32, rigid bodies); [4.1+: assets n i32,
+                size]; labeled markers: n i32 [size] (id i32, pos 3f, size f32, params i16,
+                residual f32); force plates and devices: n i32 [size] (id, channels, frames of
+                f32); suffix: timecode i32, subframe i32, timestamp f64, 3 x i64 stamps,
+                [4+: precision s i32, fraction i32], params i16
+    model (5)   n i32; each: type i32 [4.1+: bytes i32]; rigid body (1): name\\0, id i32,
+                parent i32, offset 3f, n i32, n x 3f, n x i32 [4+: n names\\0]
+    server info (1)  name 256 bytes, app version 4 u8, NatNet version 4 u8
+"""
+
+from __future__ import annotations
+
+import struct
+from dataclasses import dataclass, field
+
+NAT_CONNECT, NAT_SERVERINFO, NAT_REQUEST_MODELDEF, NAT_MODELDEF, NAT_FRAMEOFDATA = 0, 1, 4, 5, 7
+MAX_PACKET = 65503  # the UDP payload limit NatNet works within
+
+
+class NatNetError(ValueError):
+    """A packet that does not parse as the version says."""
+
+
+@dataclass(frozen=True)
+class RigidBody:
+    id: int
+    position: tuple[float, float, float]
+    quaternion: tuple[float, float, float, float]  # x, y, z, w
+    tracking_valid: bool
+    error: float = 0.0
+
+
+@dataclass(frozen=True)
+class FrameOfData:
+    frame: int
+    timestamp: float
+    rigid_bodies: list[RigidBody]
+
+
+@dataclass
+class _Reader:
+    data: memoryview
+    offset: int = 0
+
+    def take(self, fmt: str):
+        size = struct.calcsize(fmt)
+        if self.offset + size > len(self.data):
+            raise NatNetError(f"packet ends at byte {len(self.data)}, {size} more needed at byte {self.offset}")
+        values = struct.unpack_from(fmt, self.data, self.offset)
+        self.offset += size
+        return values
+
+    def count(self, limit: int = 100_000) -> int:
+        (n,) = self.take("<i")
+        if not 0 <= n <= limit:
+            raise NatNetError(f"implausible count {n} at byte {self.offset - 4}")
+        return n
+
+    def name(self) -> str:
+        end = bytes(self.data[self.offset :]).find(b"\0")
+        if end < 0:
+            raise NatNetError(f"unterminated name at byte {self.offset}")
+        text = bytes(self.data[self.offset : self.offset + end]).decode("utf-8", "replace")
+        self.offset += end + 1
+        return text
+
+    def skip(self, n: int) -> None:
+        if self.offset + n > len(self.data):
+            raise NatNetError(f"packet ends at byte {len(self.data)}, cannot skip {n} at byte {self.offset}")
+        self.offset += n
+
+
+def _has_sizes(version: tuple[int, int]) -> bool:
+    return version >= (4, 1)
+
+
+def _rigid_body(r: _Reader) -> RigidBody:
+    rid, x, y, z, qx, qy, qz, qw, err, params = r.take("<i3f4ffh")
+    return RigidBody(rid, (x, y, z), (qx, qy, qz, qw), bool(params & 1), err)
+
+
+def decode_frame(payload: bytes, version: tuple[int, int]) -> FrameOfData:
+    """A NAT_FRAMEOFDATA payload (without the 4-byte packet header)."""
+    if version < (3, 0):
+        raise NatNetError(f"NatNet {version[0]}.{version[1]} is not supported (3.0 to 4.1 are)")
+    r = _Reader(memoryview(payload))
+    sizes = _has_sizes(version)
+    (frame,) = r.take("<i")
+
+    def section_count() -> int:
+        n = r.count()
+        if sizes:
+            r.take("<i")
+        return n
+
+    for _ in range(section_count()):  # marker sets
+        r.name()
+        r.skip(12 * r.count())
+    r.skip(12 * section_count())  # legacy unlabeled markers
+    bodies = [_rigid_body(r) for _ in range(section_count())]
+    for _ in range(section_count()):  # skeletons: their bones are rigid bodies too
+        r.take("<i")
+        bodies += [_rigid_body(r) for _ in range(r.count())]
+    if sizes:  # assets (4.1): skipped whole by their byte count
+        r.count()
+        (size,) = r.take("<i")
+        r.skip(size)
+    r.skip(26 * section_count())  # labeled markers: id i32, pos 3f, size f32, params i16, residual f32
+    for _ in range(2):  # force plates, devices
+        for _ in range(section_count()):
+            r.take("<i")
+            for _ in range(r.count()):
+                r.skip(4 * r.count())
+    _, _, timestamp = r.take("<iid")
+    return FrameOfData(frame, timestamp, bodies)
+
+
+def decode_model_names(payload: bytes, version: tuple[int, int]) -> dict[int, str]:
+    """Rigid body id -> name, from a NAT_MODELDEF payload."""
+    r = _Reader(memoryview(payload))
+    names: dict[int, str] = {}
+    for _ in range(r.count()):
+        (kind,) = r.take("<i")
+        if _has_sizes(version):
+            (size,) = r.take("<i")
+            if kind != 1:
+                r.skip(size)
+                continue
+        elif kind != 1:
+            raise NatNetError(f"description type {kind} before NatNet 4.1 has no size to skip it by")
+        name = r.name()
+        rid, _parent = r.take("<ii")
+        r.take("<3f")
+        n = r.count()
+        r.skip(12 * n + 4 * n)
+        if version >= (4, 0):
+            for _ in range(n):
+                r.name()
+        names[rid] = name
+    return names
+
+
+def split_packet(packet: bytes) -> tuple[int, bytes]:
+    if len(packet) < 4:
+        raise NatNetError(f"a packet of {len(packet)} bytes has no header")
+    message, size = struct.unpack_from("<HH", packet)
+    if size > len(packet) - 4:
+        raise NatNetError(f"header says {size} payload bytes, packet has {len(packet) - 4}")
+    return message, packet[4 : 4 + size]
+
+
+def server_version(payload: bytes) -> tuple[int, int]:
+    if len(payload) < 264:
+        raise NatNetError("server info too short")
+    return payload[260], payload[261]
+
+
+# --- encoding (replay servers, tests) --------------------------------------------------
+
+@dataclass
+class Encoder:
+    version: tuple[int, int] = (4, 1)
+    names: dict[int, str] = field(default_factory=dict)
+
+    def _section(self, count: int, body: bytes) -> bytes:
+        return struct.pack("<i", count) + (struct.pack("<i", len(body)) if _has_sizes(self.version) else b"") + body
+
+    def frame(self, frame: int, timestamp: float, bodies: list[RigidBody]) -> bytes:
+        rb = b"".join(struct.pack("<i3f4ffh", b.id, *b.position, *b.quaternion, b.error, 1 if b.tracking_valid else 0) for b in bodies)
+        payload = struct.pack("<i", frame)
+        payload += self._section(1, b"all\0" + struct.pack("<i", 1) + struct.pack("<3f", 0.1, 0.2, 0.3))  # one marker set, one marker
+        payload += self._section(0, b"")
+        payload += self._section(len(bodies), rb)
+        payload += self._section(0, b"")  # skeletons
+        if _has_sizes(self.version):
+            payload += self._section(0, b"")  # assets
+        payload += self._section(1, struct.pack("<i3ffhf", 7, 0.0, 0.0, 0.0, 0.01, 0, 0.0))  # a labeled marker
+        payload += self._section(0, b"") + self._section(0, b"")
+        payload += struct.pack("<iid3q", 0, 0, timestamp, 0, 0, 0)
+        if self.version >= (4, 0):
+            payload += struct.pack("<ii", 0, 0)
+        payload += struct.pack("<h", 0)
+        return packet(NAT_FRAMEOFDATA, payload)
+
+    def model(self) -> bytes:
+        parts = []
+        for rid, name in self.names.items():
+            desc = name.encode() + b"\0" + struct.pack("<ii3fi", rid, -1, 0.0, 0.0, 0.0, 1) + struct.pack("<3f", 0.0, 0.0, 0.0) + struct.pack("<i", 0)
+            if self.version >= (4, 0):
+                desc += b"m1\0"
+            parts.append(struct.pack("<i", 1) + (struct.pack("<i", len(desc)) if _has_sizes(self.version) else b"") + desc)
+        return packet(NAT_MODELDEF, struct.pack("<i", len(parts)) + b"".join(parts))
+
+    def server_info(self) -> bytes:
+        return packet(NAT_SERVERINFO, b"gaitrt replay".ljust(256, b"\0") + bytes([1, 0, 0, 0, self.version[0], self.version[1], 0, 0]))
+
+
+def packet(message: int, payload: bytes) -> bytes:
+    if len(payload) > MAX_PACKET:
+        raise NatNetError(f"payload of {len(payload)} bytes exceeds {MAX_PACKET}")
+    return struct.pack("<HH", message, len(payload)) + payload

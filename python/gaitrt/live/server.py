@@ -1,0 +1,147 @@
+"""`gaitrt serve`: classify frames that arrive over UDP or TCP, and send mode events back.
+
+Each sender is its own stream with its own classifier: a UDP source address, or a TCP
+connection. Frames are the messages of `messages.py` (JSON lines or binary; on TCP, JSON
+lines). A malformed or oversized message is counted and dropped; it never stops the server.
+Events go back to the sender (a UDP datagram to its address, a line on its TCP connection)
+and to every configured sink. A TCP client that stops reading gets its events dropped
+(counted) once `MAX_PENDING` bytes wait for it, so it cannot stall the others; one that
+disconnects is forgotten.
+"""
+
+from __future__ import annotations
+
+import asyncio
+import time
+from collections import Counter
+from dataclasses import dataclass, field
+from typing import Callable
+
+from ..runtime import Classifier
+from .messages import MAX_MESSAGE, MessageError, decode, encode_event
+
+MAX_PENDING = 64 * 1024
+
+
+@dataclass
+class ServeStats:
+    counts: Counter = field(default_factory=Counter)
+
+    def as_dict(self) -> dict:
+        return dict(self.counts)
+
+
+class FrameServer:
+    def __init__(self, make_classifier: Callable[[], Classifier], sinks: list[Callable[[bytes], None]] | None = None):
+        self.make_classifier = make_classifier
+        self.sinks = sinks or []
+        self.stats = ServeStats()
+        self.streams: dict[object, Classifier] = {}
+        self._servers: list = []
+
+    def handle(self, key: object, data: bytes) -> list[bytes]:
+        """One message from sender `key`: the event lines it produced (also sent to sinks)."""
+        self.stats.counts["messages"] += 1
+        try:
+            frame = decode(data)
+        except MessageError:
+            self.stats.counts["oversized" if len(data) > MAX_MESSAGE else "malformed"] += 1
+            return []
+        classifier = self.streams.get(key)
+        if classifier is None:
+            classifier = self.streams[key] = self.make_classifier()
+        try:
+            prediction = classifier.push_frame(frame)
+        except ValueError:  # a time that does not increase, for one
+            self.stats.counts["rejected"] += 1
+            return []
+        self.stats.counts["frames"] += 1
+        if prediction.event is None:
+            return []
+        line = encode_event(prediction.event, time.time())
+        self.stats.counts["events"] += 1
+        for sink in self.sinks:
+            sink(line)
+        return [line]
+
+    async def start(self, host: str = "127.0.0.1", udp_port: int | None = None, tcp_port: int | None = None) -> dict[str, int]:
+        loop = asyncio.get_running_loop()
+        ports = {}
+        if udp_port is not None:
+            transport, _ = await loop.create_datagram_endpoint(lambda: _Udp(self), local_addr=(host, udp_port))
+            self._servers.append(transport)
+            ports["udp"] = transport.get_extra_info("sockname")[1]
+        if tcp_port is not None:
+            server = await asyncio.start_server(self._tcp_client, host, tcp_port, limit=MAX_MESSAGE + 2)
+            self._servers.append(server)
+            ports["tcp"] = server.sockets[0].getsockname()[1]
+        return ports
+
+    async def _tcp_client(self, reader: asyncio.StreamReader, writer: asyncio.StreamWriter) -> None:
+        key = ("tcp", writer.get_extra_info("peername"), id(writer))
+        self.stats.counts["tcp_clients"] += 1
+        try:
+            while True:
+                try:
+                    line = await reader.readuntil(b"\n")
+                except asyncio.LimitOverrunError:
+                    self.stats.counts["oversized"] += 1
+                    await reader.read(MAX_MESSAGE * 4)  # drop what is buffered of the long line
+                    continue
+                except asyncio.IncompleteReadError:
+                    break
+                for out in self.handle(key, line):
+                    if writer.transport.get_write_buffer_size() > MAX_PENDING:
+                        self.stats.counts["replies_dropped"] += 1
+                        continue
+                    writer.write(out)
+        except (ConnectionError, OSError):
+            self.stats.counts["disconnects"] += 1
+        finally:
+            self.streams.pop(key, None)
+            writer.close()
+
+    def close(self) -> None:
+        for s in self._servers:
+            s.close()
+
+
+class _Udp(asyncio.DatagramProtocol):
+    def __init__(self, server: FrameServer):
+        self.server = server
+
+    def connection_made(self, transport) -> None:
+        self.transport = transport
+
+    def datagram_received(self, data: bytes, addr) -> None:
+        for out in self.server.handle(("udp", addr), data):
+            self.transport.sendto(out, addr)
+
+    def error_received(self, exc) -> None:  # e.g. a client's port closed: ICMP unreachable
+        self.server.stats.counts["send_errors"] += 1
+
+
+class UdpJsonSink:
+    """Send each event line as one UDP datagram to a robot controller (`udp://HOST:PORT`)."""
+
+    def __init__(self, url: str):
+        import socket
+
+        host, port = parse_udp_url(url)
+        self.address = (host, port)
+        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+
+    def __call__(self, line: bytes) -> None:
+        try:
+            self.sock.sendto(line, self.address)
+        except OSError:
+            pass  # a controller that is not listening must not stop classification
+
+
+def parse_udp_url(url: str) -> tuple[str, int]:
+    if not url.startswith("udp://"):
+        raise ValueError(f"expected udp://HOST:PORT, got {url!r}")
+    host, _, port = url[len("udp://") :].rpartition(":")
+    if not host or not port.isdigit():
+        raise ValueError(f"expected udp://HOST:PORT, got {url!r}")
+    return host, int(port)
