@@ -18,6 +18,7 @@ from gaitrt.model import ModelError, bundled_model_path, load_model
 from gaitrt.runtime import Classifier, ModeTracker
 from gaitrt.simulate import Realism, simulate
 from gaitrt.window import RingBuffer, edge_pad, window_ending_at
+from conftest import HDM05_JOG, data_path
 
 
 def offline_features(rec):
@@ -161,3 +162,32 @@ def test_a_truncated_motive_file_fails_cleanly_mid_stream(tmp_path):
     path.write_text("\n".join(text) + "\n")
     r = CliRunner().invoke(main, ["stream", str(path), "--fast"])
     assert r.exit_code == 2 and ":151:" in r.output and "truncated" in r.output
+
+
+def decimated(rec, factor):
+    keep = slice(None, None, factor)
+    q = rec.base_quat[keep] if rec.base_quat is not None else None
+    return gaitrt.Recording(t=rec.t[keep], base=rec.base[keep], left=rec.left[keep], right=rec.right[keep], base_quat=q, valid=rec.valid[keep], rate_hz=rec.rate_hz / factor, up=rec.up, forward_axis=rec.forward_axis)
+
+
+def test_a_120_hz_recording_decimated_to_30_hz_is_classified_the_same():
+    """The model has one rate (120 Hz); a 30 Hz source is resampled up to it. Over HDM05
+    walks and jogs, the mode at each 30 Hz frame agrees with the full-rate run's."""
+    from conftest import DATA
+    from gaitrt.labelling import read_manifest
+
+    data_path(HDM05_JOG)
+    agree = total = 0
+    for entry in read_manifest(DATA):
+        if entry.source != "hdm05_subset" or entry.label not in ("walk", "jog"):
+            continue
+        full = gaitrt.read_recording(entry.path)
+        _, a = run(full, "streaming", hold=1)
+        _, b = run(decimated(full, 4), "streaming", hold=1)
+        modes_full = {round(p.t, 6): p.mode for p in a}
+        for p in b:
+            m = modes_full.get(round(p.t, 6))
+            if m not in (None, "unknown") and p.mode != "unknown":
+                total += 1
+                agree += m == p.mode
+    assert total > 500 and agree / total >= 0.9, f"{agree}/{total}"

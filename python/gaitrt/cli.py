@@ -192,11 +192,11 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
         else:
             source = open_source(recording, **names)
             classifier = _file_classifier(source, model, engine, threads, hold, hop)
-            frames, total = source.frames(), source.head.metadata.get("duration_s")
+            frames, total = source.frames(), source.expected_duration_s
         check = classifier.warmup()
         if not check["fits"]:
             click.echo(f"gaitrt: warning: this model's measured p99 {check['p99_ms']:.2f} ms exceeds the {check['budget_ms']:.2f} ms frame budget", err=True)
-        sink = JsonLinesSink() if as_json else ConsoleSink(total_s=total, budget_s=classifier.latency.budget_s)
+        sink = JsonLinesSink() if as_json else ConsoleSink(total_s=total, budget_s=classifier.latency.budget_s, latency=classifier.latency)
         sinks = [sink] + [_udp_event_sink(url) for url in send]
         summary = replay(frames, classifier, realtime=realtime, sinks=sinks)
     except (ReadError, FeatureError, GaitrtError, ValueError) as e:

@@ -13,12 +13,13 @@ from .runtime import Prediction
 
 
 class ConsoleSink:
-    """Prints each mode change; on a terminal, a status line (mode, confidence, latency,
-    progress) redrawn at most 10 times a second."""
+    """Prints each mode change; on a terminal, a status line (mode, confidence, this
+    frame's latency against the budget, frames over budget so far, progress) redrawn at
+    most 10 times a second."""
 
-    def __init__(self, out: IO[str] | None = None, status: bool | None = None, total_s: float | None = None, budget_s: float | None = None):
+    def __init__(self, out: IO[str] | None = None, status: bool | None = None, total_s: float | None = None, budget_s: float | None = None, latency=None):
         out = out or sys.stdout  # looked up now, not at import (tests and redirections swap it)
-        self.out, self.total_s, self.budget_s = out, total_s, budget_s
+        self.out, self.total_s, self.budget_s, self.latency = out, total_s, budget_s, latency
         self.status = out.isatty() if status is None else status
         self._drawn = 0.0
         self._t0: float | None = None
@@ -35,7 +36,8 @@ class ConsoleSink:
             conf = f"{p.probabilities.max():.0%}" if p.probabilities is not None else "-"
             progress = f" {100 * (p.t - self._t0) / self.total_s:3.0f}%" if self.total_s else ""
             budget = f"/{self.budget_s * 1e3:.2f}" if self.budget_s else ""
-            self.out.write(f"\r  {p.mode:>12s} {conf:>4s}  latency {p.latency_s * 1e3:.3f}{budget} ms{progress} ")
+            misses = f", {self.latency.misses} over budget" if self.latency is not None else ""
+            self.out.write(f"\r  {p.mode:>12s} {conf:>4s}  latency {p.latency_s * 1e3:.3f}{budget} ms{misses}{progress} ")
             self.out.flush()
 
     def _clear(self) -> None:

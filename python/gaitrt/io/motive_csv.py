@@ -124,7 +124,7 @@ def resolve_layout(path: Path, h: Header, base: str | None, left: str | None, ri
     if has_quat:
         columns += [base_body.rotation[a] for a in "XYZW"]
     rate = float(h.metadata.get("Export Frame Rate") or h.metadata.get("Capture Frame Rate") or 0)
-    metadata = {"format_version": h.metadata.get("Format Version"), "length_units": unit_name, "take": h.metadata.get("Take Name")}
+    metadata = {"format_version": h.metadata.get("Format Version"), "length_units": unit_name, "take": h.metadata.get("Take Name"), "total_frames": h.metadata.get("Total Exported Frames")}
     return Layout(columns, has_quat, UNITS[unit_name.lower()], chosen, rate, metadata)  # type: ignore[arg-type]
 
 

@@ -23,6 +23,15 @@ class FileSource:
     def rate_hz(self) -> float:
         return self.head.rate_hz
 
+    @property
+    def expected_duration_s(self) -> float | None:
+        """The whole take's length: the file's own frame count for a Motive CSV (read as it
+        goes), else the recording read up front."""
+        total = self.head.metadata.get("total_frames")
+        if self.head.format == "motive_csv":
+            return float(total) / self.rate_hz if total and str(total).isdigit() and self.rate_hz else None
+        return self.head.duration_s
+
     def frames(self) -> Iterator[Frame]:
         yield from recording_frames(self.head)
         for part in self._rest:
