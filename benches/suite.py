@@ -236,6 +236,15 @@ def main() -> None:
     print(f"classify {results['throughput']['classify_frames_per_s']:.0f} frames/s, start-up {startup * 1e3:.0f} ms, peak RSS {results['throughput']['peak_rss_mb']:.0f} MB")
 
     results["figures"] = figures(results, out)
+    if args.runs:  # the shipped streaming model's confusion matrix, from its training run
+        import shutil
+
+        for run in ("streaming-from-tcn", "streaming"):
+            png = args.runs / "recording" / run / "confusion.png"
+            if png.exists():
+                shutil.copy(png, out / "confusion_shipped.png")
+                results["figures"].append("confusion_shipped.png")
+                break
     del results["latency_samples"]
     write(str(out.relative_to(RESULTS) / "suite"), results)
     (out / "report.md").write_text(report(results))

@@ -191,3 +191,15 @@ def test_a_120_hz_recording_decimated_to_30_hz_is_classified_the_same():
                 total += 1
                 agree += m == p.mode
     assert total > 500 and agree / total >= 0.9, f"{agree}/{total}"
+
+
+def test_the_latency_log_is_bounded_for_long_streams():
+    from gaitrt.runtime import LatencyLog
+
+    log = LatencyLog(budget_s=0.001, cap=1000)
+    for k in range(5000):
+        log.add(2_000_000 if k == 10 else 1000 + k)  # one 2 ms frame early on
+    assert len(log._ns) == 1000 and log.count == 5000 and log.misses == 1
+    s = log.summary()
+    assert s["frames"] == 5000 and s["percentiles_over_frames"] == 1000 and s["max_ms"] == 2.0
+    assert np.array_equal(log.seconds(), (1000 + np.arange(4000, 5000)) / 1e9)  # the latest, in order

@@ -218,3 +218,17 @@ def test_a_masked_front_is_the_same_as_a_stream_starting_late():
             p, count, *state = step(real[0, :, t][None], count, *state)
             stepped.append(p[0])
     assert torch.max(torch.abs(torch.stack(stepped) - offline)) < 1e-5
+
+
+def test_evaluate_scores_the_bundled_models_on_held_out_clips():
+    from click.testing import CliRunner
+
+    from gaitrt.cli import main
+    from gaitrt.model import bundled_model_path
+
+    data_path(HDM05_JOG)
+    for name in ("gaitrt-window.onnx", "gaitrt-streaming.onnx"):
+        r = CliRunner().invoke(main, ["evaluate", str(bundled_model_path(name)), "--data", str(DATA), "--split", "actor:dg"])
+        assert r.exit_code == 0, r.output
+        metrics = json.loads(r.output)
+        assert metrics["n"] > 20 and 0.0 <= metrics["accuracy"] <= 1.0 and metrics["split"] == "actor:dg"

@@ -110,6 +110,8 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
     settings = TrainSettings(**{k: v for k, v in cfg.get("train", {}).items() if k in {f.name for f in fields(TrainSettings)}})
     model_cfg = dict(cfg.get("model", {}))
     kinds = model_cfg.pop("kinds", ["tcn"])
+    tag = model_cfg.pop("tag", "")  # tells runs of other widths apart: folder kind-tag
+    init_from = model_cfg.pop("init_from", None)  # a run under `out` (e.g. "recording/tcn") whose best weights start this one
     arch_fields = {f.name for f in fields(Architecture)}
     splits = cfg.get("split", {}).get("kinds", ["recording"])
     seed = int(cfg.get("split", {}).get("seed", 0))
@@ -121,9 +123,14 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
         lo, hi = fit_minmax(train_w)
         for kind in kinds:
             arch = Architecture(kind=kind, context=length, **{k: (tuple(v) if isinstance(v, list) else v) for k, v in model_cfg.items() if k in arch_fields})
-            run_dir = out / split.replace(":", "-") / kind
+            run_dir = out / split.replace(":", "-") / (f"{kind}-{tag}" if tag else kind)
             torch.manual_seed(settings.seed)
             model = build_model(windows.x.shape[1], classes, arch, lo, hi)
+            if init_from:
+                # The streaming TCN has the window TCN's layers exactly (only SE and pooling
+                # are made causal), so it can start from its trained weights.
+                saved = torch.load(out / init_from / "checkpoint.pt", weights_only=False)
+                model.load_state_dict(saved["best"]["state"])
             stream = None
             if kind == "streaming":
                 stream = (StreamingBatches(train_w, clips, classes, length, settings.warmup), StreamingBatches(val_w, clips, classes, length, settings.warmup))
@@ -133,7 +140,7 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
             probabilities = predict(model, test_w, test_stream)
             metrics = scores(test_w.y, probabilities, classes)
             metrics.update(
-                model=MODEL_NAMES[kind], split=split, leaky=split == "random", train_windows=len(train_w), val_windows=len(val_w),
+                model=MODEL_NAMES[kind] + (f" ({tag})" if tag else ""), split=split, leaky=split == "random", train_windows=len(train_w), val_windows=len(val_w),
                 test_windows=len(test_w), train_loss=history["train_loss"][history["best_epoch"]], val_loss=history["val_loss"][history["best_epoch"]],
                 best_epoch=history["best_epoch"] + 1, epochs_run=len(history["train_loss"]), train_seconds=time.perf_counter() - t0,
                 architecture=asdict(arch), parameters=sum(p.numel() for p in model.parameters()),
@@ -167,8 +174,9 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
 def write_table(out: Path) -> dict:
     """Gather every run under `out` (several configs may share it) into table.md/json."""
     order = {k: i for i, k in enumerate(MODEL_NAMES.values())}
+    base = lambda name: name.split(" (")[0]  # noqa: E731
     runs = [json.loads(p.read_text()) for p in sorted(out.glob("*/*/metrics.json"))]
-    runs.sort(key=lambda m: (m["leaky"], m["split"], order.get(m["model"], 99)))
+    runs.sort(key=lambda m: (m["leaky"], m["split"], order.get(base(m["model"]), 99), m["model"]))
     results = {f"{m['split']}/{m['model']}": m for m in runs}
     out.mkdir(parents=True, exist_ok=True)
     (out / "table.json").write_text(json.dumps(results, indent=1))

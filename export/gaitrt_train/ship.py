@@ -1,6 +1,6 @@
 """Copy trained models into the package (`python/gaitrt/models/`) with a model card.
 
-    python -m gaitrt_train.ship RUNS [--classical DIR] [--width LABEL]
+    python -m gaitrt_train.ship RUNS [--classical DIR] [--streaming RUN]
 
 RUNS is a `gaitrt train` output folder; the honest recording-wise runs of the TCN (window
 engine) and the streaming TCN are shipped, with the classical KNN from DIR when given.
@@ -22,12 +22,12 @@ SOURCES = """- Bandai-Namco-Research-Motiondataset 1 and 2 (BandaiNamcoResearchI
   TR CG-2007-2), free for research use."""
 
 
-def card(runs: Path, classical: Path | None) -> str:
+def card(runs: Path, classical: Path | None, streaming_run: str = "streaming") -> str:
     table = json.loads((runs / "table.json").read_text())
     honest = [m for m in table.values() if not m["leaky"]]
     leaky = [m for m in table.values() if m["leaky"]]
     window = json.loads((runs / "recording" / "tcn" / "metrics.json").read_text())
-    stream = json.loads((runs / "recording" / "streaming" / "metrics.json").read_text())
+    stream = json.loads((runs / "recording" / streaming_run / "metrics.json").read_text())
     classes = list(window["per_class_f1"]) if window.get("per_class_f1") else []
     row = lambda m: f"| {m['model']} | {m['split']}{' (LEAKY)' if m['leaky'] else ''} | {m['train_loss']:.3f} | {m['val_loss']:.3f} | {m['accuracy']:.3f} | {m['precision']:.3f} | {m['recall']:.3f} | {m['f1']:.3f} | {m['mcc']:.3f} |"  # noqa: E731
     lines = [
@@ -64,13 +64,14 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("runs", type=Path)
     ap.add_argument("--classical", type=Path)
+    ap.add_argument("--streaming", default="streaming", help="the streaming run's folder under RUNS/recording")
     args = ap.parse_args()
     PACKAGE_MODELS.mkdir(parents=True, exist_ok=True)
     shutil.copy(args.runs / "recording" / "tcn" / "gaitrt-tcn.onnx", PACKAGE_MODELS / "gaitrt-window.onnx")
-    shutil.copy(args.runs / "recording" / "streaming" / "gaitrt-streaming.onnx", PACKAGE_MODELS / "gaitrt-streaming.onnx")
+    shutil.copy(args.runs / "recording" / args.streaming / "gaitrt-streaming.onnx", PACKAGE_MODELS / "gaitrt-streaming.onnx")
     if args.classical:
         shutil.copy(args.classical / "gaitrt-classical.npz", PACKAGE_MODELS / "gaitrt-classical.npz")
-    (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical))
+    (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical, args.streaming))
     print(f"shipped to {PACKAGE_MODELS}")
 
 

@@ -42,30 +42,43 @@ class Prediction:
 
 @dataclass
 class LatencyLog:
-    """Every frame's latency, in a growing preallocated array (doubling, not per frame)."""
+    """Every frame's latency, for the summary. Storage grows by doubling (not per frame) up
+    to `cap` samples (2^20: 73 minutes at 240 Hz, 8 MB), then keeps the most recent `cap`,
+    so a stream that runs for days holds a bounded amount; `count`, `misses` and `max_s`
+    always cover the whole stream."""
 
     budget_s: float | None
+    cap: int = 1 << 20
     _ns: np.ndarray = field(default_factory=lambda: np.zeros(4096, np.int64))
     count: int = 0
     misses: int = 0
+    max_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        self._ns = self._ns[: self.cap]
 
     def add(self, ns: int) -> None:
-        if self.count == len(self._ns):
-            self._ns = np.concatenate([self._ns, np.zeros_like(self._ns)])
-        self._ns[self.count] = ns
+        if self.count == len(self._ns) and len(self._ns) < self.cap:
+            self._ns = np.concatenate([self._ns, np.zeros(min(len(self._ns), self.cap - len(self._ns)), np.int64)])
+        self._ns[self.count % len(self._ns)] = ns
         self.count += 1
+        self.max_s = max(self.max_s, ns / 1e9)
         if self.budget_s is not None and ns > self.budget_s * 1e9:
             self.misses += 1
 
     def seconds(self) -> np.ndarray:
-        return self._ns[: self.count] / 1e9
+        """The stored latencies (all of them, or the latest `cap`), in seconds."""
+        if self.count <= len(self._ns):
+            return self._ns[: self.count] / 1e9
+        start = self.count % len(self._ns)
+        return np.concatenate([self._ns[start:], self._ns[:start]]) / 1e9
 
     def summary(self) -> dict:
         s = self.seconds()
         if not len(s):
             return {"frames": 0}
         p50, p99, p999 = np.percentile(s, [50, 99, 99.9])
-        return {"frames": int(len(s)), "p50_ms": p50 * 1e3, "p99_ms": p99 * 1e3, "p999_ms": p999 * 1e3, "max_ms": s.max() * 1e3, "budget_ms": None if self.budget_s is None else self.budget_s * 1e3, "misses": self.misses}
+        return {"frames": self.count, "p50_ms": p50 * 1e3, "p99_ms": p99 * 1e3, "p999_ms": p999 * 1e3, "max_ms": self.max_s * 1e3, "budget_ms": None if self.budget_s is None else self.budget_s * 1e3, "misses": self.misses, "percentiles_over_frames": int(len(s))}
 
 
 class Classifier:
