@@ -182,6 +182,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="seconds: short streams, one setting each (CI)")
     ap.add_argument("--runs", type=Path, help="a `gaitrt train` output folder with table.json")
     ap.add_argument("--classical", type=Path, help="the classical baseline's folder with classical.json")
+    ap.add_argument("--paper", type=Path, help="a folder with the paper-size gaitrt-window.onnx and gaitrt-streaming.onnx, timed beside the shipped ones")
     args = ap.parse_args()
     out = RESULTS / ("suite_quick" if args.quick else "suite")
     out.mkdir(parents=True, exist_ok=True)
@@ -207,6 +208,14 @@ def main() -> None:
                 print(f"latency {rate:g} Hz, {threads} thread(s), {name:28s}: p50 {r['p50_ms']:.3f}  p99 {r['p99_ms']:.3f}  p99.9 {r['p999_ms']:.3f}  max {r['max_ms']:.3f} ms")
     for engine in ("window", "streaming"):
         latency.append({"what": "inference alone", "engine": engine, "threads": 1, **inference_alone(bundled_model_path(ENGINES[engine]), 1, False, 400 if args.quick else 2200)})
+    if args.paper:  # the paper-size model (128/256/512): the engines at 240 Hz, one and two threads
+        rec, _ = simulate(script, rate_hz=240.0, realism=Realism(noise_mm=1.0, seed=2), heading_deg=None)
+        for threads in (1, 2):
+            naive = end_to_end(rec, args.paper / ENGINES["window"], threads, False, hop=1)
+            for name, r in {"paper-size naive (window every frame)": naive, "paper-size window": end_to_end(rec, args.paper / ENGINES["window"], threads, False, hop=10), "paper-size streaming": end_to_end(rec, args.paper / ENGINES["streaming"], threads, False, hop=1)}.items():
+                r.update(what="end to end", engine=name, rate_hz=240.0, threads=threads, p99_of_120hz_budget=r["p99_ms"] / (1e3 / 120), p99_of_240hz_budget=r["p99_ms"] / (1e3 / 240), p99_vs_naive=r["p99_ms"] / naive["p99_ms"], p99_vs_89ms=r["p99_ms"] / PUBLISHED["classical_recognition_ms"])
+                latency.append(r)
+                print(f"latency 240 Hz, {threads} thread(s), {name:38s}: p50 {r['p50_ms']:.3f}  p99 {r['p99_ms']:.3f}  max {r['max_ms']:.3f} ms, misses {r['misses']}")
     results["latency"], results["latency_samples"] = latency, samples
 
     # 2. detection delay

@@ -76,7 +76,7 @@ def test_stream_natnet_classifies_the_live_stream(hdm05_jog):
     sender.join()
     server.close()
     assert r.exit_code == 0, r.output
-    summary = json.loads(r.output.splitlines()[-1])
+    summary = json.loads(r.stdout.splitlines()[-1])
     assert summary["frames"] == len(hdm05_jog) and summary["latency"]["frames"] == len(hdm05_jog)
 
 

@@ -127,7 +127,7 @@ def test_stream_fast_and_classify_agree_on_a_real_recording_through_motive_csv(t
     modes = [line.split(",")[1] for line in rows[1:]]
     r = CliRunner().invoke(main, ["stream", str(path), "--fast", "--json"])
     assert r.exit_code == 0, r.output
-    objects = [json.loads(line) for line in r.output.splitlines()]
+    objects = [json.loads(line) for line in r.stdout.splitlines()]
     events, summary = objects[:-1], objects[-1]
     assert summary["type"] == "summary" and summary["frames"] == len(bandai_walk)
     assert {"p50_ms", "p99_ms", "max_ms", "misses"} <= set(summary["latency"])

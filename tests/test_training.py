@@ -230,5 +230,5 @@ def test_evaluate_scores_the_bundled_models_on_held_out_clips():
     for name in ("gaitrt-window.onnx", "gaitrt-streaming.onnx"):
         r = CliRunner().invoke(main, ["evaluate", str(bundled_model_path(name)), "--data", str(DATA), "--split", "actor:dg"])
         assert r.exit_code == 0, r.output
-        metrics = json.loads(r.output)
+        metrics = json.loads(r.stdout)  # the progress bar goes to stderr
         assert metrics["n"] > 20 and 0.0 <= metrics["accuracy"] <= 1.0 and metrics["split"] == "actor:dg"
