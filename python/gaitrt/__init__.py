@@ -6,10 +6,13 @@ core, `gaitrt.features`) -> window -> model -> mode events -> sinks.
 
 from .errors import FeatureError, GaitrtError, ReadError
 from .features import FEATURE_NAMES, FEATURE_VERSION, N_FEATURES, FeatureConfig, FeatureExtractor, config_for, extract, recording_features
+from . import frames
 from .io import read_recording
 from .recording import Recording
+from .runtime import Classifier, Prediction
 
 __all__ = [
+    "Classifier",
     "FEATURE_NAMES",
     "FEATURE_VERSION",
     "N_FEATURES",
@@ -17,10 +20,12 @@ __all__ = [
     "FeatureError",
     "FeatureExtractor",
     "GaitrtError",
+    "Prediction",
     "ReadError",
     "Recording",
     "config_for",
     "extract",
+    "frames",
     "read_recording",
     "recording_features",
 ]

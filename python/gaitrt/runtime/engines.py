@@ -13,7 +13,12 @@ from both sides of a gap.
 
 from __future__ import annotations
 
+import time
+
 import numpy as np
+
+from ..classical import segment_strides, stride_vector
+from ..classical.strides import LEFT, MAX_STRIDE_S, OFF, ON
 
 from ..features import N_FEATURES
 from ..model import LoadedModel
@@ -79,12 +84,7 @@ class ClassicalEngine:
     name = "classical"
 
     def __init__(self, knn, info):
-        from ..classical import segment_strides, stride_vector
-        from ..classical.strides import LEFT, MAX_STRIDE_S, OFF, ON
-
         self.knn, self.info = knn, info
-        self._segment, self._vector = segment_strides, stride_vector
-        self._left, self._on, self._off = LEFT, ON, OFF
         self.max_frames = int(MAX_STRIDE_S * info.rate_hz) + 2
         self.ring = RingBuffer(2 * self.max_frames, N_FEATURES)
         self.decision_ms: list[float] = []
@@ -99,16 +99,14 @@ class ClassicalEngine:
         self._since_decision = 0
 
     def push(self, features: np.ndarray) -> np.ndarray | None:
-        import time
-
         self.ring.push(features)
         self.seen += 1
         self._since_decision += 1
-        p = features[self._left]
-        strike = not self._down and p >= self._on and self.seen > 1
-        if not self._down and p >= self._on:
+        p = features[LEFT]
+        strike = not self._down and p >= ON and self.seen > 1  # the same hysteresis as strides.contact_events
+        if not self._down and p >= ON:
             self._down = True
-        elif self._down and p < self._off:
+        elif self._down and p < OFF:
             self._down = False
         if self._since_strike is not None:
             self._since_strike += 1
@@ -116,9 +114,9 @@ class ClassicalEngine:
             if self._since_strike is not None and self._since_strike <= self.max_frames:
                 t0 = time.perf_counter_ns()
                 span = self.ring.last()[-(self._since_strike + 2) :]  # from just before the last strike to now
-                strides = self._segment(span, np.ones(len(span), bool), self.info.rate_hz)
+                strides = segment_strides(span, np.ones(len(span), bool), self.info.rate_hz)
                 if strides:
-                    self._last = self.knn.predict_proba(self._vector(span, strides[-1], self.info.rate_hz)[None])[0]
+                    self._last = self.knn.predict_proba(stride_vector(span, strides[-1], self.info.rate_hz)[None])[0]
                     self._since_decision = 0
                 self.decision_ms.append((time.perf_counter_ns() - t0) / 1e6)
             self._since_strike = 0
