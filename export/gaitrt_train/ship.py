@@ -52,6 +52,15 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming") -
         *[row(m) for m in honest], *[row(m) for m in leaky], "",
         "Test windows: 200-frame windows every 50 frames, never across clips, edge-padded at a clip's start; label by majority. "
         "The streaming TCN is read at each window's last frame with up to 200 earlier frames of its clip.", "",
+        "## Known limitations (measured: `python benches/bench_confounds.py`, SIMULATED takes)", "",
+        "- **Build**: the standing clips are nearly all Bandai performers (pelvis about 0.78 m above the ankles), the quasi-static clips nearly all "
+        "HDM05 actors (0.8 to 1.0 m). The model partly separates standing from quasi-static work by build: a simulated person standing with the pelvis "
+        "0.84 to 0.88 m high is `stand` (99%), at 0.96 to 1.00 m `quasi-static` (99%). The demo walker is built like the Bandai performers for this reason.",
+        "- **Standing after moving**: every standing clip starts from standing, so still feet after steps were never seen: standing after walking is "
+        "`stand` only about half the time, and after jogging it stays `walk`. Training on joined clips, or step metrics that return to zero "
+        "while the feet stand still, would address both.",
+        "- **Simulated squats** are read as `stand`: the quasi-static class is learned from HDM05's squats, bends and reaches, "
+        "which differ from the walker's.", "",
         "## Why these", "",
         "The streaming TCN is the default engine: it meets the per-frame budget at 240 Hz input with one new column per layer per frame "
         "(see the README's runtime figures) and its honest accuracy is within a point of the window TCN's. "

@@ -55,16 +55,20 @@ def simulate(
     return recording, take["labels"]
 
 
+DEMO_BODY = Body(pelvis_height=0.88)  # the Bandai performers' build; see the model card on why it matters
+
+
 def demo_path() -> Path:
-    """The bundled demo take (SIMULATED, `DEMO_SCRIPT` at 120 Hz with 1 mm noise), written
-    as a Motive CSV to the user's cache on first use and read back through the native path."""
+    """The bundled demo take (SIMULATED, `DEMO_SCRIPT` at 120 Hz with 1 mm noise, a
+    `DEMO_BODY` walker), written as a Motive CSV to the user's cache on first use and read
+    back through the native path."""
     import os
 
     folder = Path(os.environ.get("GAITRT_CACHE", Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "gaitrt"))
-    path = folder / "demo-v1.csv"
+    path = folder / "demo-v2.csv"
     if not path.exists():
         folder.mkdir(parents=True, exist_ok=True)
-        rec, labels = simulate(DEMO_SCRIPT, rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=1), heading_deg=30.0)
+        rec, labels = simulate(DEMO_SCRIPT, rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=1), heading_deg=30.0, body=DEMO_BODY)
         write_simulated(rec, labels, path)
     return path
 

@@ -51,10 +51,11 @@ class Mode:
     steps: int = 0  # steps before stopping (step-up/down); 0 = unlimited
     squat_depth: float = 0.0
     squat_hz: float = 0.5
+    sway: float = 0.0  # postural sway of the pelvis while the feet stand, m (people never stand still)
 
 
 MODES: dict[str, Mode] = {
-    "stand": Mode(),
+    "stand": Mode(sway=0.02),
     "walk": Mode(forward=1.3, cadence=110),
     "jog": Mode(forward=2.6, cadence=165, duty=0.35, clearance=0.14, bounce=0.045),
     "walk-backward": Mode(forward=-0.7, cadence=100, clearance=0.06),
@@ -66,7 +67,7 @@ MODES: dict[str, Mode] = {
     "stairs-down": Mode(cadence=95, rise=-0.17, tread=0.28, clearance=0.05),
     "step-up": Mode(cadence=80, rise=0.2, tread=0.35, steps=2),
     "step-down": Mode(cadence=80, rise=-0.2, tread=0.35, steps=2),
-    "squat": Mode(squat_depth=0.35),
+    "squat": Mode(squat_depth=0.35, sway=0.02),
 }
 
 
@@ -162,7 +163,7 @@ def walk(
     for f in feet:
         f.lift, f.target = f.pos.copy(), f.pos.copy()
     bounds = np.cumsum([0] + [int(round(s.duration_s * rate_hz)) for s in segments])
-    squat_clock = ground = 0.0
+    squat_clock = ground = sway = 0.0
     step_count = 0
     for k in range(n):
         seg_index = int(np.searchsorted(bounds, k, side="right") - 1)
@@ -184,6 +185,7 @@ def walk(
         if target_cadence > 0:
             cadence += smooth * (target_cadence - cadence)
         bounce += smooth * (mode.bounce - bounce)
+        sway += smooth * (mode.sway - sway)
         squat_clock = squat_clock + dt if mode.squat_depth else 0.0
         drop_target = mode.squat_depth * 0.5 * (1 - math.cos(2 * math.pi * mode.squat_hz * squat_clock))
         drop += smooth * 4 * (drop_target - drop)
@@ -238,9 +240,15 @@ def walk(
         ground += smooth * (np.mean([f.target[2] if f.swinging else f.pos[2] for f in feet]) - ground)
         moving = cadence > 1.0 and (target_cadence > 0 or any_swing)
         z = body.pelvis_height + ground - drop + (bounce * math.cos(4 * math.pi * phase) if moving else 0.0)
-        out["base"][k] = [xy[0], xy[1], z]
+        # Sway: slow, incommensurate sines about the standing pose (sideways, fore-aft, up, yaw).
+        tk = k * dt
+        sx = sway * (0.6 * math.sin(2 * math.pi * 0.23 * tk) + 0.4 * math.sin(2 * math.pi * 0.71 * tk + 1.0))
+        sy = sway * (0.7 * math.sin(2 * math.pi * 0.31 * tk + 2.0) + 0.3 * math.sin(2 * math.pi * 0.97 * tk))
+        sway_xy = _rot(yaw, np.array([sx, sy]))
+        out["base"][k] = [xy[0] + sway_xy[0], xy[1] + sway_xy[1], z + 0.15 * sway * math.sin(2 * math.pi * 0.43 * tk)]
         out["left"][k] = feet[0].pos + [0, 0, ANKLE_HEIGHT]
         out["right"][k] = feet[1].pos + [0, 0, ANKLE_HEIGHT]
-        quat[k] = [0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)]
+        shown_yaw = yaw + 2.0 * sway * math.sin(2 * math.pi * 0.19 * tk)  # a few degrees of turning to and fro
+        quat[k] = [0.0, 0.0, math.sin(shown_yaw / 2), math.cos(shown_yaw / 2)]
         labels[k] = seg.mode
     return {"t": np.arange(n) * dt, "base_quat": quat, "labels": labels, **out}
