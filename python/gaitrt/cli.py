@@ -184,7 +184,8 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
         if str(recording).startswith("natnet:"):
             from .live.natnet_client import NatNetSource, parse_natnet_url
 
-            host, port = parse_natnet_url(str(recording).replace("natnet:/", "natnet://", 1) if "natnet://" not in str(recording) else str(recording))
+            # click hands RECORDING over as a Path, which folds "natnet://" into "natnet:/".
+            host, port = parse_natnet_url("natnet://" + str(recording).split(":", 1)[1].lstrip("/"))
             live = NatNetSource(host, port, data_port=data_port, multicast=None if multicast == "none" else multicast, idle_s=idle_s, **names)
             classifier = _classifier(_live_config(), rate, model, engine, threads, hold, hop)
             frames, total = live.frames(), None
