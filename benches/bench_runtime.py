@@ -22,7 +22,7 @@ import numpy as np
 import gaitrt
 from _common import write
 from gaitrt.frames import recording_frames
-from gaitrt.model import bundled_model_path, load_model
+from gaitrt.model import BUNDLED, bundled_model_path, load_model
 from gaitrt.runtime import Classifier
 from gaitrt.simulate import Realism, simulate
 
@@ -36,15 +36,17 @@ def percentiles(seconds: np.ndarray) -> dict:
     return {"p50_ms": float(p50), "p99_ms": float(p99), "p999_ms": float(p999), "max_ms": float(s.max()), "frames": int(len(s))}
 
 
-def end_to_end(rec, model_path: Path, threads: int, spinning: bool, hop: int) -> dict:
+def end_to_end(rec, model_path: Path, threads: int, spinning: bool, hop: int) -> tuple[dict, np.ndarray]:
+    """The stream's latency summary after warm-up, and every frame's latency (s)."""
     model = load_model(model_path, threads=threads, spinning=spinning)
     c = Classifier.for_recording(rec, model, hop=hop)
     c.warmup()
     for f in recording_frames(rec):
         c.push_frame(f)
-    result = percentiles(c.latency.seconds())
-    result["misses"] = int(np.sum(c.latency.seconds()[WARMUP:] > 1.0 / rec.rate_hz))
-    return result
+    seconds = c.latency.seconds()
+    result = percentiles(seconds)
+    result["misses"] = int(np.sum(seconds[WARMUP:] > 1.0 / rec.rate_hz))
+    return result, seconds[WARMUP:]
 
 
 def features_alone(rec) -> dict:
@@ -83,7 +85,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="seconds: a short stream, one setting each")
     ap.add_argument("--models", type=Path, help="folder with gaitrt-window.onnx and gaitrt-streaming.onnx (default: the bundled ones)")
     args = ap.parse_args()
-    path = lambda engine: (args.models / f"gaitrt-{engine}.onnx") if args.models else bundled_model_path(f"gaitrt-{engine}.onnx")  # noqa: E731
+    path = lambda engine: (args.models / BUNDLED[engine]) if args.models else bundled_model_path(BUNDLED[engine])  # noqa: E731
     script = "stand 2s, walk 4s" if args.quick else SCRIPT
     rates = [240.0] if args.quick else [120.0, 240.0]
     threads = [1] if args.quick else [1, 2]
@@ -96,8 +98,8 @@ def main() -> None:
         runs.append({"what": "features", "rate_hz": rate, **feats})
         for n in threads:
             for spinning in spin:
-                naive = end_to_end(rec, path("window"), n, spinning, hop=1)
-                rows = {"naive (window every frame)": naive, "window (hop 10)": end_to_end(rec, path("window"), n, spinning, hop=10), "streaming": end_to_end(rec, path("streaming"), n, spinning, hop=1)}
+                naive, _ = end_to_end(rec, path("window"), n, spinning, hop=1)
+                rows = {"naive (window every frame)": naive, "window (hop 10)": end_to_end(rec, path("window"), n, spinning, hop=10)[0], "streaming": end_to_end(rec, path("streaming"), n, spinning, hop=1)[0]}
                 for name, r in rows.items():
                     r.update(what="end_to_end", engine=name, rate_hz=rate, threads=n, spinning=spinning, budget_ms=1e3 / rate, p99_vs_naive=r["p99_ms"] / naive["p99_ms"], p50_vs_naive=r["p50_ms"] / naive["p50_ms"])
                     runs.append(r)

@@ -17,7 +17,7 @@ import gaitrt
 from _common import DATA, write
 from gaitrt.frames import recording_frames, resample_recording
 from gaitrt.labels import UNLABELLED
-from gaitrt.model import bundled_model_path
+from gaitrt.model import BUNDLED, bundled_model_path
 from gaitrt.runtime import Classifier
 
 
@@ -35,7 +35,7 @@ def main() -> None:
     results = {}
     for engine, hop in (("streaming", 1), ("window", 10), ("window", 1), ("classical", 1)):
         name = f"{engine} (hop {hop})" if engine == "window" else engine
-        path = bundled_model_path({"streaming": "gaitrt-streaming.onnx", "window": "gaitrt-window.onnx", "classical": "gaitrt-classical.npz"}[engine])
+        path = bundled_model_path(BUNDLED[engine])
         right = answered = labelled = 0
         for k in test:
             clip = clips[k]

@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from _common import write
-from gaitrt.features import FeatureConfig
+from gaitrt.features import live_config
 from gaitrt.live.messages import encode_event
 from gaitrt.live.natnet_client import NatNetSource
 from gaitrt.live.natnet_replay import NatNetReplay
@@ -63,7 +63,7 @@ def main() -> None:
             del data
 
     sink = UdpJsonSink(f"udp://127.0.0.1:{receiver.getsockname()[1]}")
-    classifier = Classifier(bundled_model_path("gaitrt-streaming.onnx"), config=FeatureConfig(up="y", forward_axis=(0.0, 0.0, 1.0), heading="orientation"), input_rate_hz=240.0, hold=12)
+    classifier = Classifier(bundled_model_path(), config=live_config("y"), input_rate_hz=240.0, hold=12)
     classifier.warmup()
     sender = threading.Thread(target=server.stream_to, args=(("127.0.0.1", client.data_port),), kwargs={"realtime": True, "repeat": repeat})
     listener = threading.Thread(target=receive)

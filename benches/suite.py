@@ -38,23 +38,20 @@ import gaitrt
 from _common import DATA, RESULTS, machine, write
 from bench_runtime import end_to_end, features_alone, inference_alone
 from gaitrt.frames import recording_frames, resample_recording
-from gaitrt.model import bundled_model_path, load_model
+from gaitrt.io.rotations import quat_multiply, quat_rotate
+from gaitrt.model import BUNDLED, bundled_model_path, load_model
 from gaitrt.runtime import Classifier
 from gaitrt.simulate import Realism, simulate
 
 PUBLISHED = {"classical_recognition_ms": 89.0, "literature_delay_ms": [300.0, 650.0]}
-ENGINES = {"window": "gaitrt-window.onnx", "streaming": "gaitrt-streaming.onnx", "classical": "gaitrt-classical.npz"}
+ENGINES = BUNDLED
 
 
 # --- detection delay ---------------------------------------------------------------------
 
 def _yaw(rec: gaitrt.Recording, k: int) -> float:
-    q = rec.base_quat[k]
-    fwd = np.array(rec.forward_axis)
-    # rotate the forward axis by q (x, y, z, w), Y-up: heading in the X-Z plane
-    x, y, z, w = q
-    r = np.array([[1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)], [2 * (x * y + z * w), 1 - 2 * (x * x + z * z), 2 * (y * z - x * w)], [2 * (x * z - y * w), 2 * (y * z + x * w), 1 - 2 * (x * x + y * y)]])
-    f = r @ fwd
+    """Heading about Y (Y-up) of the base's forward axis at frame k."""
+    f = quat_rotate(rec.base_quat[k], np.array(rec.forward_axis))
     return float(np.arctan2(f[0], f[2]))
 
 
@@ -66,10 +63,7 @@ def join(a: gaitrt.Recording, b: gaitrt.Recording) -> gaitrt.Recording:
     shift = a.base[-1] - b.base[0] @ rot.T
     shift[1] = 0.0
     moved = lambda p: p @ rot.T + shift  # noqa: E731
-    qt = np.array([0.0, np.sin(turn / 2), 0.0, np.cos(turn / 2)])
-    bq = b.base_quat
-    qx, qy, qz, qw = qt
-    quat = np.column_stack([qw * bq[:, 0] + qx * bq[:, 3] + qy * bq[:, 2] - qz * bq[:, 1], qw * bq[:, 1] - qx * bq[:, 2] + qy * bq[:, 3] + qz * bq[:, 0], qw * bq[:, 2] + qx * bq[:, 1] - qy * bq[:, 0] + qz * bq[:, 3], qw * bq[:, 3] - qx * bq[:, 0] - qy * bq[:, 1] - qz * bq[:, 2]])
+    quat = quat_multiply(np.array([0.0, np.sin(turn / 2), 0.0, np.cos(turn / 2)]), b.base_quat)
     dt = 1.0 / a.rate_hz
     return gaitrt.Recording(
         t=np.concatenate([a.t, a.t[-1] + dt + (b.t - b.t[0])]), base=np.concatenate([a.base, moved(b.base)]), left=np.concatenate([a.left, moved(b.left)]),
@@ -122,7 +116,7 @@ def run_delays(engine: str, recs: list[tuple[gaitrt.Recording, np.ndarray]]) -> 
 
 def joined_real(quick: bool) -> list[tuple[gaitrt.Recording, np.ndarray]]:
     """Pairs of real clips of different modes, joined, with per-frame truth from the labeller."""
-    from gaitrt.labelling import label_frames, read_manifest
+    from gaitrt.labelling import read_manifest
 
     by_label: dict[str, list] = {}
     for e in read_manifest(DATA):
@@ -148,6 +142,13 @@ def simulated_switches(quick: bool) -> list[tuple[gaitrt.Recording, np.ndarray]]
         labels = np.array(["quasi-static" if x == "squat" else x for x in labels], dtype=object)
         out.append((rec, labels))
     return out
+
+
+def _latency_row(r: dict, engine: str, rate: float, threads: int, naive: dict) -> dict:
+    """An end-to-end latency summary set beside the budgets, the naive run and the 89 ms."""
+    r.update(what="end to end", engine=engine, rate_hz=rate, threads=threads, p99_of_120hz_budget=r["p99_ms"] / (1e3 / 120), p99_of_240hz_budget=r["p99_ms"] / (1e3 / 240), p99_vs_naive=r["p99_ms"] / naive["p99_ms"], p99_vs_89ms=r["p99_ms"] / PUBLISHED["classical_recognition_ms"])
+    print(f"latency {rate:g} Hz, {threads} thread(s), {engine:38s}: p50 {r['p50_ms']:.3f}  p99 {r['p99_ms']:.3f}  p99.9 {r['p999_ms']:.3f}  max {r['max_ms']:.3f} ms, misses {r['misses']}")
+    return r
 
 
 # --- figures -----------------------------------------------------------------------------
@@ -195,27 +196,21 @@ def main() -> None:
         rec, _ = simulate(script, rate_hz=rate, realism=Realism(noise_mm=1.0, seed=2), heading_deg=None)
         latency.append({"what": "features alone", "rate_hz": rate, **features_alone(rec)})
         for threads in ([1] if args.quick else [1, 2]):
-            naive = end_to_end(rec, bundled_model_path(ENGINES["window"]), threads, False, hop=1)
-            rows = {"naive (window every frame)": naive, "window": end_to_end(rec, bundled_model_path(ENGINES["window"]), threads, False, hop=10), "streaming": end_to_end(rec, bundled_model_path(ENGINES["streaming"]), threads, False, hop=1), "classical": end_to_end(rec, bundled_model_path(ENGINES["classical"]), threads, False, hop=1)}
-            for name, r in rows.items():
-                r.update(what="end to end", engine=name, rate_hz=rate, threads=threads, p99_of_120hz_budget=r["p99_ms"] / (1e3 / 120), p99_of_240hz_budget=r["p99_ms"] / (1e3 / 240), p99_vs_naive=r["p99_ms"] / naive["p99_ms"], p99_vs_89ms=r["p99_ms"] / PUBLISHED["classical_recognition_ms"])
-                latency.append(r)
+            engines = {"naive (window every frame)": ("window", 1), "window": ("window", 10), "streaming": ("streaming", 1), "classical": ("classical", 1)}
+            runs = {name: end_to_end(rec, bundled_model_path(ENGINES[engine]), threads, False, hop=hop) for name, (engine, hop) in engines.items()}
+            for name, (r, seconds) in runs.items():
+                latency.append(_latency_row(r, name, rate, threads, runs["naive (window every frame)"][0]))
                 if rate == 240.0 and threads == 1:
-                    c = Classifier.for_recording(rec, bundled_model_path(ENGINES[name] if name in ENGINES else ENGINES["window"]), hop=1 if name.startswith("naive") else 10)
-                    for f in recording_frames(rec):
-                        c.push_frame(f)
-                    samples[name] = c.latency.seconds()[200:].tolist()
-                print(f"latency {rate:g} Hz, {threads} thread(s), {name:28s}: p50 {r['p50_ms']:.3f}  p99 {r['p99_ms']:.3f}  p99.9 {r['p999_ms']:.3f}  max {r['max_ms']:.3f} ms")
+                    samples[name] = seconds.tolist()
     for engine in ("window", "streaming"):
         latency.append({"what": "inference alone", "engine": engine, "threads": 1, **inference_alone(bundled_model_path(ENGINES[engine]), 1, False, 400 if args.quick else 2200)})
     if args.paper:  # the paper-size model (128/256/512): the engines at 240 Hz, one and two threads
         rec, _ = simulate(script, rate_hz=240.0, realism=Realism(noise_mm=1.0, seed=2), heading_deg=None)
         for threads in (1, 2):
-            naive = end_to_end(rec, args.paper / ENGINES["window"], threads, False, hop=1)
-            for name, r in {"paper-size naive (window every frame)": naive, "paper-size window": end_to_end(rec, args.paper / ENGINES["window"], threads, False, hop=10), "paper-size streaming": end_to_end(rec, args.paper / ENGINES["streaming"], threads, False, hop=1)}.items():
-                r.update(what="end to end", engine=name, rate_hz=240.0, threads=threads, p99_of_120hz_budget=r["p99_ms"] / (1e3 / 120), p99_of_240hz_budget=r["p99_ms"] / (1e3 / 240), p99_vs_naive=r["p99_ms"] / naive["p99_ms"], p99_vs_89ms=r["p99_ms"] / PUBLISHED["classical_recognition_ms"])
-                latency.append(r)
-                print(f"latency 240 Hz, {threads} thread(s), {name:38s}: p50 {r['p50_ms']:.3f}  p99 {r['p99_ms']:.3f}  max {r['max_ms']:.3f} ms, misses {r['misses']}")
+            engines = {"paper-size naive (window every frame)": ("window", 1), "paper-size window": ("window", 10), "paper-size streaming": ("streaming", 1)}
+            runs = {name: end_to_end(rec, args.paper / ENGINES[engine], threads, False, hop=hop)[0] for name, (engine, hop) in engines.items()}
+            for name, r in runs.items():
+                latency.append(_latency_row(r, name, 240.0, threads, runs["paper-size naive (window every frame)"]))
     results["latency"], results["latency_samples"] = latency, samples
 
     # 2. detection delay

@@ -16,7 +16,7 @@ from click.testing import CliRunner
 
 import gaitrt
 from gaitrt.cli import main
-from gaitrt.features import FeatureConfig
+from gaitrt.features import live_config
 from gaitrt.frames import recording_frames
 from gaitrt.live.messages import BINARY, MAX_MESSAGE, MessageError, decode, encode_binary, encode_json
 from gaitrt.live.natnet import Encoder, NatNetError, RigidBody, decode_frame, split_packet
@@ -105,7 +105,7 @@ def test_both_message_forms_round_trip(hdm05_jog):
 @pytest.fixture()
 def served():
     """A FrameServer on loopback in a thread of its own: (ports, server)."""
-    config = FeatureConfig(up="y", forward_axis=(0.0, 0.0, 1.0), heading="orientation")
+    config = live_config("y")
     server = FrameServer(lambda: Classifier(bundled_model_path("gaitrt-streaming.onnx"), config=config, input_rate_hz=120.0))
     loop = asyncio.new_event_loop()
     ports: dict = {}

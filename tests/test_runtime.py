@@ -16,7 +16,7 @@ from gaitrt.frames import recording_frames, resample_recording
 from gaitrt.io import write_motive_csv
 from gaitrt.model import ModelError, bundled_model_path, load_model
 from gaitrt.runtime import Classifier, ModeTracker
-from gaitrt.simulate import Realism, simulate
+from gaitrt.simulate import simulate
 from gaitrt.window import RingBuffer, edge_pad, window_ending_at
 from conftest import HDM05_JOG, data_path
 

@@ -9,7 +9,6 @@ version and rate, outside the project (the shared data's derivatives stay out of
 
 from __future__ import annotations
 
-import os
 import pickle
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +20,7 @@ import gaitrt
 from gaitrt.frames import resample_recording
 from gaitrt.labelling import label_frames, read_manifest
 from gaitrt.labels import UNLABELLED, read_labels
+from gaitrt.paths import cache_dir
 
 
 CACHE_LAYOUT = 2  # bump when what a cached clip holds changes
@@ -42,10 +42,6 @@ class Clip:
             return UNLABELLED
         names, counts = np.unique(lab.astype(str), return_counts=True)
         return str(names[np.argmax(counts)])
-
-
-def cache_dir() -> Path:
-    return Path(os.environ.get("GAITRT_CACHE", Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "gaitrt"))
 
 
 def _from_first_valid(name: str, source: str, group: str, features: np.ndarray, valid: np.ndarray, labels: np.ndarray) -> Clip:

@@ -35,8 +35,11 @@ def evaluate_model(path: Path, data_dir: Path, split: str = "recording", seed: i
     else:
         stepper = model.stepper()
         probabilities = np.zeros((len(windows), len(info.classes)), np.float32)
+        by_clip: dict[int, dict[int, int]] = {}
+        for i, (c, e) in enumerate(zip(windows.clip.tolist(), windows.end.tolist())):
+            by_clip.setdefault(c, {})[e] = i  # clip -> {end frame: window}
         for k, clip in enumerate(subset):
-            wanted = {int(e): i for i, (c, e) in enumerate(zip(windows.clip, windows.end)) if c == k}
+            wanted = by_clip.get(k)
             if not wanted:
                 continue
             stepper.reset()

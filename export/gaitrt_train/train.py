@@ -63,7 +63,9 @@ class StreamingBatches:
 
     def __init__(self, windows: Windows, clips: list[Clip], classes: list[str], length: int, warmup: int):
         self.windows, self.clips, self.length, self.warmup = windows, clips, length, warmup
-        self.index = {c: i for i, c in enumerate(classes)}
+        index = {c: i for i, c in enumerate(classes)}
+        # Per-frame class indices of every clip, once (-1: unlabelled or not a class).
+        self.targets = {k: np.array([index.get(str(v), -1) for v in clips[k].labels])[:, None] for k in set(windows.clip.tolist())}
 
     def get(self, rows: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         total = self.length + self.warmup
@@ -72,7 +74,7 @@ class StreamingBatches:
             clip = self.clips[self.windows.clip[r]]
             end = self.windows.end[r]
             xs.append(window_ending_at(clip.features, end, total).T)
-            labels = window_ending_at(np.array([self.index.get(str(v), -1) for v in clip.labels])[:, None], end, total)[:, 0]
+            labels = window_ending_at(self.targets[self.windows.clip[r]], end, total)[:, 0]
             pad = total - min(end, total)
             labels[:pad] = -1  # padding frames are never scored
             ys.append(labels)
@@ -83,12 +85,14 @@ class StreamingBatches:
         return x, torch.from_numpy(np.stack(ys).astype(np.int64)), torch.from_numpy(np.stack(masks))[:, None]
 
 
-def _loss(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, weights: torch.Tensor, streaming: bool, frames: torch.Tensor | None, mask: torch.Tensor | None = None):
+def _loss(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, weights: torch.Tensor, streaming: bool, frames: torch.Tensor | None, mask: torch.Tensor | None = None, reduction: str = "mean"):
+    """(loss, logits): window logits (B, C), or streaming logits at `frames` (B, T', C)."""
     if not streaming:
-        return F.cross_entropy(model(x), y, weight=weights)
+        logits = model(x)
+        return F.cross_entropy(logits, y, weight=weights, reduction=reduction), logits
     logits = model.model.sequence(model.normalise(x), frames, mask)  # (B, T', C)
     target = y[:, frames]
-    return F.cross_entropy(logits.reshape(-1, logits.shape[-1]), target.reshape(-1), weight=weights, ignore_index=-1)
+    return F.cross_entropy(logits.reshape(-1, logits.shape[-1]), target.reshape(-1), weight=weights, ignore_index=-1), logits
 
 
 def _batches(n: int, size: int, rng: np.random.Generator | None):
@@ -142,7 +146,7 @@ def fit(
             if len(rows) < 2:
                 continue  # batch norm needs two samples
             x, y, mask = stream_data[0].get(rows) if streaming else (torch.from_numpy(train.x[rows]), torch.from_numpy(train.y[rows]), None)
-            loss = _loss(model, x, y, weights, streaming, scored, mask)
+            loss, _ = _loss(model, x, y, weights, streaming, scored, mask)
             opt.zero_grad()
             loss.backward()
             opt.step()
@@ -178,17 +182,16 @@ def evaluate_loss(model, windows: Windows, weights, settings: TrainSettings, str
     total, correct, n = 0.0, 0, 0
     for rows in _batches(len(windows), 256, None):
         if stream is None:
-            x, y = torch.from_numpy(windows.x[rows]), torch.from_numpy(windows.y[rows])
-            logits = model(x)
-            total += float(F.cross_entropy(logits, y, weight=weights, reduction="sum"))
-            correct += int((logits.argmax(1) == y).sum())
-            n += len(rows)
+            x, y, mask = torch.from_numpy(windows.x[rows]), torch.from_numpy(windows.y[rows]), None
+            loss, logits = _loss(model, x, y, weights, False, None, reduction="sum")
+            total += float(loss)
         else:
             x, y, mask = stream.get(rows)
-            total += float(_loss(model, x, y, weights, True, scored, mask)) * len(rows)
-            last = model.model.sequence(model.normalise(x), torch.tensor([x.shape[-1] - 1]), mask)[:, -1]
-            correct += int((last.argmax(1) == torch.from_numpy(windows.y[rows])).sum())
-            n += len(rows)
+            loss, logits = _loss(model, x, y, weights, True, scored, mask)
+            total += float(loss) * len(rows)
+            logits = logits[:, -1]  # the last scored frame is the window's last frame
+        correct += int((logits.argmax(1) == torch.from_numpy(windows.y[rows])).sum())
+        n += len(rows)
     return total / max(n, 1), correct / max(n, 1)
 
 

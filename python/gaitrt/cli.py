@@ -104,11 +104,8 @@ def simulate(script: str, output: Path, rate: float, noise_mm: float, gaps: int,
     click.echo(f"wrote {csv_path} and {label_path}: SIMULATED, {len(rec)} frames, {rec.duration_s:.1f} s at {rate:g} Hz")
 
 
-BUNDLED = {"window": "gaitrt-window.onnx", "streaming": "gaitrt-streaming.onnx", "classical": "gaitrt-classical.npz"}
-
-
 def _classifier(config, rate_hz: float | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int):
-    from .model import ModelError, bundled_model_path, load_model
+    from .model import BUNDLED, ModelError, bundled_model_path, load_model
     from .runtime import Classifier
 
     path = model if model is not None else bundled_model_path(BUNDLED[engine or "streaming"])
@@ -122,12 +119,6 @@ def _file_classifier(source, *options):
     from .features import config_for
 
     return _classifier(config_for(source.head), source.head.rate_hz or None, *options)
-
-
-def _live_config():
-    from .features import FeatureConfig
-
-    return FeatureConfig(up="y", forward_axis=(0.0, 0.0, 1.0), heading="orientation")  # Motive/NatNet: Y up, +Z forward
 
 
 def _fail(e: Exception) -> None:
@@ -187,7 +178,9 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
             # click hands RECORDING over as a Path, which folds "natnet://" into "natnet:/".
             host, port = parse_natnet_url("natnet://" + str(recording).split(":", 1)[1].lstrip("/"))
             live = NatNetSource(host, port, data_port=data_port, multicast=None if multicast == "none" else multicast, idle_s=idle_s, **names)
-            classifier = _classifier(_live_config(), rate, model, engine, threads, hold, hop)
+            from .features import live_config
+
+            classifier = _classifier(live_config("y"), rate, model, engine, threads, hold, hop)
             frames, total = live.frames(), None
             realtime = False  # live frames arrive at their own pace
         else:
@@ -257,10 +250,10 @@ def serve(host: str, udp_port: int, tcp_port: int, up: str, rate: float, send: t
     events back to each sender, until interrupted."""
     import asyncio
 
-    from .features import FeatureConfig
+    from .features import live_config
     from .live.server import FrameServer, UdpJsonSink
 
-    config = FeatureConfig(up=up, forward_axis=(0.0, 0.0, 1.0) if up == "y" else (1.0, 0.0, 0.0), heading="orientation")
+    config = live_config(up)
     try:
         _classifier(config, rate, model, engine, threads, hold, hop)  # fail now, not at the first frame
         sinks = [UdpJsonSink(url) for url in send]

@@ -14,6 +14,7 @@ __all__ = [
     "FeatureConfig",
     "FeatureExtractor",
     "config_for",
+    "live_config",
     "extract",
     "recording_features",
 ]
@@ -27,6 +28,14 @@ def config_for(recording: Recording, **settings: object) -> FeatureConfig:
     settings.setdefault("forward_axis", recording.forward_axis)
     settings.setdefault("heading", "orientation" if recording.base_quat is not None else "feet")
     return FeatureConfig(**settings)
+
+
+def live_config(up: str = "y", **settings: object) -> FeatureConfig:
+    """The settings for a live stream with the base's orientation: Motive and NatNet are Y up
+    with the base's forward its local +Z; a Z-up source's forward is its local +x."""
+    settings.setdefault("forward_axis", (0.0, 0.0, 1.0) if up == "y" else (1.0, 0.0, 0.0))
+    settings.setdefault("heading", "orientation")
+    return FeatureConfig(up=up, **settings)
 
 
 def recording_features(recording: Recording, config: FeatureConfig | None = None) -> tuple[np.ndarray, np.ndarray]:

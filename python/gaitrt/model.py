@@ -20,7 +20,8 @@ import numpy as np
 from .errors import GaitrtError
 from .features import FEATURE_NAMES, FEATURE_VERSION
 
-DEFAULT_MODEL = "gaitrt-streaming.onnx"
+BUNDLED = {"streaming": "gaitrt-streaming.onnx", "window": "gaitrt-window.onnx", "classical": "gaitrt-classical.npz"}  # engine -> file
+DEFAULT_MODEL = BUNDLED["streaming"]
 
 
 class ModelError(GaitrtError, ValueError):

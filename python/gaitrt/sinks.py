@@ -9,6 +9,7 @@ import sys
 import time
 from typing import IO
 
+from .live.messages import encode_event
 from .runtime import Prediction
 
 
@@ -54,8 +55,7 @@ class JsonLinesSink:
 
     def __call__(self, p: Prediction) -> None:
         if p.event is not None:
-            e = p.event
-            self.out.write(json.dumps({"type": "event", "t": e.t, "mode": e.mode, "previous": e.previous, "confidence": e.confidence, "sent": time.time()}) + "\n")
+            self.out.write(encode_event(p.event, time.time()).decode())
 
     def summary(self, summary: dict) -> None:
         self.out.write(json.dumps({"type": "summary", **summary}, default=float) + "\n")

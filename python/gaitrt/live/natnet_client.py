@@ -25,8 +25,8 @@ from .natnet import NAT_CONNECT, NAT_FRAMEOFDATA, NAT_MODELDEF, NAT_REQUEST_MODE
 
 
 class NatNetSource:
-    up = "y"
-    forward_axis = (0.0, 0.0, 1.0)
+    """Frames of the waist and feet from a NatNet server (classify them with
+    `gaitrt.features.live_config("y")`)."""
 
     def __init__(self, host: str, command_port: int = 1510, data_port: int = 1511, multicast: str | None = "239.255.42.99", local: str = "0.0.0.0", base: str | None = None, left: str | None = None, right: str | None = None, timeout_s: float = 2.0, idle_s: float = 2.0):
         self.server = (host, command_port)

@@ -27,7 +27,7 @@ from ..frames import Frame, Resampler
 from ..model import LoadedModel, load_model
 from ..recording import Recording
 from .engines import make_engine
-from .events import UNKNOWN, ModeEvent, ModeTracker
+from .events import ModeEvent, ModeTracker
 
 
 @dataclass(frozen=True)

@@ -62,9 +62,9 @@ def demo_path() -> Path:
     """The bundled demo take (SIMULATED, `DEMO_SCRIPT` at 120 Hz with 1 mm noise, a
     `DEMO_BODY` walker), written as a Motive CSV to the user's cache on first use and read
     back through the native path."""
-    import os
+    from ..paths import cache_dir
 
-    folder = Path(os.environ.get("GAITRT_CACHE", Path(os.environ.get("XDG_CACHE_HOME", Path.home() / ".cache")) / "gaitrt"))
+    folder = cache_dir()
     path = folder / "demo-v2.csv"
     if not path.exists():
         folder.mkdir(parents=True, exist_ok=True)

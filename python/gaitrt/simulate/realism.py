@@ -9,6 +9,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..io.rotations import quat_multiply
+
 
 @dataclass(frozen=True)
 class Realism:
@@ -19,10 +21,6 @@ class Realism:
     seed: int = 0
 
 
-def yaw_quat(yaw: np.ndarray) -> np.ndarray:
-    return np.column_stack([np.zeros_like(yaw), np.zeros_like(yaw), np.sin(yaw / 2), np.cos(yaw / 2)])
-
-
 def rotate_about_up(take: dict[str, np.ndarray], angle: float) -> dict[str, np.ndarray]:
     """The whole take turned by `angle` about the vertical (Z) axis."""
     c, s = math.cos(angle), math.sin(angle)
@@ -30,21 +28,9 @@ def rotate_about_up(take: dict[str, np.ndarray], angle: float) -> dict[str, np.n
     out = dict(take)
     for key in ("base", "left", "right"):
         out[key] = take[key] @ r.T
-    q = take["base_quat"]  # yaw-only composition: (0,0,sin a/2,cos a/2) * q
     turn = np.array([0.0, 0.0, math.sin(angle / 2), math.cos(angle / 2)])
-    out["base_quat"] = _quat_mul(turn, q)
+    out["base_quat"] = quat_multiply(turn, take["base_quat"])
     return out
-
-
-def _quat_mul(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    ax, ay, az, aw = a
-    bx, by, bz, bw = b.T
-    return np.column_stack([
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ])
 
 
 def apply_realism(take: dict[str, np.ndarray], rate_hz: float, realism: Realism) -> dict[str, np.ndarray]:

@@ -141,7 +141,6 @@ def walk(
     segments: list[Segment],
     rate_hz: float = 120.0,
     body: Body = Body(),
-    heading_rad: float = 0.0,
     transition_s: float = 0.35,
 ) -> dict[str, np.ndarray]:
     """Noise-free Z-up trajectories: `t, base (N,3), base_quat (N,4, xyzw), left, right,
@@ -153,7 +152,7 @@ def walk(
     labels = np.empty(n, dtype=object)
     smooth = 1.0 - math.exp(-dt / transition_s)
 
-    yaw, xy = heading_rad, np.zeros(2)
+    yaw, xy = 0.0, np.zeros(2)  # the take is turned to its heading afterwards
     vel = np.zeros(2)  # body-frame forward, sideways
     yaw_rate = cadence = drop = 0.0
     phase = 0.0  # strides; left foot lands at integers, right at half-integers

@@ -1,0 +1,23 @@
+"""python -m gaitrt_train.classical_cli [--data DIR] [-o OUT] [--quick]: the classical
+baseline's tables (classical.json, classical.md) and its exported KNN."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from .classical_experiment import run_classical
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--data", type=Path, default=Path("../shared/data"))
+    ap.add_argument("-o", "--out", type=Path, default=Path("runs/classical"))
+    ap.add_argument("--quick", action="store_true", help="a subset and a short GA (seconds)")
+    args = ap.parse_args()
+    run_classical(args.data.resolve(), args.out, quick=args.quick)
+    print((args.out / "classical.md").read_text())
+
+
+if __name__ == "__main__":
+    main()

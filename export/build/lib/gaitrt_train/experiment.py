@@ -1,0 +1,194 @@
+"""One experiment from a TOML config: data -> windows -> split -> train -> score -> export.
+
+    [data]    source ("shared" or a folder of recordings with .labels.csv beside them), dir,
+              rate_hz, classes, window, stride, min_context, label_rule, limit (clips)
+    [split]   kinds (any of "recording", "actor:<name>", "random"), seed
+    [model]   kinds (any of "cnn", "bitcn", "tcn", "streaming"), channels, kernel, head, ...
+    [train]   TrainSettings fields
+    [export]  onnx (true/false): the ONNX file of every run, with a parity check
+
+Every (split, model) pair is a run with its own folder (`<out>/<split>/<model>/`):
+metrics.json, loss curves and confusion matrix as PNG, checkpoint.pt (resumable), the ONNX
+file. `<out>/table.md` and `table.json` gather the runs in the paper's Table I layout. The
+"random" split is the paper's leaky one and is labelled so wherever it appears.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+import tomllib
+from dataclasses import asdict, fields
+from pathlib import Path
+
+import numpy as np
+
+import gaitrt
+
+from .data import Clip, labelled_clips, shared_clips
+from .metrics import scores
+from .models import Architecture
+from .train import StreamingBatches, TrainSettings, build_model, fit, fit_minmax, predict
+from .windows import Windows, make_windows, split_by_recording, split_leave_group_out, split_random_windows
+
+MODEL_NAMES = {"cnn": "CNN", "bitcn": "Bi-TCN", "tcn": "TCN", "streaming": "Streaming TCN"}
+LICENCES = {
+    "bandai_namco_motiondataset": "Bandai-Namco-Research-Motiondataset, CC BY-NC 4.0 (non-commercial)",
+    "hdm05_subset": "HDM05 (Mueller et al. 2007), free for research use",
+    "user": "the user's own recordings",
+}
+
+
+def load_config(path: Path) -> dict:
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as e:
+        raise ValueError(f"{path}: {e}") from None
+
+
+def _clips(cfg: dict, base: Path) -> list[Clip]:
+    data = cfg.get("data", {})
+    rate = float(data.get("rate_hz", 120.0))
+    source = data.get("source", "shared")
+    if source == "shared":
+        return shared_clips((base / data.get("dir", "../shared/data")).resolve(), rate, limit=data.get("limit") or None)
+    folder = (base / source).resolve()
+    pairs = [(p, p.with_suffix(".labels.csv")) for p in sorted(folder.iterdir()) if p.suffix in (".csv", ".bvh", ".amc") and not p.name.endswith(".labels.csv") and p.with_suffix(".labels.csv").exists()]
+    if not pairs:
+        raise ValueError(f"{folder}: no recordings with a .labels.csv beside them")
+    return labelled_clips(pairs, rate)
+
+
+def _split(kind: str, clips: list[Clip], windows: Windows, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    if kind == "random":
+        return split_random_windows(len(windows), seed=seed)
+    if kind == "recording":
+        parts = split_by_recording(clips, seed=seed)
+    elif kind.startswith("actor:"):
+        parts = split_leave_group_out(clips, kind.split(":", 1)[1], seed=seed)
+    else:
+        raise ValueError(f"unknown split {kind!r} (recording, actor:<name>, random)")
+    return tuple(np.flatnonzero(np.isin(windows.clip, p)) for p in parts)  # type: ignore[return-value]
+
+
+def _figures(run_dir: Path, history: dict, metrics: dict, classes: list[str], title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(5, 3.2))
+    ax.plot(range(1, len(history["train_loss"]) + 1), history["train_loss"], label="train")
+    ax.plot(range(1, len(history["val_loss"]) + 1), history["val_loss"], label="validation")
+    ax.set_xlabel("epoch"), ax.set_ylabel("loss"), ax.set_title(title, fontsize=9), ax.legend()
+    fig.tight_layout(), fig.savefig(run_dir / "loss.png", dpi=120), plt.close(fig)
+    cm = np.array(metrics["confusion"], dtype=float)
+    norm = cm / np.maximum(cm.sum(1, keepdims=True), 1)
+    fig, ax = plt.subplots(figsize=(4.5, 4))
+    ax.imshow(norm, cmap="Blues", vmin=0, vmax=1)
+    for i in range(len(classes)):
+        for j in range(len(classes)):
+            ax.text(j, i, f"{int(cm[i, j])}", ha="center", va="center", fontsize=8, color="white" if norm[i, j] > 0.5 else "black")
+    ax.set_xticks(range(len(classes)), classes, rotation=45, ha="right"), ax.set_yticks(range(len(classes)), classes)
+    ax.set_xlabel("predicted"), ax.set_ylabel("true"), ax.set_title(title, fontsize=9)
+    fig.tight_layout(), fig.savefig(run_dir / "confusion.png", dpi=120), plt.close(fig)
+
+
+def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
+    import torch
+
+    cfg = load_config(config_path)
+    base = config_path.parent
+    data = cfg.get("data", {})
+    classes = list(data.get("classes", ["stand", "walk", "jog", "quasi-static", "jump"]))
+    rate, length = float(data.get("rate_hz", 120.0)), int(data.get("window", 200))
+    stride, min_context = int(data.get("stride", 50)), int(data.get("min_context", 30))
+    clips = _clips(cfg, base)
+    windows = make_windows(clips, classes, length, stride, min_context, data.get("label_rule", "majority"))
+    if len(windows) == 0:
+        raise ValueError("no labelled windows: check the classes against the labels")
+    settings = TrainSettings(**{k: v for k, v in cfg.get("train", {}).items() if k in {f.name for f in fields(TrainSettings)}})
+    model_cfg = dict(cfg.get("model", {}))
+    kinds = model_cfg.pop("kinds", ["tcn"])
+    tag = model_cfg.pop("tag", "")  # tells runs of other widths apart: folder kind-tag
+    init_from = model_cfg.pop("init_from", None)  # a run under `out` (e.g. "recording/tcn") whose best weights start this one
+    arch_fields = {f.name for f in fields(Architecture)}
+    splits = cfg.get("split", {}).get("kinds", ["recording"])
+    seed = int(cfg.get("split", {}).get("seed", 0))
+    sources = sorted({c.source for c in clips})
+    results = {}
+    for split in splits:
+        tr, va, te = _split(split, clips, windows, seed)
+        train_w, val_w, test_w = windows.subset(tr), windows.subset(va), windows.subset(te)
+        lo, hi = fit_minmax(train_w)
+        for kind in kinds:
+            arch = Architecture(kind=kind, context=length, **{k: (tuple(v) if isinstance(v, list) else v) for k, v in model_cfg.items() if k in arch_fields})
+            run_dir = out / split.replace(":", "-") / (f"{kind}-{tag}" if tag else kind)
+            torch.manual_seed(settings.seed)
+            model = build_model(windows.x.shape[1], classes, arch, lo, hi)
+            if init_from:
+                # The streaming TCN has the window TCN's layers exactly (only SE and pooling
+                # are made causal), so it can start from its trained weights.
+                saved = torch.load(out / init_from / "checkpoint.pt", weights_only=False)
+                model.load_state_dict(saved["best"]["state"])
+            stream = None
+            if kind == "streaming":
+                stream = (StreamingBatches(train_w, clips, classes, length, settings.warmup), StreamingBatches(val_w, clips, classes, length, settings.warmup))
+            t0 = time.perf_counter()
+            history = fit(model, train_w, val_w, len(classes), settings, run_dir, stream, resume=resume)
+            test_stream = StreamingBatches(test_w, clips, classes, length, settings.warmup) if stream else None
+            probabilities = predict(model, test_w, test_stream)
+            metrics = scores(test_w.y, probabilities, classes)
+            metrics.update(
+                model=MODEL_NAMES[kind] + (f" ({tag})" if tag else ""), split=split, leaky=split == "random", train_windows=len(train_w), val_windows=len(val_w),
+                test_windows=len(test_w), train_loss=history["train_loss"][history["best_epoch"]], val_loss=history["val_loss"][history["best_epoch"]],
+                best_epoch=history["best_epoch"] + 1, epochs_run=len(history["train_loss"]), train_seconds=time.perf_counter() - t0,
+                architecture=asdict(arch), parameters=sum(p.numel() for p in model.parameters()),
+            )
+            title = f"{MODEL_NAMES[kind]}, split: {split}{' (LEAKY: overlapping windows on both sides)' if split == 'random' else ''}"
+            _figures(run_dir, history, metrics, classes, title)
+            if cfg.get("export", {}).get("onnx", True):
+                from .onnx_export import export_step_model, export_window_model, parity
+
+                info = {
+                    "model": MODEL_NAMES[kind], "architecture": asdict(arch), "split": split,
+                    "training_data": sources, "licences": [LICENCES.get(s, s) for s in sources],
+                    "metrics": {k: metrics[k] for k in ("accuracy", "precision", "recall", "f1", "mcc", "test_windows")},
+                }
+                onnx_path = run_dir / f"gaitrt-{kind}.onnx"
+                if kind == "streaming":
+                    export_step_model(model, onnx_path, classes, rate, length, min_context, info)
+                    long = np.concatenate([clips[i].features for i in sorted(set(test_w.clip.tolist()))])[: int(cfg.get("export", {}).get("parity_frames", 2000))]
+                    metrics["onnx_parity_max_abs"] = parity(model, onnx_path, long)
+                else:
+                    export_window_model(model, onnx_path, classes, rate, length, min_context, info)
+                    metrics["onnx_parity_max_abs"] = parity(model, onnx_path, test_w.x[:64].transpose(0, 2, 1).copy())
+                metrics["onnx"] = str(onnx_path)
+            (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=1))
+            results[f"{split}/{kind}"] = metrics
+            print(f"{split:10s} {MODEL_NAMES[kind]:14s} acc {metrics['accuracy']:.3f}  F1 {metrics['f1']:.3f}  ({metrics['train_seconds']:.0f} s)")
+    write_table(out)
+    return results
+
+
+def write_table(out: Path) -> dict:
+    """Gather every run under `out` (several configs may share it) into table.md/json."""
+    order = {k: i for i, k in enumerate(MODEL_NAMES.values())}
+    base = lambda name: name.split(" (")[0]  # noqa: E731
+    runs = [json.loads(p.read_text()) for p in sorted(out.glob("*/*/metrics.json"))]
+    runs.sort(key=lambda m: (m["leaky"], m["split"], order.get(base(m["model"]), 99), m["model"]))
+    results = {f"{m['split']}/{m['model']}": m for m in runs}
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "table.json").write_text(json.dumps(results, indent=1))
+    (out / "table.md").write_text(table_markdown(results, gaitrt.FEATURE_VERSION))
+    return results
+
+
+def table_markdown(results: dict, feature_version: int) -> str:
+    lines = ["| split | model | train loss | val loss | accuracy | precision | recall | F1 | MCC | AUC | test windows |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for m in results.values():
+        split = f"{m['split']} (LEAKY)" if m["leaky"] else m["split"]
+        lines.append(f"| {split} | {m['model']} | {m['train_loss']:.3f} | {m['val_loss']:.3f} | {m['accuracy']:.3f} | {m['precision']:.3f} | {m['recall']:.3f} | {m['f1']:.3f} | {m['mcc']:.3f} | {m['auc']:.3f} | {m['test_windows']} |")
+    lines.append("")
+    lines.append(f"Features version {feature_version}. 'random' is the reference paper's split of overlapping windows: windows of one recording fall in both train and test, so it overstates accuracy; the honest figures are the other splits.")
+    return "\n".join(lines) + "\n"

@@ -1,0 +1,193 @@
+"""The paper's TCN, its two baselines and the streaming TCN, in PyTorch.
+
+TCN (the reference design): a 1x1 input projection to 64 channels with batch norm; residual
+temporal blocks (128, 256, 512 channels by default), each two convolutions of kernel 7 and
+dilation 2^i, every convolution followed by batch norm, ReLU and dropout 0.15 (ReLU and
+dropout commute); squeeze-and-excitation (reduction 16) after the second convolution; a
+1x1 convolution with batch norm on the residual where the widths differ. Then average and
+max pooling over time, concatenated, and a head of 2048 units (batch norm, ReLU, dropout)
+before one logit per class.
+
+- `padding="causal"`: (k-1)*d on both sides, the right side chomped: each output sees only
+  the past. `"centred"`: the Bi-TCN baseline, (k-1)*d/2 on each side. The CNN baseline is
+  centred with dilation 1 in every block.
+- `StreamingTCN` is the causal TCN with squeeze-and-excitation and pooling made causal:
+  means and maxima over the last `context` frames (fewer at a stream's start: only the
+  frames that exist). It gives a logit per frame, so one trained model serves both the
+  offline full-sequence pass and the frame-by-frame step (`step.py`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import torch
+from torch import nn
+from torch.nn import functional as F
+
+
+@dataclass(frozen=True)
+class Architecture:
+    kind: str = "tcn"  # tcn | bitcn | cnn | streaming
+    channels: tuple[int, ...] = (128, 256, 512)
+    kernel: int = 7
+    input_channels: int = 64
+    head: int = 2048
+    dropout: float = 0.15
+    se_reduction: int = 16
+    context: int = 200  # the window, in model frames
+    extra: dict = field(default_factory=dict)
+
+    def dilation(self, i: int) -> int:
+        return 1 if self.kind == "cnn" else 2**i
+
+    @property
+    def padding(self) -> str:
+        return "causal" if self.kind in ("tcn", "streaming") else "centred"
+
+
+class Chomp(nn.Module):
+    def __init__(self, size: int):
+        super().__init__()
+        self.size = size
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x[..., : -self.size] if self.size else x
+
+
+def temporal_conv(cin: int, cout: int, kernel: int, dilation: int, padding: str) -> nn.Sequential:
+    span = (kernel - 1) * dilation
+    if padding == "causal":
+        return nn.Sequential(nn.Conv1d(cin, cout, kernel, dilation=dilation, padding=span), Chomp(span))
+    return nn.Sequential(nn.Conv1d(cin, cout, kernel, dilation=dilation, padding=span // 2))
+
+
+class SqueezeExcite(nn.Module):
+    """Channel gates from the mean over time (the whole window), or with `context`, from a
+    causal mean over the last `context` frames at every frame."""
+
+    def __init__(self, channels: int, reduction: int, context: int | None = None):
+        super().__init__()
+        hidden = max(1, channels // reduction)
+        self.fc1, self.fc2 = nn.Linear(channels, hidden), nn.Linear(hidden, channels)
+        self.context = context
+
+    def gates(self, mean: torch.Tensor) -> torch.Tensor:  # (..., C) -> (..., C)
+        return torch.sigmoid(self.fc2(F.relu(self.fc1(mean))))
+
+    def forward(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:  # (B, C, T)
+        if self.context is None:
+            return x * self.gates(x.mean(-1)).unsqueeze(-1)
+        mean = causal_mean(x, self.context, mask)  # (B, C, T)
+        return x * self.gates(mean.transpose(1, 2)).transpose(1, 2)
+
+
+def causal_mean(x: torch.Tensor, context: int, mask: torch.Tensor | None = None) -> torch.Tensor:
+    """Mean of x[..., max(0, t-context+1) : t+1] at every t, over the real frames only when
+    `mask` (B, 1, T; 1 = real) is given."""
+    if mask is None:
+        mask = torch.ones_like(x[:, :1])
+    c = torch.cumsum(x * mask, dim=-1)
+    n = torch.cumsum(mask, dim=-1)
+    window = lambda a: a - F.pad(a, (context, 0))[..., : a.shape[-1]]  # noqa: E731
+    return window(c) / torch.clamp(window(n), min=1.0)
+
+
+def causal_max(x: torch.Tensor, context: int, mask: torch.Tensor | None = None) -> torch.Tensor:
+    """Max of x[..., max(0, t-context+1) : t+1] at every t (sparse-table doubling), over the
+    real frames only when `mask` is given."""
+    m = x if mask is None else torch.where(mask > 0, x, torch.full_like(x, float("-inf")))
+    span = 1
+    while span * 2 <= context:
+        m = torch.maximum(m, F.pad(m, (span, 0), value=float("-inf"))[..., : m.shape[-1]])
+        span *= 2
+    if span < context:  # cover [t-context+1, t] with two overlapping spans
+        m = torch.maximum(m, F.pad(m, (context - span, 0), value=float("-inf"))[..., : m.shape[-1]])
+    if mask is not None:  # no real frame in reach (a masked front): 0, not -inf, so no NaN flows
+        m = torch.where(torch.isneginf(m), torch.zeros_like(m), m)
+    return m
+
+
+class TemporalBlock(nn.Module):
+    def __init__(self, cin: int, cout: int, kernel: int, dilation: int, padding: str, dropout: float, reduction: int, se_context: int | None):
+        super().__init__()
+        self.kernel, self.dilation = kernel, dilation
+        self.conv1 = temporal_conv(cin, cout, kernel, dilation, padding)
+        self.bn1 = nn.BatchNorm1d(cout)
+        self.conv2 = temporal_conv(cout, cout, kernel, dilation, padding)
+        self.bn2 = nn.BatchNorm1d(cout)
+        self.drop = nn.Dropout(dropout)
+        self.se = SqueezeExcite(cout, reduction, se_context)
+        self.residual = nn.Sequential(nn.Conv1d(cin, cout, 1), nn.BatchNorm1d(cout)) if cin != cout else nn.Identity()
+
+    def forward(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        # With a mask, frames before a sequence's start are zero at every conv input: the
+        # same as zero padding, and as the zero state the streaming step starts from.
+        m = (lambda a: a) if mask is None else (lambda a: a * mask)  # noqa: E731
+        y = self.drop(F.relu(self.bn1(self.conv1(m(x)))))
+        y = self.drop(F.relu(self.bn2(self.conv2(m(y)))))
+        return F.relu(self.se(y, mask) + self.residual(x))
+
+
+class GaitTCN(nn.Module):
+    """TCN, Bi-TCN or CNN over a window: (B, features, T) -> (B, classes)."""
+
+    def __init__(self, n_features: int, n_classes: int, arch: Architecture = Architecture()):
+        super().__init__()
+        self.arch = arch
+        streaming = arch.kind == "streaming"
+        self.input = nn.Sequential(nn.Conv1d(n_features, arch.input_channels, 1), nn.BatchNorm1d(arch.input_channels))
+        blocks, cin = [], arch.input_channels
+        for i, cout in enumerate(arch.channels):
+            blocks.append(TemporalBlock(cin, cout, arch.kernel, arch.dilation(i), arch.padding, arch.dropout, arch.se_reduction, arch.context if streaming else None))
+            cin = cout
+        self.blocks = nn.Sequential(*blocks)
+        self.head = nn.Sequential(nn.Linear(2 * cin, arch.head), nn.BatchNorm1d(arch.head), nn.ReLU(), nn.Dropout(arch.dropout), nn.Linear(arch.head, n_classes))
+
+    def encode(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
+        h = self.input(x)
+        for block in self.blocks:
+            h = block(h, mask)
+        return h
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        h = self.encode(x)
+        if self.arch.kind == "streaming":
+            return self.per_frame(h, torch.tensor([h.shape[-1] - 1]))[:, -1]  # a window's answer is its last frame's
+        return self.head(torch.cat([h.mean(-1), h.amax(-1)], dim=1))
+
+    def per_frame(self, h: torch.Tensor, frames: torch.Tensor | None = None, mask: torch.Tensor | None = None) -> torch.Tensor:
+        """Streaming: (B, C, T) encodings -> (B, T', classes), pooled causally, at `frames`
+        (indices into T; all by default: the head at every frame is costly in training)."""
+        pooled = torch.cat([causal_mean(h, self.arch.context, mask), causal_max(h, self.arch.context, mask)], dim=1)  # (B, 2C, T)
+        if frames is not None:
+            pooled = pooled[..., frames]
+        b, c, t = pooled.shape
+        return self.head(pooled.transpose(1, 2).reshape(b * t, c)).reshape(b, t, -1)
+
+    def sequence(self, x: torch.Tensor, frames: torch.Tensor | None = None, mask: torch.Tensor | None = None) -> torch.Tensor:
+        """Streaming only: logits at every frame (or at `frames`) of whole sequences,
+        (B, F, T) -> (B, T', classes). `mask` (B, 1, T) marks real frames: a sequence that
+        starts late is then seen as a stream starting there, from zero state."""
+        return self.per_frame(self.encode(x, mask), frames, mask)
+
+
+def receptive_field(arch: Architecture) -> int:
+    return 1 + sum(2 * (arch.kernel - 1) * arch.dilation(i) for i in range(len(arch.channels)))
+
+
+class Normalised(nn.Module):
+    """Min-max normalisation (fitted on the training split) as the first graph nodes."""
+
+    def __init__(self, model: nn.Module, lo: torch.Tensor, hi: torch.Tensor):
+        super().__init__()
+        self.model = model
+        self.register_buffer("lo", lo.float().reshape(1, -1, 1))
+        span = (hi - lo).float()
+        self.register_buffer("inv_span", (1.0 / torch.where(span > 1e-12, span, torch.ones_like(span))).reshape(1, -1, 1))
+
+    def normalise(self, x: torch.Tensor) -> torch.Tensor:
+        return (x - self.lo) * self.inv_span
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.model(self.normalise(x))

@@ -1,0 +1,110 @@
+"""Export trained models to ONNX with everything a deployment needs inside the file:
+normalisation as graph nodes, and metadata properties `gaitrt.*` (kind, class names, model
+rate, window, minimum context, feature version and names, state shapes for the streaming
+model, training data and licences, metrics). The runtime (`gaitrt.model`) reads them back
+and refuses a file whose feature version it does not compute.
+"""
+
+from __future__ import annotations
+
+import json
+import warnings
+from pathlib import Path
+
+import numpy as np
+import onnx
+import torch
+from torch import nn
+
+import gaitrt
+
+from .models import Normalised
+from .step import StepModel
+
+OPSET = 17
+
+
+class WindowModel(nn.Module):
+    """(batch, window, features) raw features -> class probabilities."""
+
+    def __init__(self, normalised: Normalised):
+        super().__init__()
+        self.inner = normalised
+
+    def forward(self, window: torch.Tensor) -> torch.Tensor:
+        return torch.softmax(self.inner(window.transpose(1, 2)), dim=1)
+
+
+def _metadata(kind: str, classes: list[str], rate_hz: float, window: int, min_context: int, info: dict) -> dict[str, str]:
+    meta = {
+        "gaitrt.kind": kind,
+        "gaitrt.classes": json.dumps(classes),
+        "gaitrt.rate_hz": repr(float(rate_hz)),
+        "gaitrt.window": str(window),
+        "gaitrt.min_context": str(min_context),
+        "gaitrt.feature_version": str(gaitrt.FEATURE_VERSION),
+        "gaitrt.feature_names": json.dumps(list(gaitrt.FEATURE_NAMES)),
+    }
+    for key, value in info.items():
+        meta[f"gaitrt.{key}"] = value if isinstance(value, str) else json.dumps(value)
+    return meta
+
+
+def _save_with_metadata(path: Path, meta: dict[str, str]) -> None:
+    model = onnx.load(str(path))
+    del model.metadata_props[:]
+    for key, value in meta.items():
+        entry = model.metadata_props.add()
+        entry.key, entry.value = key, value
+    onnx.checker.check_model(model)
+    onnx.save(model, str(path))
+
+
+def export_window_model(normalised: Normalised, path: Path, classes: list[str], rate_hz: float, window: int, min_context: int, info: dict) -> Path:
+    model = WindowModel(normalised).eval()
+    example = torch.zeros(1, window, len(gaitrt.FEATURE_NAMES))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch.onnx.export(
+            model, (example,), str(path), input_names=["window"], output_names=["probabilities"],
+            dynamic_axes={"window": {0: "batch"}, "probabilities": {0: "batch"}}, opset_version=OPSET, dynamo=False,
+        )
+    _save_with_metadata(path, _metadata("window", classes, rate_hz, window, min_context, info))
+    return path
+
+
+def export_step_model(normalised: Normalised, path: Path, classes: list[str], rate_hz: float, window: int, min_context: int, info: dict) -> Path:
+    step = StepModel(normalised).eval()
+    shapes = step.state_shapes()
+    names = list(shapes)
+    example = (torch.zeros(1, len(gaitrt.FEATURE_NAMES)), torch.zeros(1), *step.initial_state())
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch.onnx.export(
+            step, example, str(path), input_names=["features", "count", *names],
+            output_names=["probabilities", "count_out", *[f"{n}_out" for n in names]], opset_version=OPSET, dynamo=False,
+        )
+    meta = _metadata("streaming", classes, rate_hz, window, min_context, info)
+    meta["gaitrt.state"] = json.dumps({n: list(s) for n, s in shapes.items()})
+    _save_with_metadata(path, meta)
+    return path
+
+
+def parity(normalised: Normalised, path: Path, inputs: np.ndarray) -> float:
+    """Max |torch - onnxruntime| of the class probabilities on `inputs`: windows
+    (N, window, F) for a window model, one long sequence (T, F) for a streaming model,
+    stepped frame by frame through the ONNX file against the offline full-sequence pass."""
+    from gaitrt.model import load_model
+
+    loaded = load_model(path)
+    normalised.eval()
+    with torch.no_grad():
+        if loaded.kind == "window":
+            want = torch.softmax(normalised(torch.from_numpy(inputs).transpose(1, 2)), 1).numpy()
+            got = loaded.window_session().run(inputs)
+        else:
+            x = torch.from_numpy(inputs.T[None].astype(np.float32))
+            want = torch.softmax(normalised.model.sequence(normalised.normalise(x)), -1)[0].numpy()
+            stepper = loaded.stepper()
+            got = np.stack([stepper.step(row) for row in inputs.astype(np.float32)])
+    return float(np.max(np.abs(want - got)))

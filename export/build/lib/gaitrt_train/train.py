@@ -1,0 +1,224 @@
+"""The training loop: class-weighted cross-entropy, Adam, ReduceLROnPlateau, early stopping
+on validation loss, a checkpoint every epoch (resumable), seeded and deterministic on the CPU.
+
+Window models learn one label per window. The streaming TCN learns from the same windows
+seen as the end of a longer sequence: `warmup` frames more of the clip before the window
+(edge-padded where the clip is shorter), with its per-frame labels scored at `loss_frames`
+frames of the window, so its causal pooling has a full context where it is scored.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch.nn import functional as F
+from tqdm import tqdm
+
+from gaitrt.window import window_ending_at
+
+from .data import Clip
+from .models import Architecture, GaitTCN
+from .windows import Windows
+
+
+@dataclass
+class TrainSettings:
+    epochs: int = 30
+    batch: int = 64
+    lr: float = 4e-4
+    patience: int = 5  # early stopping, epochs without a better validation loss
+    lr_patience: int = 2
+    lr_factor: float = 0.5
+    seed: int = 0
+    threads: int = 2
+    warmup: int = 200  # streaming only: frames before the window
+    loss_frames: int = 8  # streaming only: scored frames per window
+    max_batches: int | None = None  # cap per epoch (smoke tests)
+    extra: dict = field(default_factory=dict)
+
+
+def class_weights(y: np.ndarray, n_classes: int) -> torch.Tensor:
+    counts = np.bincount(y, minlength=n_classes).astype(float)
+    w = np.where(counts > 0, counts.sum() / np.maximum(counts, 1) / n_classes, 0.0)
+    return torch.tensor(w, dtype=torch.float32)
+
+
+def seed_everything(seed: int, threads: int) -> None:
+    torch.manual_seed(seed)
+    np.random.seed(seed)
+    torch.set_num_threads(threads)
+    torch.use_deterministic_algorithms(True)
+
+
+class StreamingBatches:
+    """Sequences for the streaming TCN: each window extended by `warmup` earlier frames of
+    its clip, with per-frame targets (-1 where unlabelled) and a mask of real frames. A
+    clip shorter than the sequence is placed at its end with the front masked out, which
+    the model treats exactly as a stream starting at the clip's first frame."""
+
+    def __init__(self, windows: Windows, clips: list[Clip], classes: list[str], length: int, warmup: int):
+        self.windows, self.clips, self.length, self.warmup = windows, clips, length, warmup
+        index = {c: i for i, c in enumerate(classes)}
+        # Per-frame class indices of every clip, once (-1: unlabelled or not a class).
+        self.targets = {k: np.array([index.get(str(v), -1) for v in clips[k].labels])[:, None] for k in set(windows.clip.tolist())}
+
+    def get(self, rows: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        total = self.length + self.warmup
+        xs, ys, masks = [], [], []
+        for r in rows:
+            clip = self.clips[self.windows.clip[r]]
+            end = self.windows.end[r]
+            xs.append(window_ending_at(clip.features, end, total).T)
+            labels = window_ending_at(self.targets[self.windows.clip[r]], end, total)[:, 0]
+            pad = total - min(end, total)
+            labels[:pad] = -1  # padding frames are never scored
+            ys.append(labels)
+            mask = np.ones(total, np.float32)
+            mask[:pad] = 0.0
+            masks.append(mask)
+        x = torch.from_numpy(np.stack(xs).astype(np.float32))
+        return x, torch.from_numpy(np.stack(ys).astype(np.int64)), torch.from_numpy(np.stack(masks))[:, None]
+
+
+def _loss(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, weights: torch.Tensor, streaming: bool, frames: torch.Tensor | None, mask: torch.Tensor | None = None, reduction: str = "mean"):
+    """(loss, logits): window logits (B, C), or streaming logits at `frames` (B, T', C)."""
+    if not streaming:
+        logits = model(x)
+        return F.cross_entropy(logits, y, weight=weights, reduction=reduction), logits
+    logits = model.model.sequence(model.normalise(x), frames, mask)  # (B, T', C)
+    target = y[:, frames]
+    return F.cross_entropy(logits.reshape(-1, logits.shape[-1]), target.reshape(-1), weight=weights, ignore_index=-1), logits
+
+
+def _batches(n: int, size: int, rng: np.random.Generator | None):
+    order = rng.permutation(n) if rng is not None else np.arange(n)
+    for i in range(0, n, size):
+        yield order[i : i + size]
+
+
+def fit(
+    model: torch.nn.Module,
+    train: Windows,
+    val: Windows,
+    n_classes: int,
+    settings: TrainSettings,
+    run_dir: Path,
+    stream_data: tuple[StreamingBatches, StreamingBatches] | None = None,
+    resume: bool = False,
+) -> dict:
+    """Train `model` (a `Normalised` GaitTCN) and keep the best weights by validation loss.
+    Writes `run_dir/checkpoint.pt` every epoch and returns the history."""
+    seed_everything(settings.seed, settings.threads)
+    run_dir.mkdir(parents=True, exist_ok=True)
+    streaming = stream_data is not None
+    weights = class_weights(train.y, n_classes)
+    opt = torch.optim.Adam(model.parameters(), lr=settings.lr)
+    sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=settings.lr_factor, patience=settings.lr_patience)
+    history: dict = {"train_loss": [], "val_loss": [], "val_accuracy": [], "lr": [], "seconds": []}
+    best = {"loss": float("inf"), "epoch": -1, "state": None}
+    start_epoch = 0
+    checkpoint = run_dir / "checkpoint.pt"
+    if resume and checkpoint.exists():
+        saved = torch.load(checkpoint, weights_only=False)
+        model.load_state_dict(saved["model"])
+        opt.load_state_dict(saved["optimizer"])
+        sched.load_state_dict(saved["scheduler"])
+        history, best, start_epoch = saved["history"], saved["best"], saved["epoch"] + 1
+        torch.set_rng_state(saved["torch_rng"])
+    rng = np.random.default_rng(settings.seed + start_epoch)
+    length = train.x.shape[-1]
+    scored = None
+    if streaming:
+        total = length + settings.warmup
+        scored = torch.linspace(total - length, total - 1, settings.loss_frames).round().long()
+    stale = 0 if start_epoch == 0 else start_epoch - 1 - best["epoch"]
+    for epoch in range(start_epoch, settings.epochs):
+        t0 = time.perf_counter()
+        model.train()
+        total_loss, count = 0.0, 0
+        batches = list(_batches(len(train), settings.batch, rng))[: settings.max_batches]
+        for rows in tqdm(batches, desc=f"epoch {epoch + 1}/{settings.epochs}", unit="batch", leave=False):
+            if len(rows) < 2:
+                continue  # batch norm needs two samples
+            x, y, mask = stream_data[0].get(rows) if streaming else (torch.from_numpy(train.x[rows]), torch.from_numpy(train.y[rows]), None)
+            loss, _ = _loss(model, x, y, weights, streaming, scored, mask)
+            opt.zero_grad()
+            loss.backward()
+            opt.step()
+            total_loss += loss.item() * len(rows)
+            count += len(rows)
+        val_loss, val_acc = evaluate_loss(model, val, weights, settings, stream_data[1] if streaming else None, scored)
+        sched.step(val_loss)
+        history["train_loss"].append(total_loss / max(count, 1))
+        history["val_loss"].append(val_loss)
+        history["val_accuracy"].append(val_acc)
+        history["lr"].append(opt.param_groups[0]["lr"])
+        history["seconds"].append(time.perf_counter() - t0)
+        if val_loss < best["loss"]:
+            best = {"loss": val_loss, "epoch": epoch, "state": {k: v.clone() for k, v in model.state_dict().items()}}
+            stale = 0
+        else:
+            stale += 1
+        torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(), "history": history, "best": best, "epoch": epoch, "torch_rng": torch.get_rng_state()}, checkpoint)
+        tqdm.write(f"epoch {epoch + 1}: train loss {history['train_loss'][-1]:.4f}  val loss {val_loss:.4f}  val acc {val_acc:.3f}  ({history['seconds'][-1]:.0f} s)")
+        if stale >= settings.patience:
+            tqdm.write(f"early stop: no better validation loss for {settings.patience} epochs")
+            break
+    if best["state"] is not None:
+        model.load_state_dict(best["state"])
+    history["best_epoch"] = best["epoch"]
+    (run_dir / "history.json").write_text(json.dumps({**history, "settings": asdict(settings)}, indent=1))
+    return history
+
+
+@torch.no_grad()
+def evaluate_loss(model, windows: Windows, weights, settings: TrainSettings, stream: StreamingBatches | None, scored) -> tuple[float, float]:
+    model.eval()
+    total, correct, n = 0.0, 0, 0
+    for rows in _batches(len(windows), 256, None):
+        if stream is None:
+            x, y, mask = torch.from_numpy(windows.x[rows]), torch.from_numpy(windows.y[rows]), None
+            loss, logits = _loss(model, x, y, weights, False, None, reduction="sum")
+            total += float(loss)
+        else:
+            x, y, mask = stream.get(rows)
+            loss, logits = _loss(model, x, y, weights, True, scored, mask)
+            total += float(loss) * len(rows)
+            logits = logits[:, -1]  # the last scored frame is the window's last frame
+        correct += int((logits.argmax(1) == torch.from_numpy(windows.y[rows])).sum())
+        n += len(rows)
+    return total / max(n, 1), correct / max(n, 1)
+
+
+@torch.no_grad()
+def predict(model, windows: Windows, stream: StreamingBatches | None = None) -> np.ndarray:
+    """Class probabilities of every window (streaming: at the window's last frame, after
+    the warm-up context)."""
+    model.eval()
+    out = []
+    for rows in _batches(len(windows), 256, None):
+        if stream is None:
+            logits = model(torch.from_numpy(windows.x[rows]))
+        else:
+            x, _, mask = stream.get(rows)
+            logits = model.model.sequence(model.normalise(x), torch.tensor([x.shape[-1] - 1]), mask)[:, -1]
+        out.append(torch.softmax(logits, 1).numpy())
+    return np.concatenate(out) if out else np.zeros((0, 0))
+
+
+def build_model(n_features: int, classes: list[str], arch: Architecture, lo: np.ndarray, hi: np.ndarray):
+    from .models import Normalised
+
+    return Normalised(GaitTCN(n_features, len(classes), arch), torch.from_numpy(lo), torch.from_numpy(hi))
+
+
+def fit_minmax(train: Windows) -> tuple[np.ndarray, np.ndarray]:
+    """Min and max of every feature over the training windows' real frames."""
+    real = [train.x[i, :, -train.real[i] :] for i in range(len(train))]
+    stacked = np.concatenate(real, axis=1)
+    return stacked.min(1).astype(np.float32), stacked.max(1).astype(np.float32)

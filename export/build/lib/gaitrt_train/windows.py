@@ -1,0 +1,113 @@
+"""Clips -> labelled windows, and the splits.
+
+Windows never cross clips: each window is cut from one clip, ending every `stride` frames
+from `min_context` frames into the clip (plus one at the clip's last frame), and
+edge-padded at the front when the clip holds fewer than `length` frames before its end
+(`gaitrt.window`, the runtime's rule, so a short clip looks like a stream's start). The
+paper concatenated all sessions before windowing; that mixes unrelated clips inside one
+window without the label showing it, so it is not done here.
+
+A window's label is the majority of its labelled real frames (the paper), or with
+`label_rule="last"` the label of its last frame (what an online system predicts). Windows
+with fewer than half their real frames labelled are left out.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitrt.labels import UNLABELLED
+from gaitrt.window import window_ending_at
+
+from .data import Clip
+
+
+@dataclass
+class Windows:
+    x: np.ndarray  # (N, F, length) float32, raw features (normalisation is in the model)
+    y: np.ndarray  # (N,) int class index
+    clip: np.ndarray  # (N,) index of the clip each window was cut from
+    end: np.ndarray  # (N,) end frame (exclusive) within its clip
+    real: np.ndarray  # (N,) frames of the window that come from the clip (the rest is padding)
+
+    def __len__(self) -> int:
+        return len(self.y)
+
+    def subset(self, index: np.ndarray) -> "Windows":
+        return Windows(self.x[index], self.y[index], self.clip[index], self.end[index], self.real[index])
+
+
+def window_label(labels: np.ndarray, rule: str) -> str:
+    real = labels[labels != UNLABELLED]
+    if 2 * len(real) < len(labels):
+        return UNLABELLED
+    if rule == "last":
+        return str(labels[-1])
+    names, counts = np.unique(real.astype(str), return_counts=True)
+    return str(names[np.argmax(counts)])
+
+
+def window_ends(n: int, stride: int, min_context: int) -> list[int]:
+    if n < min_context:
+        return [n] if n > 0 else []
+    ends = list(range(min_context, n + 1, stride))
+    if ends[-1] != n:
+        ends.append(n)
+    return ends
+
+
+def make_windows(clips: list[Clip], classes: list[str], length: int = 200, stride: int = 50, min_context: int = 30, label_rule: str = "majority") -> Windows:
+    index = {c: i for i, c in enumerate(classes)}
+    xs, ys, owners, ends, reals = [], [], [], [], []
+    for k, clip in enumerate(clips):
+        for end in window_ends(len(clip.labels), stride, min_context):
+            label = window_label(clip.labels[max(0, end - length) : end], label_rule)
+            if label not in index:
+                continue
+            xs.append(window_ending_at(clip.features, end, length).T)
+            ys.append(index[label])
+            owners.append(k)
+            ends.append(end)
+            reals.append(min(end, length))
+    n_features = clips[0].features.shape[1] if clips else 0
+    x = np.stack(xs).astype(np.float32) if xs else np.zeros((0, n_features, length), np.float32)
+    return Windows(x, np.array(ys, int), np.array(owners, int), np.array(ends, int), np.array(reals, int))
+
+
+def split_by_recording(clips: list[Clip], fractions=(0.7, 0.15, 0.15), seed: int = 0) -> tuple[list[int], list[int], list[int]]:
+    """Clip indices for train, validation and test: whole groups (an HDM05 actor's clip is
+    kept with the recording it is; Bandai recordings are their own group), stratified by
+    the clip's majority class so every class is in every part."""
+    rng = np.random.default_rng(seed)
+    parts: tuple[list[int], list[int], list[int]] = ([], [], [])
+    by_class: dict[str, list[int]] = {}
+    for k, clip in enumerate(clips):
+        by_class.setdefault(clip.majority, []).append(k)
+    for members in by_class.values():
+        members = list(rng.permutation(members))
+        n_val = max(1, round(fractions[1] * len(members))) if len(members) >= 3 else 0
+        n_test = max(1, round(fractions[2] * len(members))) if len(members) >= 3 else 0
+        parts[1].extend(members[:n_val])
+        parts[2].extend(members[n_val : n_val + n_test])
+        parts[0].extend(members[n_val + n_test :])
+    return tuple(sorted(p) for p in parts)  # type: ignore[return-value]
+
+
+def split_leave_group_out(clips: list[Clip], group: str, seed: int = 0, val_fraction: float = 0.15) -> tuple[list[int], list[int], list[int]]:
+    """Test on every clip of `group` (an HDM05 actor); validate on a random share of the rest."""
+    rng = np.random.default_rng(seed)
+    test = [k for k, c in enumerate(clips) if c.group == group]
+    rest = [k for k, c in enumerate(clips) if c.group != group]
+    rest = list(rng.permutation(rest))
+    n_val = round(val_fraction * len(rest))
+    return sorted(rest[n_val:]), sorted(rest[:n_val]), sorted(test)
+
+
+def split_random_windows(n: int, fractions=(0.7, 0.15, 0.15), seed: int = 0) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The paper's split: windows shuffled regardless of recording. Overlapping windows of
+    one recording land on both sides, so the test set leaks: never a headline figure."""
+    order = np.random.default_rng(seed).permutation(n)
+    a, b = int(fractions[0] * n), int((fractions[0] + fractions[1]) * n)
+    return np.sort(order[:a]), np.sort(order[a:b]), np.sort(order[b:])
