@@ -205,3 +205,12 @@ def test_the_fast_parser_and_the_careful_one_agree(tmp_path, monkeypatch, hdm05_
     for name in ("t", "base", "left", "right", "base_quat", "valid"):
         assert np.array_equal(getattr(fast, name), getattr(careful, name), equal_nan=name != "valid")
     assert not fast.valid[6, 0] and not fast.valid[10, 2]
+
+
+def test_a_frame_rate_that_is_not_a_number_names_its_cell(tmp_path):
+    """Found by the mutated-file property test: this used to be a bare ValueError."""
+    path = tmp_path / "rate.csv"
+    path.write_text(motive_text().replace("Export Frame Rate,120,", "Export Frame Rate,120Rotation Type,", 1))
+    with pytest.raises(ReadError, match="expected a number for Export Frame Rate, found '120Rotation Type'") as e:
+        gaitrt.read_recording(path)
+    assert (e.value.line, e.value.column) == (1, 8)

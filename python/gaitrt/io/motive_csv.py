@@ -43,6 +43,7 @@ class Header:
     bodies: dict[str, Body]
     time_column: int
     first_data_line: int  # 1-based
+    metadata_columns: dict[str, int] = field(default_factory=dict)  # key -> column of its value (1-based)
 
 
 def _cells(line: str) -> list[str]:
@@ -56,6 +57,7 @@ def parse_header(path: Path, lines: list[str]) -> Header:
     if not first or first[0].strip() != "Format Version":
         raise ReadError(path, "expected the Motive metadata line (Format Version,...)", 1, 1)
     metadata = {first[i].strip(): first[i + 1].strip() for i in range(0, len(first) - 1, 2) if first[i].strip()}
+    value_columns = {first[i].strip(): i + 2 for i in range(0, len(first) - 1, 2) if first[i].strip()}  # 1-based
     try:
         frame_row = next(i for i, line in enumerate(lines[1:40], start=1) if line.startswith("Frame,"))
     except StopIteration:
@@ -82,7 +84,7 @@ def parse_header(path: Path, lines: list[str]) -> Header:
             body.rotation[axis] = col
         elif what == "position":
             body.position[axis] = col
-    return Header(metadata, bodies, 1, frame_row + 2)
+    return Header(metadata, bodies, 1, frame_row + 2, value_columns)
 
 
 @dataclass
@@ -95,6 +97,21 @@ class Layout:
     chosen: dict[str, str]
     rate_hz: float  # 0 when the file does not say
     metadata: dict[str, str | None]
+
+
+def _metadata_rate(path: Path, h: Header) -> float:
+    """The frame rate the metadata line gives (0 when it gives none), or a ReadError."""
+    for key in ("Export Frame Rate", "Capture Frame Rate"):
+        value = h.metadata.get(key)
+        if value:
+            try:
+                rate = float(value)
+            except ValueError:
+                raise ReadError(path, f"expected a number for {key}, found {value!r}", 1, h.metadata_columns.get(key)) from None
+            if rate > 0 and rate < float("inf"):
+                return rate
+            raise ReadError(path, f"expected a positive {key}, found {value!r}", 1, h.metadata_columns.get(key))
+    return 0.0
 
 
 def resolve_layout(path: Path, h: Header, base: str | None, left: str | None, right: str | None) -> Layout:
@@ -123,7 +140,7 @@ def resolve_layout(path: Path, h: Header, base: str | None, left: str | None, ri
         columns += [complete[chosen[role]].position[a] for a in "XYZ"]  # type: ignore[index]
     if has_quat:
         columns += [base_body.rotation[a] for a in "XYZW"]
-    rate = float(h.metadata.get("Export Frame Rate") or h.metadata.get("Capture Frame Rate") or 0)
+    rate = _metadata_rate(path, h)
     metadata = {"format_version": h.metadata.get("Format Version"), "length_units": unit_name, "take": h.metadata.get("Take Name"), "total_frames": h.metadata.get("Total Exported Frames")}
     return Layout(columns, has_quat, UNITS[unit_name.lower()], chosen, rate, metadata)  # type: ignore[arg-type]
 
