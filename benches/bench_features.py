@@ -28,6 +28,14 @@ def tiled(rec: gaitrt.Recording, frames: int) -> dict:
     return dict(t=t, base=tile(rec.base), left=tile(rec.left), right=tile(rec.right), base_quat=tile(rec.base_quat))
 
 
+def dump(rec: gaitrt.Recording, frames: int, path: str) -> None:
+    """The tiled recording as `cargo run --release --example throughput FILE` reads it."""
+    a = tiled(rec, frames)
+    columns = np.column_stack([a["t"], a["base"], a["base_quat"], a["left"], a["right"]])
+    columns.astype("<f8").tofile(path)
+    print(f"wrote {frames} frames of {RECORDING} to {path}")
+
+
 def bench_push(rec: gaitrt.Recording, frames: int) -> dict:
     cfg = gaitrt.config_for(rec)
     a = tiled(rec, frames)
@@ -71,8 +79,12 @@ def bench_batch(rec: gaitrt.Recording, frames: int, repeats: int) -> dict:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--quick", action="store_true", help="seconds, for CI: fewer frames")
+    p.add_argument("--dump", metavar="FILE", help="only write the tiled frames for the native example (raw float64, 14 columns) and stop")
     args = p.parse_args()
     rec = gaitrt.read_recording(DATA / RECORDING)
+    if args.dump:
+        dump(rec, 2_000_000, args.dump)
+        return
     push_frames, batch_frames, repeats = (5_000, 200_000, 3) if args.quick else (100_000, 2_000_000, 7)
     push = bench_push(rec, push_frames)
     batch = bench_batch(rec, batch_frames, repeats)

@@ -33,18 +33,97 @@
 use crate::config::Config;
 use crate::geometry::Vec3;
 
-/// 1 / (1 + exp((x - threshold) / width)). Beyond 37 widths the result is 0 or 1 to
-/// within 1e-16, and most frames are there (a swinging foot is far above the threshold),
-/// so the `exp` is skipped.
+/// Beyond 37 widths a logistic is 0 or 1 to within 1e-16, and most frames are there (a
+/// swinging foot is far above the speed threshold), so its `exp` is skipped.
+const SATURATION: f64 = 37.0;
+
+/// `1 / (1 + exp(z))` when `z` is saturated, else `None`.
 #[inline]
-fn logistic_below(x: f64, threshold: f64, width: f64) -> f64 {
-    let z = (x - threshold) / width;
-    if z > 37.0 {
-        0.0
-    } else if z < -37.0 {
-        1.0
+fn saturated(z: f64) -> Option<f64> {
+    if z > SATURATION {
+        Some(0.0)
+    } else if z < -SATURATION {
+        Some(1.0)
     } else {
-        1.0 / (1.0 + z.exp())
+        None
+    }
+}
+
+/// `1 / (1 + exp(z))`.
+#[inline]
+fn logistic(z: f64) -> f64 {
+    saturated(z).unwrap_or_else(|| 1.0 / (1.0 + z.exp()))
+}
+
+/// The contact settings as the per-frame update uses them: reciprocal widths, and `exp` of
+/// the distance between the two speed thresholds, so that both speed logistics (same
+/// speed, same width) come from one `exp`: `exp(z_still) = exp(z_contact) * still_ratio`.
+#[derive(Clone, Copy, Debug)]
+pub struct ContactModel {
+    contact_speed: f64,
+    still_speed: f64,
+    inv_speed_width: f64,
+    still_ratio: f64,
+    still_acceleration: f64,
+    inv_acceleration_width: f64,
+    contact_height: f64,
+    inv_height_width: f64,
+}
+
+impl ContactModel {
+    pub fn new(cfg: &Config) -> Self {
+        let inv_speed_width = 1.0 / cfg.contact_speed_width;
+        ContactModel {
+            contact_speed: cfg.contact_speed,
+            still_speed: cfg.still_speed,
+            inv_speed_width,
+            still_ratio: ((cfg.contact_speed - cfg.still_speed) * inv_speed_width).exp(),
+            still_acceleration: cfg.still_acceleration,
+            inv_acceleration_width: 1.0 / cfg.still_acceleration_width,
+            contact_height: cfg.contact_height,
+            inv_height_width: 1.0 / cfg.contact_height_width,
+        }
+    }
+
+    /// `(p_speed, p_still)` of a foot moving at `speed` with acceleration magnitude
+    /// `acceleration`.
+    #[inline]
+    fn motion(&self, speed: f64, acceleration: f64) -> (f64, f64) {
+        let (p_speed, still_speed) = self.speed_terms(speed);
+        let z = (acceleration - self.still_acceleration) * self.inv_acceleration_width;
+        (p_speed, Self::times_logistic(still_speed, z))
+    }
+
+    /// `p_contact = p_speed * p_height` for a foot `height` above its ground.
+    #[inline]
+    fn contact(&self, p_speed: f64, height: f64) -> f64 {
+        Self::times_logistic(p_speed, (height - self.contact_height) * self.inv_height_width)
+    }
+
+    /// `(p_speed, speed factor of p_still)`: one `exp` when neither is saturated.
+    #[inline]
+    fn speed_terms(&self, speed: f64) -> (f64, f64) {
+        let z_contact = (speed - self.contact_speed) * self.inv_speed_width;
+        let z_still = (speed - self.still_speed) * self.inv_speed_width;
+        match (saturated(z_contact), saturated(z_still)) {
+            (Some(p), Some(q)) => (p, q),
+            (Some(p), None) => (p, logistic(z_still)),
+            (None, Some(q)) => (logistic(z_contact), q),
+            (None, None) => {
+                let e = z_contact.exp();
+                (1.0 / (1.0 + e), 1.0 / (1.0 + e * self.still_ratio))
+            }
+        }
+    }
+
+    /// `a * logistic(z)`, without the `exp` when `a` is zero (most swing frames).
+    #[inline]
+    fn times_logistic(a: f64, z: f64) -> f64 {
+        if a == 0.0 {
+            0.0
+        } else {
+            a * logistic(z)
+        }
     }
 }
 
@@ -77,17 +156,15 @@ impl ContactTrack {
     /// speed and acceleration magnitude; `ground_alpha`: the low-pass factor of the ground
     /// time constant for this frame's interval.
     #[inline]
-    pub fn update(&mut self, position: Vec3, speed: f64, acceleration: f64, ground_alpha: f64, cfg: &Config) -> ContactState {
+    pub fn update(&mut self, position: Vec3, speed: f64, acceleration: f64, ground_alpha: f64, model: &ContactModel) -> ContactState {
         let z = position[2];
-        let p_speed = logistic_below(speed, cfg.contact_speed, cfg.contact_speed_width);
-        let p_still = logistic_below(speed, cfg.still_speed, cfg.contact_speed_width)
-            * logistic_below(acceleration, cfg.still_acceleration, cfg.still_acceleration_width);
+        let (p_speed, p_still) = model.motion(speed, acceleration);
         let mut g = self.ground.unwrap_or(z);
         g += ground_alpha * p_still * (z - g);
         g = g.min(z);
         self.ground = Some(g);
         let height = z - g;
-        let probability = p_speed * logistic_below(height, cfg.contact_height, cfg.contact_height_width);
+        let probability = model.contact(p_speed, height);
         let was = self.in_contact;
         self.in_contact = if was { probability >= CONTACT_OFF } else { probability > CONTACT_ON };
         let strike = !was && self.in_contact;
@@ -117,3 +194,4 @@ pub fn support_phase(left: bool, right: bool) -> f64 {
         _ => 0.0,
     }
 }
+

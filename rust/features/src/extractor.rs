@@ -2,10 +2,10 @@
 //! point runs the very same code over every frame, so both give identical results.
 
 use crate::config::{Config, HeadingSource};
-use crate::contact::{support_phase, ContactTrack};
+use crate::contact::{support_phase, ContactModel, ContactTrack};
 use crate::error::FeatureError;
 use crate::filters::{alpha, time_constant, LowPass3, WindowMax};
-use crate::geometry::{is_finite3, norm, quat_normalize, quat_rotate, sub, wrap_angle, HeadingFrame, Quat, Vec3};
+use crate::geometry::{is_finite3, norm, quat_normalize, quat_rotate, sub, HeadingFrame, Quat, Vec3};
 use crate::tracks::{Alphas, OrientationTrack, PointTrack, Presence, Sample};
 
 pub const N_FEATURES: usize = 34;
@@ -62,8 +62,8 @@ pub struct Output {
 struct Heading {
     feet_lateral: LowPass3,
     base_velocity: LowPass3,
-    yaw: f64,
-    previous_yaw: Option<f64>,
+    frame: HeadingFrame,
+    previous: Option<HeadingFrame>,
     yaw_rate: LowPass3,
 }
 
@@ -80,6 +80,7 @@ pub struct Extractor {
     presence: [Presence; 3],
     points: [PointTrack; 3],
     orientation: OrientationTrack,
+    contact_model: ContactModel,
     contacts: [ContactTrack; 2],
     heading: Heading,
     steps: [f64; 3],
@@ -96,6 +97,7 @@ impl Extractor {
             time_constant(config.feet_heading_cutoff_hz),
             config.ground_time_constant_s,
         ];
+        let contact_model = ContactModel::new(&config);
         Ok(Extractor {
             config,
             forward,
@@ -106,6 +108,7 @@ impl Extractor {
             presence: Default::default(),
             points: Default::default(),
             orientation: Default::default(),
+            contact_model,
             contacts: Default::default(),
             heading: Default::default(),
             steps: [0.0; 3],
@@ -133,10 +136,14 @@ impl Extractor {
     }
 
     pub fn push(&mut self, f: &Frame) -> Result<Output, FeatureError> {
-        self.push_indexed(f, None)
+        let mut features = [0.0; N_FEATURES];
+        let valid = self.push_into(f, None, &mut features)?;
+        Ok(Output { features, valid })
     }
 
-    fn push_indexed(&mut self, f: &Frame, index: Option<usize>) -> Result<Output, FeatureError> {
+    /// `push`, writing the features into `features` (the batch call's output row) and
+    /// returning their validity. `index` is the frame's place in a batch, for errors.
+    fn push_into(&mut self, f: &Frame, index: Option<usize>, features: &mut [f32; N_FEATURES]) -> Result<bool, FeatureError> {
         let previous = self.last_t;
         if !f.t.is_finite() || previous.is_some_and(|p| f.t <= p) {
             return Err(FeatureError::Time { index, time: f.t, previous: previous.unwrap_or(f64::NAN) });
@@ -151,7 +158,8 @@ impl Extractor {
             samples[b] = self.presence[b].resolve(f.t, measured[b], cfg.max_gap_s, cfg.settle_s);
         }
         if samples.iter().any(|s| *s == Sample::Absent) {
-            return Ok(Output { features: [0.0; N_FEATURES], valid: false });
+            *features = [0.0; N_FEATURES];
+            return Ok(false);
         }
 
         let a = self.alphas(dt);
@@ -169,11 +177,11 @@ impl Extractor {
             }
         }
         self.update_heading(&a);
-        let frame = HeadingFrame::new(self.heading.yaw);
+        let frame = self.heading.frame;
 
         let mut contact_of = |foot: usize| {
             let p = &self.points[LEFT + foot];
-            self.contacts[foot].update(p.position, norm(p.vel), norm(p.acc), a.ground, &self.config)
+            self.contacts[foot].update(p.position, norm(p.vel), norm(p.acc), a.ground, &self.contact_model)
         };
         let (cl, cr) = (contact_of(0), contact_of(1));
 
@@ -215,12 +223,15 @@ impl Extractor {
         out[32] = cr.probability;
         out[33] = support_phase(cl.in_contact, cr.in_contact);
 
-        let mut features = [0.0f32; N_FEATURES];
         for (o, v) in features.iter_mut().zip(out) {
-            // Finite by construction; the guard keeps a pathological input from leaking NaN.
-            *o = if v.is_finite() { v as f32 } else { 0.0 };
+            *o = v as f32;
         }
-        Ok(Output { features, valid: tracked && settled })
+        // Finite by construction; the guard keeps a pathological input from leaking NaN or
+        // inf (checked as a whole first: it vectorises, and it is almost never false).
+        if !features.iter().all(|v| v.is_finite()) {
+            features.iter_mut().filter(|v| !v.is_finite()).for_each(|v| *v = 0.0);
+        }
+        Ok(tracked && settled)
     }
 
     /// The filters' factors for this interval, reused while the interval stays the same to
@@ -252,8 +263,8 @@ impl Extractor {
             self.contacts[b - 1] = ContactTrack::default();
         }
         if b == BASE || self.config.heading == HeadingSource::Feet {
-            let yaw = self.heading.yaw;
-            self.heading = Heading { yaw, ..Heading::default() };
+            let frame = self.heading.frame;
+            self.heading = Heading { frame, ..Heading::default() };
         }
     }
 
@@ -264,7 +275,7 @@ impl Extractor {
                 let f = quat_rotate(self.orientation.orientation, self.forward);
                 // Hold the last heading while the forward axis points (nearly) vertical.
                 if f[0] * f[0] + f[1] * f[1] > 0.2 * 0.2 {
-                    h.yaw = f[1].atan2(f[0]);
+                    h.frame = HeadingFrame::facing(f[0], f[1]);
                 }
             }
             HeadingSource::Feet => {
@@ -277,16 +288,16 @@ impl Extractor {
                     // its right (walking backwards).
                     let side = v[0] * lateral[1] - v[1] * lateral[0];
                     let sign = if side < 0.0 { -1.0 } else { 1.0 };
-                    h.yaw = (sign * v[1]).atan2(sign * v[0]);
+                    h.frame = HeadingFrame::facing(sign * v[0], sign * v[1]);
                 } else if lateral[0] * lateral[0] + lateral[1] * lateral[1] > 0.02 * 0.02 {
                     // forward = lateral x up = (ly, -lx, 0)
-                    h.yaw = (-lateral[0]).atan2(lateral[1]);
+                    h.frame = HeadingFrame::facing(lateral[1], -lateral[0]);
                 }
-                let rate = match h.previous_yaw {
-                    Some(p) => wrap_angle(h.yaw - p) * a.inv_dt,
+                let rate = match h.previous {
+                    Some(p) => h.frame.yaw_since(&p) * a.inv_dt,
                     None => 0.0,
                 };
-                h.previous_yaw = Some(h.yaw);
+                h.previous = Some(h.frame);
                 h.yaw_rate.update([rate, 0.0, 0.0], a.derivative);
             }
         }
@@ -304,9 +315,9 @@ where
     let mut features = Vec::with_capacity(lower);
     let mut valid = Vec::with_capacity(lower);
     for (i, f) in frames.enumerate() {
-        let out = extractor.push_indexed(&f, Some(i))?;
-        features.push(out.features);
-        valid.push(out.valid);
+        features.push([0.0; N_FEATURES]);
+        let row = features.last_mut().expect("just pushed");
+        valid.push(extractor.push_into(&f, Some(i), row)?);
     }
     Ok((features, valid))
 }

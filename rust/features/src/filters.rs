@@ -20,6 +20,12 @@ pub fn time_constant(hz: f64) -> f64 {
     1.0 / (std::f64::consts::TAU * hz)
 }
 
+/// One step of a first-order low-pass: `y + alpha * (x - y)`.
+#[inline]
+pub fn low_pass(y: Vec3, x: Vec3, alpha: f64) -> Vec3 {
+    [y[0] + alpha * (x[0] - y[0]), y[1] + alpha * (x[1] - y[1]), y[2] + alpha * (x[2] - y[2])]
+}
+
 #[derive(Clone, Copy, Debug, Default)]
 pub struct LowPass3 {
     state: Option<Vec3>,
@@ -30,11 +36,7 @@ impl LowPass3 {
     pub fn update(&mut self, x: Vec3, alpha: f64) -> Vec3 {
         let y = match self.state {
             None => x,
-            Some(s) => [
-                s[0] + alpha * (x[0] - s[0]),
-                s[1] + alpha * (x[1] - s[1]),
-                s[2] + alpha * (x[2] - s[2]),
-            ],
+            Some(s) => low_pass(s, x, alpha),
         };
         self.state = Some(y);
         y
@@ -42,27 +44,6 @@ impl LowPass3 {
 
     pub fn value(&self) -> Option<Vec3> {
         self.state
-    }
-}
-
-/// Backward difference of its input, then a first-order low-pass of the difference.
-/// The first sample gives a derivative of zero.
-#[derive(Clone, Copy, Debug, Default)]
-pub struct Differentiator {
-    previous: Option<Vec3>,
-    smooth: LowPass3,
-}
-
-impl Differentiator {
-    /// `inv_dt` is 1 / (the frame interval).
-    #[inline]
-    pub fn update(&mut self, x: Vec3, inv_dt: f64, alpha: f64) -> Vec3 {
-        let raw = match self.previous {
-            None => [0.0; 3],
-            Some(p) => [(x[0] - p[0]) * inv_dt, (x[1] - p[1]) * inv_dt, (x[2] - p[2]) * inv_dt],
-        };
-        self.previous = Some(x);
-        self.smooth.update(raw, alpha)
     }
 }
 
@@ -75,19 +56,31 @@ pub struct QuatLowPass {
 }
 
 impl QuatLowPass {
+    /// `q` must be a unit quaternion (the outputs are too).
     #[inline]
     pub fn update(&mut self, q: Quat, alpha: f64) -> Quat {
         let y = match self.state {
             None => q,
             Some(s) => {
-                let q = if quat_dot(s, q) < 0.0 { [-q[0], -q[1], -q[2], -q[3]] } else { q };
+                let d = quat_dot(s, q);
+                let (q, d) = if d < 0.0 { ([-q[0], -q[1], -q[2], -q[3]], -d) } else { (q, d) };
                 let mixed = [
                     s[0] + alpha * (q[0] - s[0]),
                     s[1] + alpha * (q[1] - s[1]),
                     s[2] + alpha * (q[2] - s[2]),
                     s[3] + alpha * (q[3] - s[3]),
                 ];
-                quat_normalize(mixed).unwrap_or(q)
+                // For unit s and q, |mixed|^2 = 1 - eps with eps = 2 alpha (1 - alpha) (1 - d),
+                // known before the mix is: the normalisation runs beside it rather than after
+                // it (this chain was the longest of a frame). Small eps (consecutive
+                // orientations are close): 1 / sqrt(1 - eps) by its series, to 1e-17.
+                let eps = 2.0 * alpha * (1.0 - alpha) * (1.0 - d);
+                if eps < 5e-4 {
+                    let inv = 1.0 + eps * (0.5 + eps * (0.375 + eps * (0.3125 + eps * 0.2734375)));
+                    [mixed[0] * inv, mixed[1] * inv, mixed[2] * inv, mixed[3] * inv]
+                } else {
+                    quat_normalize(mixed).unwrap_or(q)
+                }
             }
         };
         self.state = Some(y);
@@ -141,14 +134,33 @@ mod tests {
     }
 
     #[test]
-    fn differentiator_of_a_ramp_settles_on_its_slope() {
-        let mut d = Differentiator::default();
-        let a = alpha(0.01, time_constant(6.0));
-        let mut v = [0.0; 3];
-        for i in 0..200 {
-            v = d.update([0.5 * i as f64 * 0.01, 0.0, 0.0], 100.0, a);
+    fn quat_low_pass_stays_unit_and_agrees_with_plain_normalisation() {
+        let mut lp = QuatLowPass::default();
+        let mut plain: Option<Quat> = None;
+        for i in 0..20_000 {
+            // A tumbling orientation, fast enough in places to take the exact branch.
+            let t = i as f64 * 0.004;
+            let angle = 3.0 * (0.7 * t).sin() + 0.2 * t * t;
+            let axis = [(0.3 * t).cos(), (0.3 * t).sin(), 0.5];
+            let n = (axis[0] * axis[0] + axis[1] * axis[1] + axis[2] * axis[2]).sqrt();
+            let (sn, c) = (angle / 2.0).sin_cos();
+            let q = [axis[0] / n * sn, axis[1] / n * sn, axis[2] / n * sn, c];
+            let a = alpha(0.004, time_constant(6.0));
+            let y = lp.update(q, a);
+            let reference = match plain {
+                None => q,
+                Some(s) => {
+                    let q = if quat_dot(s, q) < 0.0 { [-q[0], -q[1], -q[2], -q[3]] } else { q };
+                    let m = [s[0] + a * (q[0] - s[0]), s[1] + a * (q[1] - s[1]), s[2] + a * (q[2] - s[2]), s[3] + a * (q[3] - s[3])];
+                    quat_normalize(m).unwrap()
+                }
+            };
+            plain = Some(reference);
+            assert!((quat_dot(y, y) - 1.0).abs() < 1e-15, "{i}: norm^2 {}", quat_dot(y, y));
+            for k in 0..4 {
+                assert!((y[k] - reference[k]).abs() < 1e-14, "{i}: {y:?} vs {reference:?}");
+            }
         }
-        assert!((v[0] - 0.5).abs() < 1e-9);
     }
 
     #[test]

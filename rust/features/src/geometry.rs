@@ -85,11 +85,21 @@ pub fn quat_rotate(q: Quat, v: Vec3) -> Vec3 {
 pub fn quat_to_rotvec(q: Quat) -> Vec3 {
     let q = if q[3] < 0.0 { [-q[0], -q[1], -q[2], -q[3]] } else { q };
     let u = [q[0], q[1], q[2]];
-    let s = norm(u);
-    if s < 1e-12 {
-        return scale(u, 2.0);
+    let (s2, w) = (u[0] * u[0] + u[1] * u[1] + u[2] * u[2], q[3]);
+    if s2 <= 0.01 * w * w {
+        // angle / |u| = (2 / w) atan(x) / x with x = |u| / w <= 0.1 (a rotation of up to
+        // 11 degrees, what one frame turns): the Maclaurin series in y = x^2, 8 terms to
+        // 1e-16 (Estrin's scheme: a short chain), instead of a square root and an atan2.
+        let inv_w = 1.0 / w;
+        let y = s2 * inv_w * inv_w;
+        let (y2, y4) = (y * y, y * y * y * y);
+        let c = |k: i32| if k % 2 == 0 { 1.0 } else { -1.0 } / (2 * k + 1) as f64;
+        let low = (c(0) + c(1) * y) + y2 * (c(2) + c(3) * y);
+        let high = (c(4) + c(5) * y) + y2 * (c(6) + c(7) * y);
+        return scale(u, 2.0 * inv_w * (low + y4 * high));
     }
-    let angle = 2.0 * s.atan2(q[3]);
+    let s = s2.sqrt();
+    let angle = 2.0 * s.atan2(w);
     scale(u, angle / s)
 }
 
@@ -121,24 +131,20 @@ impl UpAxis {
     }
 }
 
-/// Wrap an angle into (-pi, pi].
-#[inline]
-pub fn wrap_angle(a: f64) -> f64 {
-    let two_pi = std::f64::consts::TAU;
-    let mut r = a % two_pi;
-    if r > std::f64::consts::PI {
-        r -= two_pi;
-    } else if r <= -std::f64::consts::PI {
-        r += two_pi;
-    }
-    r
-}
-
 /// Rotation about the vertical by `-yaw`: a world vector expressed in the heading frame.
-#[derive(Clone, Copy, Debug)]
+/// Kept as the cosine and sine of the yaw, which come from a horizontal direction by one
+/// square root (no `atan2`, no `sin_cos`: they were a sixth of a frame's cost).
+#[derive(Clone, Copy, Debug, PartialEq)]
 pub struct HeadingFrame {
     cos: f64,
     sin: f64,
+}
+
+impl Default for HeadingFrame {
+    /// Yaw zero: the heading frame is the world frame.
+    fn default() -> Self {
+        HeadingFrame { cos: 1.0, sin: 0.0 }
+    }
 }
 
 impl HeadingFrame {
@@ -146,6 +152,26 @@ impl HeadingFrame {
     pub fn new(yaw: f64) -> Self {
         let (sin, cos) = yaw.sin_cos();
         HeadingFrame { cos, sin }
+    }
+
+    /// The frame whose forward is the horizontal direction `(x, y)`, which must not be zero.
+    #[inline]
+    pub fn facing(x: f64, y: f64) -> Self {
+        let inv = 1.0 / (x * x + y * y).sqrt();
+        HeadingFrame { cos: x * inv, sin: y * inv }
+    }
+
+    /// The yaw, in (-pi, pi].
+    pub fn yaw(&self) -> f64 {
+        self.sin.atan2(self.cos)
+    }
+
+    /// The yaw of `self` minus the yaw of `earlier`, wrapped into [-pi, pi].
+    #[inline]
+    pub fn yaw_since(&self, earlier: &HeadingFrame) -> f64 {
+        let sin = self.sin * earlier.cos - self.cos * earlier.sin;
+        let cos = self.cos * earlier.cos + self.sin * earlier.sin;
+        sin.atan2(cos)
     }
 
     #[inline]
@@ -172,12 +198,18 @@ mod tests {
 
     #[test]
     fn rotvec_round_trip() {
-        let angle: f64 = 0.3;
-        let q = [0.0, (angle / 2.0).sin(), 0.0, (angle / 2.0).cos()];
-        let r = quat_to_rotvec(q);
-        assert!((r[1] - angle).abs() < 1e-12);
-        let neg = quat_to_rotvec([-q[0], -q[1], -q[2], -q[3]]);
-        assert!((neg[1] - angle).abs() < 1e-12);
+        // Both sides of the series' limit (x = 0.1 is a rotation of 0.1993 rad), and zero.
+        for angle in [0.0, 1e-9, 0.01, 0.19, 0.1993, 0.2, 0.3, 3.0] {
+            let axis = [0.6, -0.48, 0.64];
+            let (s, c) = (angle / 2.0_f64).sin_cos();
+            let q = [axis[0] * s, axis[1] * s, axis[2] * s, c];
+            for q in [q, [-q[0], -q[1], -q[2], -q[3]]] {
+                let r = quat_to_rotvec(q);
+                for k in 0..3 {
+                    assert!((r[k] - axis[k] * angle).abs() < 1e-15 * angle.max(1.0), "{angle} {r:?}");
+                }
+            }
+        }
     }
 
     #[test]
@@ -198,8 +230,15 @@ mod tests {
     }
 
     #[test]
-    fn wrap_angle_range() {
-        assert!((wrap_angle(3.0 * std::f64::consts::PI) - std::f64::consts::PI).abs() < 1e-12);
-        assert!((wrap_angle(-0.5) + 0.5).abs() < 1e-12);
+    fn heading_frame_facing_a_direction_is_its_yaw() {
+        for yaw in [-3.0, -1.2, 0.0, 0.4, 2.9] {
+            let f = HeadingFrame::facing(2.0 * f64::cos(yaw), 2.0 * f64::sin(yaw));
+            assert!((f.yaw() - yaw).abs() < 1e-12);
+            let g = HeadingFrame::new(yaw);
+            assert!((f.apply([1.0, 2.0, 3.0])[0] - g.apply([1.0, 2.0, 3.0])[0]).abs() < 1e-12);
+        }
+        let later = HeadingFrame::new(3.0);
+        assert!((later.yaw_since(&HeadingFrame::new(-3.0)) - (6.0 - std::f64::consts::TAU)).abs() < 1e-12);
     }
+
 }

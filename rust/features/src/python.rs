@@ -2,7 +2,7 @@
 //! only. Arrays come in as read-only views (cast to float64 by NumPy where needed) and the
 //! features go out as one newly allocated array.
 
-use numpy::ndarray::{Array2, ArrayViewD, Ix1, Ix2};
+use numpy::ndarray::Array2;
 use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
@@ -218,24 +218,22 @@ where
     Ok(array)
 }
 
-/// Rows of a checked (n, K) view as fixed-size arrays.
-fn rows<'a, T: Copy + 'a, const K: usize>(a: ArrayViewD<'a, T>) -> impl Iterator<Item = [T; K]> + 'a {
-    let a = a.into_dimensionality::<Ix2>().expect("shape checked by array_arg");
-    a.into_outer_iter().map(|r| std::array::from_fn(|k| r[k]))
+/// Rows of a C-order (n, K) array as fixed-size arrays.
+fn rows<T: Copy, const K: usize>(a: &[T]) -> impl Iterator<Item = [T; K]> + '_ {
+    a.chunks_exact(K).map(|r| r.try_into().expect("chunks of K"))
 }
 
 fn frames<'a>(
-    t: ArrayViewD<'a, f64>,
-    base: ArrayViewD<'a, f64>,
-    left: ArrayViewD<'a, f64>,
-    right: ArrayViewD<'a, f64>,
-    quat: Option<ArrayViewD<'a, f64>>,
-    valid: Option<ArrayViewD<'a, bool>>,
+    t: &'a [f64],
+    base: &'a [f64],
+    left: &'a [f64],
+    right: &'a [f64],
+    quat: Option<&'a [f64]>,
+    valid: Option<&'a [bool]>,
 ) -> impl Iterator<Item = Frame> + 'a {
-    let t = t.into_dimensionality::<Ix1>().expect("shape checked by array_arg");
     let mut quat = quat.map(rows::<f64, 4>);
     let mut valid = valid.map(rows::<bool, 3>);
-    t.into_iter().zip(rows::<f64, 3>(base)).zip(rows::<f64, 3>(left)).zip(rows::<f64, 3>(right)).map(move |(((&t, base), left), right)| Frame {
+    t.iter().zip(rows::<f64, 3>(base)).zip(rows::<f64, 3>(left)).zip(rows::<f64, 3>(right)).map(move |(((&t, base), left), right)| Frame {
         t,
         base,
         base_quat: quat.as_mut().and_then(Iterator::next),
@@ -268,9 +266,13 @@ fn extract<'py>(
     let right = array_arg::<f64>(right, "right", Some(n), Some(3))?;
     let quat = base_quat.map(|q| array_arg::<f64>(q, "base_quat", Some(n), Some(4))).transpose()?;
     let valid = valid.map(|v| array_arg::<bool>(v, "valid", Some(n), Some(3))).transpose()?;
-    let views = (t.as_array(), base.as_array(), left.as_array(), right.as_array());
-    let (qv, vv) = (quat.as_ref().map(|q| q.as_array()), valid.as_ref().map(|v| v.as_array()));
-    let result = py.detach(|| extract_batch(&config, frames(views.0, views.1, views.2, views.3, qv, vv)));
+    // In C order: the array itself when it already is (the usual case), else a copy.
+    let views = ([&t, &base, &left, &right].map(|a| a.as_array()), quat.as_ref().map(|q| q.as_array()), valid.as_ref().map(|v| v.as_array()));
+    let c_order = (views.0.each_ref().map(|v| v.as_standard_layout()), views.1.as_ref().map(|q| q.as_standard_layout()), views.2.as_ref().map(|v| v.as_standard_layout()));
+    let [t, base, left, right] = c_order.0.each_ref().map(|a| a.as_slice().expect("C order"));
+    let quat = c_order.1.as_ref().map(|q| q.as_slice().expect("C order"));
+    let valid = c_order.2.as_ref().map(|v| v.as_slice().expect("C order"));
+    let result = py.detach(|| extract_batch(&config, frames(t, base, left, right, quat, valid)));
     let (features, flags) = result.map_err(to_py)?;
     let features = Array2::from_shape_vec((n, N_FEATURES), features.into_flattened()).expect("n rows of N_FEATURES");
     Ok((features.into_pyarray(py), flags.into_pyarray(py)))

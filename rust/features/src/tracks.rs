@@ -1,7 +1,7 @@
 //! Per-body filter chains: position -> velocity -> acceleration, orientation -> angular
 //! velocity, and the gap bookkeeping that decides what each body's filters are fed.
 
-use crate::filters::{Differentiator, LowPass3, QuatLowPass};
+use crate::filters::{low_pass, LowPass3, QuatLowPass};
 use crate::geometry::{add, quat_conj, quat_mul, quat_to_rotvec, scale, sub, Quat, Vec3};
 
 /// Low-pass factors of one frame interval, and its reciprocal, computed once per frame.
@@ -15,12 +15,14 @@ pub struct Alphas {
 }
 
 /// Two cascaded low-passes on the position, then a smoothed backward difference for the
-/// velocity, and another on the velocity for the acceleration.
+/// velocity, and another on the velocity for the acceleration. The first sample primes
+/// every stage (both low-passes at the sample, velocity and acceleration zero), so the
+/// stages need no "primed yet" test of their own: a frame's filtering is straight-line
+/// arithmetic.
 #[derive(Clone, Copy, Debug, Default)]
 pub struct PointTrack {
-    smooth: [LowPass3; 2],
-    velocity: Differentiator,
-    acceleration: Differentiator,
+    primed: bool,
+    smooth: Vec3,
     pub position: Vec3,
     pub vel: Vec3,
     pub acc: Vec3,
@@ -29,10 +31,16 @@ pub struct PointTrack {
 impl PointTrack {
     #[inline]
     pub fn update(&mut self, x: Vec3, a: &Alphas) {
-        let p = self.smooth[0].update(x, a.position);
-        self.position = self.smooth[1].update(p, a.position);
-        self.vel = self.velocity.update(self.position, a.inv_dt, a.derivative);
-        self.acc = self.acceleration.update(self.vel, a.inv_dt, a.derivative);
+        if !self.primed {
+            *self = PointTrack { primed: true, smooth: x, position: x, vel: [0.0; 3], acc: [0.0; 3] };
+            return;
+        }
+        self.smooth = low_pass(self.smooth, x, a.position);
+        let position = low_pass(self.position, self.smooth, a.position);
+        let vel = low_pass(self.vel, scale(sub(position, self.position), a.inv_dt), a.derivative);
+        self.acc = low_pass(self.acc, scale(sub(vel, self.vel), a.inv_dt), a.derivative);
+        self.position = position;
+        self.vel = vel;
     }
 }
 
@@ -121,7 +129,17 @@ fn fade(s: f64) -> f64 {
 
 impl Presence {
     /// Decide this frame's sample from the measurement (`None` when occluded).
+    #[inline]
     pub fn resolve(&mut self, t: f64, measured: Option<(Vec3, Option<Quat>)>, max_gap: f64, settle: f64) -> Sample {
+        if let (Some((x, q)), Some(seen)) = (measured, self.last_seen) {
+            // Tracked on, the common case: what the general rule below gives, in short.
+            if !self.lost && !self.bridging && self.reentry.is_none() && t - seen <= max_gap {
+                self.last_seen = Some(t);
+                self.last_position = x;
+                self.last_orientation = q;
+                return Sample::Observed(x, q);
+            }
+        }
         match (measured, self.last_seen) {
             (Some((x, q)), last) => {
                 let fresh = self.lost || last.is_none_or(|seen| t - seen > max_gap);
@@ -177,5 +195,34 @@ impl Presence {
         if matches!(sample, Sample::Fresh(..) | Sample::Observed(..)) {
             self.last_velocity = add(velocity, scale(acceleration, lag));
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::filters::{alpha, time_constant};
+
+    fn alphas(dt: f64) -> Alphas {
+        let a = alpha(dt, time_constant(6.0));
+        Alphas { inv_dt: 1.0 / dt, position: a, derivative: a, feet_heading: a, ground: a }
+    }
+
+    #[test]
+    fn point_track_of_a_ramp_settles_on_its_slope_and_zero_acceleration() {
+        let mut p = PointTrack::default();
+        let a = alphas(0.01);
+        for i in 0..300 {
+            p.update([0.5 * i as f64 * 0.01, 2.0, 0.0], &a);
+        }
+        assert!((p.vel[0] - 0.5).abs() < 1e-9 && p.vel[1].abs() < 1e-12);
+        assert!(p.acc[0].abs() < 1e-8);
+    }
+
+    #[test]
+    fn point_track_primes_on_its_first_sample() {
+        let mut p = PointTrack::default();
+        p.update([1.0, 2.0, 3.0], &alphas(0.01));
+        assert_eq!((p.position, p.vel, p.acc), ([1.0, 2.0, 3.0], [0.0; 3], [0.0; 3]));
     }
 }
