@@ -1,9 +1,14 @@
-"""Feature extractor speed on a real recording: time per `push()` called from Python, and
+"""Feature extractor speed on real recordings: time per `push()` called from Python, and
 frames per second of the batch call. Prints the figures and writes results/features.json.
 
     python benches/bench_features.py [--quick]
 
 Targets (issue 2): at most 5 us per push from Python, at least 5 million frames/s in batch.
+
+The batch figure depends on the motion: a standing foot evaluates all three of its contact
+logistics every frame, a swinging one mostly none. So it is measured on three recordings:
+a 120 Hz jog (the push figures too), a 30 Hz walk and 30 Hz standing. Each is tiled end to
+end (times continued) to the batch length; the call includes allocating its output.
 """
 
 from __future__ import annotations
@@ -17,6 +22,11 @@ import gaitrt
 from _common import DATA, write
 
 RECORDING = "hdm05_subset/HDM_bd_jogLeftCircle4StepsRstart_001_120.amc"
+BATCH_RECORDINGS = {
+    "jog 120 Hz": RECORDING,
+    "walk 30 Hz": "bandai_namco_motiondataset/dataset-1/data/dataset-1_walk_normal_001.bvh",
+    "stand 30 Hz": "bandai_namco_motiondataset/dataset-2/data/dataset-2_raise-up-both-hands_active_001.bvh",
+}
 
 
 def tiled(rec: gaitrt.Recording, frames: int) -> dict:
@@ -87,12 +97,16 @@ def main() -> None:
         return
     push_frames, batch_frames, repeats = (5_000, 200_000, 3) if args.quick else (100_000, 2_000_000, 7)
     push = bench_push(rec, push_frames)
-    batch = bench_batch(rec, batch_frames, repeats)
-    print(f"recording: {RECORDING} ({len(rec)} frames at {rec.rate_hz:g} Hz, tiled)")
+    print(f"push: {RECORDING} ({len(rec)} frames at {rec.rate_hz:g} Hz, tiled)")
     for kind, r in push.items():
-        print(f"push from Python ({kind}, {push_frames} frames): p50 {r['p50_us']:.2f} us, p99 {r['p99_us']:.2f} us, mean {r['mean_us']:.2f} us  (target <= 5 us)")
-    print(f"batch: {batch['frames_per_s'] / 1e6:.2f} M frames/s best, {batch['median_frames_per_s'] / 1e6:.2f} M median over {repeats} runs of {batch_frames} frames  (target >= 5 M)")
-    path = write("features", {"recording": RECORDING, "push": push, "batch": batch, "quick": args.quick})
+        print(f"  from Python ({kind}, {push_frames} frames): p50 {r['p50_us']:.2f} us, p99 {r['p99_us']:.2f} us, mean {r['mean_us']:.2f} us  (target <= 5 us)")
+    batches = {}
+    print(f"batch, best and median of {repeats} runs of {batch_frames} frames (target >= 5 M frames/s):")
+    for name, relative in BATCH_RECORDINGS.items():
+        batch = bench_batch(gaitrt.read_recording(DATA / relative), batch_frames, repeats)
+        batches[name] = {"recording": relative, **batch}
+        print(f"  {name:12s} {batch['frames_per_s'] / 1e6:.2f} M frames/s best, {batch['median_frames_per_s'] / 1e6:.2f} M median  ({relative})")
+    path = write("features", {"recording": RECORDING, "push": push, "batch": batches, "quick": args.quick})
     print(f"wrote {path}")
 
 

@@ -168,6 +168,16 @@ def test_wrong_shapes_and_dtypes_say_what_was_expected(change, message):
         extract(**args)
 
 
+def test_arrays_in_any_memory_layout_give_the_same_features(hdm05_jog):
+    """Fortran order and strided views are copied to C order; the numbers do not change."""
+    rec, config = hdm05_jog, config_for(hdm05_jog)
+    expected, ok = recording_features(rec, config)
+    wide = lambda a: np.repeat(a, 2, axis=0)[::2]  # noqa: E731 (a strided view, same values)
+    f, v = extract(wide(rec.t), np.asfortranarray(rec.base), wide(rec.left), rec.right[:, ::-1][:, ::-1], base_quat=np.asfortranarray(rec.base_quat), valid=wide(rec.valid), config=config)
+    assert np.array_equal(f, expected) and np.array_equal(v, ok)
+    assert f.flags.c_contiguous and f.flags.writeable and f.flags.owndata
+
+
 def test_other_dtypes_and_lists_are_accepted():
     t = list(np.arange(5) * 0.01)
     pos = np.zeros((5, 3), dtype=np.float32)

@@ -6,7 +6,7 @@
 //! little-endian float64 file of 14 columns per frame (t, base xyz, base quaternion xyzw,
 //! left xyz, right xyz; Y up, base forward +Z), such as `benches/bench_features.py
 //! --dump FILE` writes from a real recording.
-use gaitrt_features::{extract_batch, Config, Frame, HeadingSource, UpAxis};
+use gaitrt_features::{extract_into, Config, Frame, HeadingSource, UpAxis, N_FEATURES};
 
 fn synthetic(n: usize) -> (Vec<Frame>, Config) {
     let frames = (0..n)
@@ -38,10 +38,12 @@ fn main() {
     };
     let n = frames.len();
     let repeats: usize = std::env::var("REPEATS").ok().and_then(|v| v.parse().ok()).unwrap_or(3);
+    // The output rows are reused: this times the extractor, not the kernel's page faults.
+    let (mut features, mut valid) = (vec![[0.0f32; N_FEATURES]; n], vec![false; n]);
     for _ in 0..repeats {
         let start = std::time::Instant::now();
-        let (f, _) = extract_batch(&cfg, frames.iter().copied()).expect("valid frames");
+        extract_into(&cfg, frames.iter().copied(), &mut features, &mut valid).expect("valid frames");
         let s = start.elapsed().as_secs_f64();
-        println!("{:.2} M frames/s ({:.0} ns/frame), checksum {}", n as f64 / s / 1e6, s / n as f64 * 1e9, f[n - 1][0]);
+        println!("{:.2} M frames/s ({:.0} ns/frame), checksum {}", n as f64 / s / 1e6, s / n as f64 * 1e9, features[n - 1][0]);
     }
 }

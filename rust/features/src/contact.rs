@@ -68,6 +68,9 @@ pub struct ContactModel {
     inv_acceleration_width: f64,
     contact_height: f64,
     inv_height_width: f64,
+    /// The height term of a foot at its ground estimate (height 0, where a foot lower than
+    /// the estimate has put it): the same number every time, so it is computed once.
+    height_term_at_ground: f64,
 }
 
 impl ContactModel {
@@ -82,6 +85,7 @@ impl ContactModel {
             inv_acceleration_width: 1.0 / cfg.still_acceleration_width,
             contact_height: cfg.contact_height,
             inv_height_width: 1.0 / cfg.contact_height_width,
+            height_term_at_ground: logistic((0.0 - cfg.contact_height) * (1.0 / cfg.contact_height_width)),
         }
     }
 
@@ -97,6 +101,9 @@ impl ContactModel {
     /// `p_contact = p_speed * p_height` for a foot `height` above its ground.
     #[inline]
     fn contact(&self, p_speed: f64, height: f64) -> f64 {
+        if height == 0.0 {
+            return if p_speed == 0.0 { 0.0 } else { p_speed * self.height_term_at_ground };
+        }
         Self::times_logistic(p_speed, (height - self.contact_height) * self.inv_height_width)
     }
 

@@ -128,10 +128,17 @@ impl Extractor {
     /// The measurement of each body in canonical axes, `None` where occluded.
     fn measurements(&self, f: &Frame) -> [Option<(Vec3, Option<Quat>)>; 3] {
         let up = self.config.up;
-        let quat = f.base_quat.and_then(quat_normalize).map(|q| up.quat_to_canonical(q));
-        let needs_quat = self.config.heading == HeadingSource::Orientation;
         let point = |valid: bool, x: &Vec3| (valid && is_finite3(x)).then(|| up.to_canonical(*x));
-        let base = point(f.valid[BASE], &f.base).filter(|_| quat.is_some() || !needs_quat).map(|x| (x, quat));
+        let base = point(f.valid[BASE], &f.base);
+        // The orientation is used only when the heading comes from it (without, the angular
+        // velocity is the feet heading's yaw rate), and then the base needs one.
+        let base = match self.config.heading {
+            HeadingSource::Orientation => {
+                let quat = f.base_quat.and_then(quat_normalize).map(|q| up.quat_to_canonical(q));
+                base.zip(quat).map(|(x, q)| (x, Some(q)))
+            }
+            HeadingSource::Feet => base.map(|x| (x, None)),
+        };
         [base, point(f.valid[LEFT], &f.left).map(|x| (x, None)), point(f.valid[RIGHT], &f.right).map(|x| (x, None))]
     }
 
@@ -157,19 +164,19 @@ impl Extractor {
         for b in 0..3 {
             samples[b] = self.presence[b].resolve(f.t, measured[b], cfg.max_gap_s, cfg.settle_s);
         }
-        if samples.iter().any(|s| *s == Sample::Absent) {
+        if samples.contains(&Sample::Absent) {
             *features = [0.0; N_FEATURES];
             return Ok(false);
         }
 
         let a = self.alphas(dt);
-        for b in 0..3 {
-            if matches!(samples[b], Sample::Fresh(..)) {
+        for (b, sample) in samples.iter().enumerate() {
+            if matches!(sample, Sample::Fresh(..)) {
                 self.restart_body(b);
             }
-            let (x, q) = samples[b].value().expect("not absent");
+            let (x, q) = sample.value().expect("not absent");
             self.points[b].update(x, &a);
-            self.presence[b].note_velocity(&samples[b], self.points[b].vel, self.points[b].acc, self.velocity_lag);
+            self.presence[b].note_velocity(sample, self.points[b].vel, self.points[b].acc, self.velocity_lag);
             if b == BASE {
                 if let Some(q) = q {
                     self.orientation.update(q, &a);
@@ -309,15 +316,27 @@ pub fn extract_batch<I>(config: &Config, frames: I) -> Result<(Vec<[f32; N_FEATU
 where
     I: IntoIterator<Item = Frame>,
 {
-    let mut extractor = Extractor::new(config.clone())?;
-    let frames = frames.into_iter();
-    let (lower, _) = frames.size_hint();
-    let mut features = Vec::with_capacity(lower);
-    let mut valid = Vec::with_capacity(lower);
-    for (i, f) in frames.enumerate() {
-        features.push([0.0; N_FEATURES]);
-        let row = features.last_mut().expect("just pushed");
-        valid.push(extractor.push_into(&f, Some(i), row)?);
-    }
+    let frames: Vec<Frame> = frames.into_iter().collect();
+    let mut features = vec![[0.0; N_FEATURES]; frames.len()];
+    let mut valid = vec![false; frames.len()];
+    extract_into(config, frames, &mut features, &mut valid)?;
     Ok((features, valid))
+}
+
+/// [`extract_batch`] into given rows (the Python layer hands it NumPy's arrays), one per frame.
+pub fn extract_into<I>(config: &Config, frames: I, features: &mut [[f32; N_FEATURES]], valid: &mut [bool]) -> Result<(), FeatureError>
+where
+    I: IntoIterator<Item = Frame>,
+    I::IntoIter: ExactSizeIterator,
+{
+    let frames = frames.into_iter();
+    if frames.len() != features.len() || valid.len() != features.len() {
+        let (n, rows, flags) = (frames.len(), features.len(), valid.len());
+        return Err(FeatureError::Shape(format!("{n} frames for {rows} feature rows and {flags} validity flags")));
+    }
+    let mut extractor = Extractor::new(config.clone())?;
+    for (i, ((f, row), v)) in frames.zip(features.iter_mut()).zip(valid.iter_mut()).enumerate() {
+        *v = extractor.push_into(&f, Some(i), row)?;
+    }
+    Ok(())
 }

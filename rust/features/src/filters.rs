@@ -1,5 +1,5 @@
-//! Causal first-order low-pass filters discretised exactly for a varying frame interval,
-//! and the backward-difference differentiators built from them.
+//! Causal first-order low-pass filters discretised exactly for a varying frame interval
+//! (the differentiators built from them are in [`crate::tracks::PointTrack`]).
 //!
 //! A first-order low-pass with time constant `tau = 1 / (2 pi fc)` updates as
 //! `y += alpha * (x - y)` with `alpha = 1 - exp(-dt / tau)`: the exact response of the

@@ -73,5 +73,5 @@ mod python;
 
 pub use config::{Config, HeadingSource};
 pub use error::FeatureError;
-pub use extractor::{extract_batch, Extractor, Frame, Output, FEATURE_NAMES, FEATURE_VERSION, N_FEATURES};
+pub use extractor::{extract_batch, extract_into, Extractor, Frame, Output, FEATURE_NAMES, FEATURE_VERSION, N_FEATURES};
 pub use geometry::UpAxis;

@@ -2,13 +2,12 @@
 //! only. Arrays come in as read-only views (cast to float64 by NumPy where needed) and the
 //! features go out as one newly allocated array.
 
-use numpy::ndarray::Array2;
-use numpy::{AllowTypeChange, IntoPyArray, PyArray1, PyArray2, PyArrayLikeDyn, PyUntypedArrayMethods};
+use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{extract_batch, Config, Extractor, FeatureError, Frame, HeadingSource, UpAxis};
+use crate::{extract_into, Config, Extractor, FeatureError, Frame, HeadingSource, UpAxis};
 use crate::{FEATURE_NAMES, FEATURE_VERSION, N_FEATURES};
 
 pyo3::create_exception!(
@@ -219,7 +218,7 @@ where
 }
 
 /// Rows of a C-order (n, K) array as fixed-size arrays.
-fn rows<T: Copy, const K: usize>(a: &[T]) -> impl Iterator<Item = [T; K]> + '_ {
+fn rows<T: Copy, const K: usize>(a: &[T]) -> impl ExactSizeIterator<Item = [T; K]> + '_ {
     a.chunks_exact(K).map(|r| r.try_into().expect("chunks of K"))
 }
 
@@ -230,7 +229,7 @@ fn frames<'a>(
     right: &'a [f64],
     quat: Option<&'a [f64]>,
     valid: Option<&'a [bool]>,
-) -> impl Iterator<Item = Frame> + 'a {
+) -> impl ExactSizeIterator<Item = Frame> + 'a {
     let mut quat = quat.map(rows::<f64, 4>);
     let mut valid = valid.map(rows::<bool, 3>);
     t.iter().zip(rows::<f64, 3>(base)).zip(rows::<f64, 3>(left)).zip(rows::<f64, 3>(right)).map(move |(((&t, base), left), right)| Frame {
@@ -272,10 +271,17 @@ fn extract<'py>(
     let [t, base, left, right] = c_order.0.each_ref().map(|a| a.as_slice().expect("C order"));
     let quat = c_order.1.as_ref().map(|q| q.as_slice().expect("C order"));
     let valid = c_order.2.as_ref().map(|v| v.as_slice().expect("C order"));
-    let result = py.detach(|| extract_batch(&config, frames(t, base, left, right, quat, valid)));
-    let (features, flags) = result.map_err(to_py)?;
-    let features = Array2::from_shape_vec((n, N_FEATURES), features.into_flattened()).expect("n rows of N_FEATURES");
-    Ok((features.into_pyarray(py), flags.into_pyarray(py)))
+    // The output is NumPy's: it asks the kernel for huge pages for large arrays, and
+    // first-touch page faults of 4 KiB pages were a quarter of the batch call's time.
+    let features = PyArray2::<f32>::zeros(py, [n, N_FEATURES], false);
+    let flags = PyArray1::<bool>::zeros(py, n, false);
+    {
+        let (mut features, mut flags) = (features.readwrite(), flags.readwrite());
+        let rows = features.as_slice_mut().expect("new C-order array").as_chunks_mut::<N_FEATURES>().0;
+        let flags = flags.as_slice_mut().expect("new C-order array");
+        py.detach(|| extract_into(&config, frames(t, base, left, right, quat, valid), rows, flags)).map_err(to_py)?;
+    }
+    Ok((features, flags))
 }
 
 #[pymodule]

@@ -3,7 +3,7 @@
 mod common;
 
 use common::*;
-use gaitrt_features::{extract_batch, Config, Extractor, Frame, HeadingSource, UpAxis, FEATURE_NAMES};
+use gaitrt_features::{extract_batch, extract_into, Config, Extractor, Frame, HeadingSource, UpAxis, FEATURE_NAMES};
 
 fn idx(name: &str) -> usize {
     FEATURE_NAMES.iter().position(|n| *n == name).unwrap()
@@ -264,6 +264,21 @@ fn batch_equals_push_and_names_the_bad_frame() {
     broken[50].t = broken[49].t;
     let err = extract_batch(&z_up(), broken).unwrap_err().to_string();
     assert!(err.starts_with("frame 50:"), "{err}");
+}
+
+#[test]
+fn extract_into_fills_given_rows_and_refuses_a_count_mismatch() {
+    let frames = staircase(0.17, 0.28, 2);
+    let (features, valid) = extract_batch(&z_up(), frames.clone()).unwrap();
+    let n = frames.len();
+    let (mut rows, mut flags) = (vec![[1.0f32; 34]; n], vec![false; n]);
+    extract_into(&z_up(), frames.clone(), &mut rows, &mut flags).unwrap();
+    assert_eq!((rows, flags), (features, valid));
+    let (mut rows, mut flags) = (vec![[0.0f32; 34]; n + 1], vec![false; n + 1]);
+    let err = extract_into(&z_up(), frames.clone(), &mut rows, &mut flags).unwrap_err().to_string();
+    assert!(err.contains(&format!("{n} frames for {} feature rows", n + 1)), "{err}");
+    let (mut rows, mut flags) = (vec![[0.0f32; 34]; n], vec![false; n - 1]);
+    assert!(extract_into(&z_up(), frames, &mut rows, &mut flags).is_err());
 }
 
 #[test]
