@@ -15,7 +15,14 @@ fn synthetic(n: usize) -> (Vec<Frame>, Config) {
             let s = (t * 6.0).sin();
             let yaw: f64 = 0.1 * s;
             let quat = [0.0, 0.0, (yaw / 2.0).sin(), (yaw / 2.0).cos()];
-            Frame { t, base: [t, 0.0, 0.95 + 0.02 * s], base_quat: Some(quat), left: [t + 0.3 * s, 0.1, 0.05 + 0.05 * s.max(0.0)], right: [t - 0.3 * s, -0.1, 0.05 + 0.05 * (-s).max(0.0)], valid: [true; 3] }
+            Frame {
+                t,
+                base: [t, 0.0, 0.95 + 0.02 * s],
+                base_quat: Some(quat),
+                left: [t + 0.3 * s, 0.1, 0.05 + 0.05 * s.max(0.0)],
+                right: [t - 0.3 * s, -0.1, 0.05 + 0.05 * (-s).max(0.0)],
+                valid: [true; 3],
+            }
         })
         .collect();
     (frames, Config { up: UpAxis::Z, heading: HeadingSource::Orientation, forward_axis: [1.0, 0.0, 0.0], ..Config::default() })

@@ -108,10 +108,7 @@ impl Config {
         }
         let n = crate::geometry::norm(self.forward_axis);
         if !(n.is_finite() && n > 1e-6) {
-            return Err(FeatureError::Config(format!(
-                "forward_axis must be a non-zero vector, got {:?}",
-                self.forward_axis
-            )));
+            return Err(FeatureError::Config(format!("forward_axis must be a non-zero vector, got {:?}", self.forward_axis)));
         }
         Ok(())
     }

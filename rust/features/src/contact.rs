@@ -201,4 +201,3 @@ pub fn support_phase(left: bool, right: bool) -> f64 {
         _ => 0.0,
     }
 }
-

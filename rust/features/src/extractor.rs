@@ -18,6 +18,7 @@ pub const FEET_HEADING_MIN_SPEED: f64 = 0.3;
 /// record the version they were trained on.
 pub const FEATURE_VERSION: u32 = 1;
 
+#[rustfmt::skip] // three to a line, as the state vector groups them
 pub const FEATURE_NAMES: [&str; N_FEATURES] = [
     "base_vel_x", "base_vel_y", "base_vel_z",
     "base_angvel_x", "base_angvel_y", "base_angvel_z",
@@ -91,12 +92,8 @@ impl Extractor {
     pub fn new(config: Config) -> Result<Self, FeatureError> {
         config.validate()?;
         let forward = config.up.to_canonical(config.forward_axis);
-        let taus = [
-            time_constant(config.position_cutoff_hz),
-            time_constant(config.derivative_cutoff_hz),
-            time_constant(config.feet_heading_cutoff_hz),
-            config.ground_time_constant_s,
-        ];
+        let taus =
+            [time_constant(config.position_cutoff_hz), time_constant(config.derivative_cutoff_hz), time_constant(config.feet_heading_cutoff_hz), config.ground_time_constant_s];
         let contact_model = ContactModel::new(&config);
         Ok(Extractor {
             config,

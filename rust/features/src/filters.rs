@@ -64,12 +64,7 @@ impl QuatLowPass {
             Some(s) => {
                 let d = quat_dot(s, q);
                 let (q, d) = if d < 0.0 { ([-q[0], -q[1], -q[2], -q[3]], -d) } else { (q, d) };
-                let mixed = [
-                    s[0] + alpha * (q[0] - s[0]),
-                    s[1] + alpha * (q[1] - s[1]),
-                    s[2] + alpha * (q[2] - s[2]),
-                    s[3] + alpha * (q[3] - s[3]),
-                ];
+                let mixed = [s[0] + alpha * (q[0] - s[0]), s[1] + alpha * (q[1] - s[1]), s[2] + alpha * (q[2] - s[2]), s[3] + alpha * (q[3] - s[3])];
                 // For unit s and q, |mixed|^2 = 1 - eps with eps = 2 alpha (1 - alpha) (1 - d),
                 // known before the mix is: the normalisation runs beside it rather than after
                 // it (this chain was the longest of a frame). Small eps (consecutive

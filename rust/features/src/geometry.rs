@@ -27,11 +27,7 @@ pub fn norm(a: Vec3) -> f64 {
 
 #[inline]
 pub fn cross(a: Vec3, b: Vec3) -> Vec3 {
-    [
-        a[1] * b[2] - a[2] * b[1],
-        a[2] * b[0] - a[0] * b[2],
-        a[0] * b[1] - a[1] * b[0],
-    ]
+    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
 }
 
 #[inline]
@@ -64,12 +60,7 @@ pub fn quat_conj(q: Quat) -> Quat {
 pub fn quat_mul(a: Quat, b: Quat) -> Quat {
     let (ax, ay, az, aw) = (a[0], a[1], a[2], a[3]);
     let (bx, by, bz, bw) = (b[0], b[1], b[2], b[3]);
-    [
-        aw * bx + ax * bw + ay * bz - az * by,
-        aw * by - ax * bz + ay * bw + az * bx,
-        aw * bz + ax * by - ay * bx + az * bw,
-        aw * bw - ax * bx - ay * by - az * bz,
-    ]
+    [aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx, aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz]
 }
 
 /// Rotate `v` by the unit quaternion `q`.
@@ -176,11 +167,7 @@ impl HeadingFrame {
 
     #[inline]
     pub fn apply(&self, v: Vec3) -> Vec3 {
-        [
-            self.cos * v[0] + self.sin * v[1],
-            -self.sin * v[0] + self.cos * v[1],
-            v[2],
-        ]
+        [self.cos * v[0] + self.sin * v[1], -self.sin * v[0] + self.cos * v[1], v[2]]
     }
 }
 
@@ -240,5 +227,4 @@ mod tests {
         let later = HeadingFrame::new(3.0);
         assert!((later.yaw_since(&HeadingFrame::new(-3.0)) - (6.0 - std::f64::consts::TAU)).abs() < 1e-12);
     }
-
 }

@@ -10,12 +10,7 @@ use pyo3::types::PyDict;
 use crate::{extract_into, Config, Extractor, FeatureError, Frame, HeadingSource, UpAxis};
 use crate::{FEATURE_NAMES, FEATURE_VERSION, N_FEATURES};
 
-pyo3::create_exception!(
-    _features,
-    PyFeatureError,
-    PyValueError,
-    "Bad input to the feature extractor: wrong shapes, bad configuration, or time not increasing."
-);
+pyo3::create_exception!(_features, PyFeatureError, PyValueError, "Bad input to the feature extractor: wrong shapes, bad configuration, or time not increasing.");
 
 fn to_py(e: FeatureError) -> PyErr {
     PyFeatureError::new_err(e.to_string())
@@ -188,12 +183,7 @@ fn fixed<'py, T: pyo3::conversion::FromPyObjectOwned<'py>>(obj: &Bound<'py, PyAn
 }
 
 /// An array argument as float64 (or bool) with its shape checked: `(n,)` or `(n, cols)`.
-fn array_arg<'py, T>(
-    obj: &Bound<'py, PyAny>,
-    name: &str,
-    n: Option<usize>,
-    cols: Option<usize>,
-) -> PyResult<PyArrayLikeDyn<'py, T, AllowTypeChange>>
+fn array_arg<'py, T>(obj: &Bound<'py, PyAny>, name: &str, n: Option<usize>, cols: Option<usize>) -> PyResult<PyArrayLikeDyn<'py, T, AllowTypeChange>>
 where
     T: numpy::Element + pyo3::conversion::FromPyObjectOwned<'py> + 'py,
 {
@@ -202,9 +192,8 @@ where
         Some(c) => format!("(N, {c})"),
     };
     let kind = if std::any::type_name::<T>() == "bool" { "boolean" } else { "real-valued" };
-    let array = obj
-        .extract::<PyArrayLikeDyn<'py, T, AllowTypeChange>>()
-        .map_err(|e| PyFeatureError::new_err(format!("{name}: expected a {kind} array of shape {expected}; {e}")))?;
+    let array =
+        obj.extract::<PyArrayLikeDyn<'py, T, AllowTypeChange>>().map_err(|e| PyFeatureError::new_err(format!("{name}: expected a {kind} array of shape {expected}; {e}")))?;
     let shape = array.shape().to_vec();
     let ok = match cols {
         None => shape.len() == 1,
@@ -222,14 +211,7 @@ fn rows<T: Copy, const K: usize>(a: &[T]) -> impl ExactSizeIterator<Item = [T; K
     a.chunks_exact(K).map(|r| r.try_into().expect("chunks of K"))
 }
 
-fn frames<'a>(
-    t: &'a [f64],
-    base: &'a [f64],
-    left: &'a [f64],
-    right: &'a [f64],
-    quat: Option<&'a [f64]>,
-    valid: Option<&'a [bool]>,
-) -> impl ExactSizeIterator<Item = Frame> + 'a {
+fn frames<'a>(t: &'a [f64], base: &'a [f64], left: &'a [f64], right: &'a [f64], quat: Option<&'a [f64]>, valid: Option<&'a [bool]>) -> impl ExactSizeIterator<Item = Frame> + 'a {
     let mut quat = quat.map(rows::<f64, 4>);
     let mut valid = valid.map(rows::<bool, 3>);
     t.iter().zip(rows::<f64, 3>(base)).zip(rows::<f64, 3>(left)).zip(rows::<f64, 3>(right)).map(move |(((&t, base), left), right)| Frame {

@@ -90,9 +90,7 @@ impl Sample {
     pub fn value(&self) -> Option<(Vec3, Option<Quat>)> {
         match *self {
             Sample::Absent => None,
-            Sample::Fresh(x, q) | Sample::Observed(x, q) | Sample::Bridged(x, q) | Sample::Lost(x, q) => {
-                Some((x, q))
-            }
+            Sample::Fresh(x, q) | Sample::Observed(x, q) | Sample::Bridged(x, q) | Sample::Lost(x, q) => Some((x, q)),
         }
     }
 
@@ -150,9 +148,7 @@ impl Presence {
                     self.reentry = Some((t, sub(estimate, x)));
                 }
                 let x = match self.reentry {
-                    Some((start, offset)) if t - start < REENTRY_BLEND_S => {
-                        add(x, scale(offset, fade((t - start) / REENTRY_BLEND_S)))
-                    }
+                    Some((start, offset)) if t - start < REENTRY_BLEND_S => add(x, scale(offset, fade((t - start) / REENTRY_BLEND_S))),
                     _ => {
                         self.reentry = None;
                         x

@@ -33,11 +33,7 @@ fn occlude(frames: &mut [Frame], body: usize, from: f64, to: f64) {
 }
 
 fn max_abs(out: &[gaitrt_features::Output], from: f64, to: f64, feature: usize) -> f32 {
-    out.iter()
-        .enumerate()
-        .filter(|(i, _)| (from..to).contains(&(*i as f64 / RATE)))
-        .map(|(_, o)| o.features[feature].abs())
-        .fold(0.0, f32::max)
+    out.iter().enumerate().filter(|(i, _)| (from..to).contains(&(*i as f64 / RATE))).map(|(_, o)| o.features[feature].abs()).fold(0.0, f32::max)
 }
 
 #[test]
@@ -101,4 +97,3 @@ fn the_first_frames_are_invalid_until_settled() {
     assert!(out[..settle].iter().all(|o| !o.valid));
     assert!(out[settle + 1..].iter().all(|o| o.valid));
 }
-

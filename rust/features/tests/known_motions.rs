@@ -68,13 +68,7 @@ fn y_up_input_gives_the_same_features_as_z_up() {
         .map(|f| {
             let q = f.base_quat.unwrap();
             let qv = to_y_up([q[0], q[1], q[2]]);
-            Frame {
-                base: to_y_up(f.base),
-                left: to_y_up(f.left),
-                right: to_y_up(f.right),
-                base_quat: Some([qv[0], qv[1], qv[2], q[3]]),
-                ..*f
-            }
+            Frame { base: to_y_up(f.base), left: to_y_up(f.left), right: to_y_up(f.right), base_quat: Some([qv[0], qv[1], qv[2], q[3]]), ..*f }
         })
         .collect();
     let cfg_y = Config { up: UpAxis::Y, forward_axis: to_y_up([1.0, 0.0, 0.0]), ..z_up() };
