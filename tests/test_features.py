@@ -126,6 +126,27 @@ def test_random_finite_input_gives_finite_output(n, data):
     assert np.all(np.isfinite(f))
 
 
+@pytest.mark.parametrize("glitch, heading", [(1e39, "orientation"), (1e39, "feet"), (1e200, "feet")])
+def test_a_huge_glitch_gives_finite_features_and_passes(bandai_walk, glitch, heading):
+    """One absurd base sample: velocities beyond float32 (once cast to inf, now zeroed) and,
+    at 1e200, squares beyond float64 (the feet heading must not turn NaN for good). Once the
+    filters have forgotten it, the features are those of the clean recording."""
+    rec = bandai_walk
+    # 260 s at 30 Hz: the feet heading's pelvis velocity (0.5 Hz low-pass) takes about 150 s
+    # to forget 1e200 m/s.
+    reps = 40
+    t = np.concatenate([rec.t + k * len(rec) / rec.rate_hz for k in range(reps)])
+    tile = lambda a: np.tile(a, (reps, 1))  # noqa: E731
+    base, left, right, quat = tile(rec.base), tile(rec.left), tile(rec.right), tile(rec.base_quat)
+    config = config_for(rec, heading=heading)
+    clean, _ = extract(t, base, left, right, base_quat=quat, config=config)
+    base = base.copy()
+    base[100, :] = glitch
+    f, _ = extract(t, base, left, right, base_quat=quat, config=config)
+    assert np.all(np.isfinite(f))
+    assert np.max(np.abs(f[-200:] - clean[-200:])) < 1e-4
+
+
 def test_occluded_samples_never_give_nan(bandai_walk):
     rec = bandai_walk
     left, valid = rec.left.copy(), rec.valid.copy()

@@ -210,8 +210,10 @@ impl Extractor {
             HeadingSource::Orientation => self.orientation.omega,
             HeadingSource::Feet => [0.0, 0.0, self.heading.yaw_rate.value().map_or(0.0, |r| r[0])],
         };
-        let mut out = [0.0f64; N_FEATURES];
-        let mut put = |at: usize, v: Vec3| out[at..at + 3].copy_from_slice(&frame.apply(v));
+        let mut put = |at: usize, v: Vec3| {
+            let v = frame.apply(v);
+            features[at..at + 3].copy_from_slice(&[v[0] as f32, v[1] as f32, v[2] as f32]);
+        };
         put(0, base.vel);
         put(3, omega);
         put(6, base.acc);
@@ -221,15 +223,9 @@ impl Extractor {
             put(at + 3, p.acc);
             put(at + 6, sub(p.position, base.position));
         }
-        out[27..30].copy_from_slice(&self.steps);
-        out[30] = max_height;
-        out[31] = cl.probability;
-        out[32] = cr.probability;
-        out[33] = support_phase(cl.in_contact, cr.in_contact);
-
-        for (o, v) in features.iter_mut().zip(out) {
-            *o = v as f32;
-        }
+        let [length, width, height] = self.steps;
+        let phase = support_phase(cl.in_contact, cr.in_contact);
+        features[27..].copy_from_slice(&[length, width, height, max_height, cl.probability, cr.probability, phase].map(|v| v as f32));
         // Finite by construction; the guard keeps a pathological input from leaking NaN or
         // inf (checked as a whole first: it vectorises, and it is almost never false).
         if !features.iter().all(|v| v.is_finite()) {

@@ -145,9 +145,21 @@ impl HeadingFrame {
         HeadingFrame { cos, sin }
     }
 
-    /// The frame whose forward is the horizontal direction `(x, y)`, which must not be zero.
+    /// The frame whose forward is the horizontal direction `(x, y)` (finite); yaw zero for
+    /// `(0, 0)`.
     #[inline]
     pub fn facing(x: f64, y: f64) -> Self {
+        let r2 = x * x + y * y;
+        if r2.is_finite() && r2 >= f64::MIN_POSITIVE {
+            let inv = 1.0 / r2.sqrt();
+            return HeadingFrame { cos: x * inv, sin: y * inv };
+        }
+        // Too large (or too small) to square: scaled first, as atan2 would.
+        let m = x.abs().max(y.abs());
+        if !(m > 0.0 && m.is_finite()) {
+            return HeadingFrame::default();
+        }
+        let (x, y) = (x / m, y / m);
         let inv = 1.0 / (x * x + y * y).sqrt();
         HeadingFrame { cos: x * inv, sin: y * inv }
     }
@@ -224,6 +236,11 @@ mod tests {
             let g = HeadingFrame::new(yaw);
             assert!((f.apply([1.0, 2.0, 3.0])[0] - g.apply([1.0, 2.0, 3.0])[0]).abs() < 1e-12);
         }
+        for (x, y) in [(1e200, -3e200), (3e-200, 1e-200)] {
+            let f = HeadingFrame::facing(x, y);
+            assert!((f.yaw() - y.atan2(x)).abs() < 1e-12, "{x} {y}: {:?}", f);
+        }
+        assert_eq!(HeadingFrame::facing(0.0, 0.0), HeadingFrame::default());
         let later = HeadingFrame::new(3.0);
         assert!((later.yaw_since(&HeadingFrame::new(-3.0)) - (6.0 - std::f64::consts::TAU)).abs() < 1e-12);
     }
