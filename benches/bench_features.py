@@ -74,16 +74,21 @@ def bench_push(rec: gaitrt.Recording, frames: int) -> dict:
 
 
 def bench_batch(rec: gaitrt.Recording, frames: int, repeats: int) -> dict:
+    """Best and median of `repeats` calls, with a new output each time (what a plain call
+    costs, the kernel's page faults for the new memory included) and with `out=` arrays
+    reused (the extractor itself)."""
     cfg = gaitrt.config_for(rec)
     a = tiled(rec, frames)
-    gaitrt.extract(**a, config=cfg)  # warm-up
-    times = []
-    for _ in range(repeats):
-        s = time.perf_counter()
-        gaitrt.extract(**a, config=cfg)
-        times.append(time.perf_counter() - s)
-    best = min(times)
-    return {"frames": frames, "best_s": best, "frames_per_s": frames / best, "median_frames_per_s": frames / float(np.median(times))}
+    out = gaitrt.extract(**a, config=cfg)  # warm-up; its arrays are the ones reused
+    result = {"frames": frames}
+    for kind, extra in (("new_output", {}), ("reused_output", {"out": out})):
+        times = []
+        for _ in range(repeats):
+            s = time.perf_counter()
+            gaitrt.extract(**a, config=cfg, **extra)
+            times.append(time.perf_counter() - s)
+        result[kind] = {"best_s": min(times), "frames_per_s": frames / min(times), "median_frames_per_s": frames / float(np.median(times))}
+    return result
 
 
 def main() -> None:
@@ -101,11 +106,12 @@ def main() -> None:
     for kind, r in push.items():
         print(f"  from Python ({kind}, {push_frames} frames): p50 {r['p50_us']:.2f} us, p99 {r['p99_us']:.2f} us, mean {r['mean_us']:.2f} us  (target <= 5 us)")
     batches = {}
-    print(f"batch, best and median of {repeats} runs of {batch_frames} frames (target >= 5 M frames/s):")
+    print(f"batch, M frames/s, best / median of {repeats} runs of {batch_frames} frames (target >= 5 M frames/s):")
     for name, relative in BATCH_RECORDINGS.items():
         batch = bench_batch(gaitrt.read_recording(DATA / relative), batch_frames, repeats)
         batches[name] = {"recording": relative, **batch}
-        print(f"  {name:12s} {batch['frames_per_s'] / 1e6:.2f} M frames/s best, {batch['median_frames_per_s'] / 1e6:.2f} M median  ({relative})")
+        new, reused = batch["new_output"], batch["reused_output"]
+        print(f"  {name:12s} new output {new['frames_per_s'] / 1e6:.2f} / {new['median_frames_per_s'] / 1e6:.2f}, reused (out=) {reused['frames_per_s'] / 1e6:.2f} / {reused['median_frames_per_s'] / 1e6:.2f}  ({relative})")
     path = write("features", {"recording": RECORDING, "push": push, "batch": batches, "quick": args.quick})
     print(f"wrote {path}")
 

@@ -199,6 +199,41 @@ def test_arrays_in_any_memory_layout_give_the_same_features(hdm05_jog):
     assert f.flags.c_contiguous and f.flags.writeable and f.flags.owndata
 
 
+def test_out_arrays_are_filled_in_place_with_the_same_features(hdm05_jog):
+    rec, config = hdm05_jog, config_for(hdm05_jog)
+    expected, ok = recording_features(rec, config)
+    out = (np.full((len(rec), 34), np.nan, np.float32), np.zeros(len(rec), bool))
+    args = (rec.t, rec.base, rec.left, rec.right)
+    f, v = extract(*args, base_quat=rec.base_quat, valid=rec.valid, config=config, out=out)
+    assert f is out[0] and v is out[1]
+    assert np.array_equal(f, expected) and np.array_equal(v, ok)
+
+
+@pytest.mark.parametrize(
+    "make, message",
+    [
+        (lambda n: (np.zeros((n, 34)), np.zeros(n, bool)), "features is a float64 array of shape"),
+        (lambda n: (np.zeros((n - 1, 34), np.float32), np.zeros(n, bool)), "got shapes"),
+        (lambda n: (np.zeros((34, n), np.float32).T, np.zeros(n, bool)), "not C-contiguous"),
+        (lambda n: np.zeros((n, 34), np.float32), "expected \\(features, valid\\)"),
+        (lambda n: (np.zeros((n, 34), np.float32), np.zeros(n, np.int8)), "valid is a int8 array"),
+        (lambda n: (np.zeros((n, 34), np.float32).copy(order="C").view(), np.zeros(n, bool)[::-1].copy()[::-1]), "not C-contiguous"),
+    ],
+)
+def test_bad_out_arrays_say_what_was_expected(make, message):
+    t, z = np.arange(5) * 0.01, np.zeros((5, 3))
+    with pytest.raises(FeatureError, match=message):
+        extract(t, z, z, z, out=make(5))
+
+
+def test_read_only_out_is_refused():
+    t, z = np.arange(5) * 0.01, np.zeros((5, 3))
+    features = np.zeros((5, 34), np.float32)
+    features.flags.writeable = False
+    with pytest.raises(FeatureError, match="writeable"):
+        extract(t, z, z, z, out=(features, np.zeros(5, bool)))
+
+
 def test_other_dtypes_and_lists_are_accepted():
     t = list(np.arange(5) * 0.01)
     pos = np.zeros((5, 3), dtype=np.float32)

@@ -97,4 +97,5 @@ def extract(
     base_quat: npt.ArrayLike | None = None,
     valid: npt.ArrayLike | None = None,
     config: FeatureConfig | None = None,
+    out: tuple[npt.NDArray[np.float32], npt.NDArray[np.bool_]] | None = None,
 ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.bool_]]: ...

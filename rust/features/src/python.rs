@@ -224,11 +224,39 @@ fn frames<'a>(t: &'a [f64], base: &'a [f64], left: &'a [f64], right: &'a [f64], 
     })
 }
 
+/// The batch call's output: features `(n, 34)` and validity `(n,)`.
+type Outputs<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<bool>>);
+
+/// `out` as `(features, valid)`: a writeable C-order float32 array of shape `(n, 34)` and a
+/// bool array of shape `(n,)`, neither of them an input.
+fn out_arrays<'py>(out: &Bound<'py, PyAny>, n: usize) -> PyResult<Outputs<'py>> {
+    let bad = |got: String| {
+        PyFeatureError::new_err(format!(
+            "out: expected (features, valid), a C-contiguous writeable float32 array of shape ({n}, {N_FEATURES}) and a bool array of shape ({n},); {got}"
+        ))
+    };
+    let described = |o: &Bound<'py, PyAny>| match (o.getattr("dtype"), o.getattr("shape")) {
+        (Ok(dtype), Ok(shape)) => format!("a {dtype} array of shape {shape}"),
+        _ => o.repr().map(|r| r.to_string()).unwrap_or_default(),
+    };
+    let (features, valid): (Bound<'py, PyAny>, Bound<'py, PyAny>) = out.extract().map_err(|_| bad(format!("got {}", described(out))))?;
+    let features: Bound<'py, PyArray2<f32>> = features.extract().map_err(|_| bad(format!("features is {}", described(&features))))?;
+    let valid: Bound<'py, PyArray1<bool>> = valid.extract().map_err(|_| bad(format!("valid is {}", described(&valid))))?;
+    if features.shape() != [n, N_FEATURES] || valid.shape() != [n] {
+        return Err(bad(format!("got shapes {:?} and {:?}", features.shape(), valid.shape())));
+    }
+    if !features.is_c_contiguous() || !valid.is_c_contiguous() {
+        return Err(bad("got an array that is not C-contiguous".to_string()));
+    }
+    Ok((features, valid))
+}
+
 /// Features of a whole recording: `(float32 array (N, 34), bool array (N,))`. The same
-/// computation as pushing every frame through a new `FeatureExtractor`.
+/// computation as pushing every frame through a new `FeatureExtractor`. With `out`, the
+/// features and validity are written into those arrays (no allocation), which are returned.
 #[pyfunction]
-#[pyo3(signature = (t, base, left, right, base_quat = None, valid = None, config = None))]
-#[allow(clippy::too_many_arguments, clippy::type_complexity)]
+#[pyo3(signature = (t, base, left, right, base_quat = None, valid = None, config = None, out = None))]
+#[allow(clippy::too_many_arguments)]
 fn extract<'py>(
     py: Python<'py>,
     t: &Bound<'py, PyAny>,
@@ -238,7 +266,8 @@ fn extract<'py>(
     base_quat: Option<&Bound<'py, PyAny>>,
     valid: Option<&Bound<'py, PyAny>>,
     config: Option<PyRef<'py, PyFeatureConfig>>,
-) -> PyResult<(Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<bool>>)> {
+    out: Option<&Bound<'py, PyAny>>,
+) -> PyResult<Outputs<'py>> {
     let config = config_or_default(config);
     let t = array_arg::<f64>(t, "t", None, None)?;
     let n = t.shape()[0];
@@ -253,12 +282,15 @@ fn extract<'py>(
     let [t, base, left, right] = c_order.0.each_ref().map(|a| a.as_slice().expect("C order"));
     let quat = c_order.1.as_ref().map(|q| q.as_slice().expect("C order"));
     let valid = c_order.2.as_ref().map(|v| v.as_slice().expect("C order"));
-    // The output is NumPy's: it asks the kernel for huge pages for large arrays, and
+    // A new output is NumPy's: it asks the kernel for huge pages for large arrays, and
     // first-touch page faults of 4 KiB pages were a quarter of the batch call's time.
-    let features = PyArray2::<f32>::zeros(py, [n, N_FEATURES], false);
-    let flags = PyArray1::<bool>::zeros(py, n, false);
+    let (features, flags) = match out {
+        Some(out) => out_arrays(out, n)?,
+        None => (PyArray2::<f32>::zeros(py, [n, N_FEATURES], false), PyArray1::<bool>::zeros(py, n, false)),
+    };
     {
-        let (mut features, mut flags) = (features.readwrite(), flags.readwrite());
+        let overlap = |_| PyFeatureError::new_err("out: the arrays must be writeable and must not share memory with an input or each other");
+        let (mut features, mut flags) = (features.try_readwrite().map_err(overlap)?, flags.try_readwrite().map_err(overlap)?);
         let rows = features.as_slice_mut().expect("new C-order array").as_chunks_mut::<N_FEATURES>().0;
         let flags = flags.as_slice_mut().expect("new C-order array");
         py.detach(|| extract_into(&config, frames(t, base, left, right, quat, valid), rows, flags)).map_err(to_py)?;
