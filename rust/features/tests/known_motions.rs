@@ -52,8 +52,8 @@ fn the_same_motion_facing_another_way_gives_the_same_features() {
     let a = run(z_up(), &constant_velocity(0.6));
     let b = run(z_up(), &constant_velocity(-2.5));
     for (x, y) in a.iter().zip(&b) {
-        for k in 0..34 {
-            assert!((x.features[k] - y.features[k]).abs() < 1e-5, "{}: {} vs {}", FEATURE_NAMES[k], x.features[k], y.features[k]);
+        for ((name, u), v) in FEATURE_NAMES.iter().zip(x.features).zip(y.features) {
+            assert!((u - v).abs() < 1e-5, "{name}: {u} vs {v}");
         }
     }
 }
