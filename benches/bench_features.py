@@ -8,7 +8,9 @@ Targets (issue 2): at most 5 us per push from Python, at least 5 million frames/
 The batch figure depends on the motion: a standing foot evaluates all three of its contact
 logistics every frame, a swinging one mostly none. So it is measured on three recordings:
 a 120 Hz jog (the push figures too), a 30 Hz walk and 30 Hz standing. Each is tiled end to
-end (times continued) to the batch length; the call includes allocating its output.
+end (times continued) to the batch length, and timed with a new output per call (the plain
+call; the kernel's page faults for new memory vary a lot on a virtual machine) and with
+`out=` arrays reused (the extractor itself).
 """
 
 from __future__ import annotations
