@@ -217,7 +217,7 @@ def test_out_arrays_are_filled_in_place_with_the_same_features(hdm05_jog):
         (lambda n: (np.zeros((34, n), np.float32).T, np.zeros(n, bool)), "not C-contiguous"),
         (lambda n: np.zeros((n, 34), np.float32), "expected \\(features, valid\\)"),
         (lambda n: (np.zeros((n, 34), np.float32), np.zeros(n, np.int8)), "valid is a int8 array"),
-        (lambda n: (np.zeros((n, 34), np.float32).copy(order="C").view(), np.zeros(n, bool)[::-1].copy()[::-1]), "not C-contiguous"),
+        (lambda n: (np.zeros((n, 34), np.float32), np.zeros(2 * n, bool)[::2]), "not C-contiguous"),
     ],
 )
 def test_bad_out_arrays_say_what_was_expected(make, message):

@@ -102,7 +102,7 @@ impl ContactModel {
     #[inline]
     fn contact(&self, p_speed: f64, height: f64) -> f64 {
         if height == 0.0 {
-            return if p_speed == 0.0 { 0.0 } else { p_speed * self.height_term_at_ground };
+            return p_speed * self.height_term_at_ground;
         }
         Self::times_logistic(p_speed, (height - self.contact_height) * self.inv_height_width)
     }

@@ -139,7 +139,8 @@ impl Default for HeadingFrame {
 }
 
 impl HeadingFrame {
-    #[inline]
+    /// The frame of a yaw (the tests' reference; the extractor builds frames by `facing`).
+    #[cfg(test)]
     pub fn new(yaw: f64) -> Self {
         let (sin, cos) = yaw.sin_cos();
         HeadingFrame { cos, sin }
@@ -149,22 +150,23 @@ impl HeadingFrame {
     /// `(0, 0)`.
     #[inline]
     pub fn facing(x: f64, y: f64) -> Self {
-        let r2 = x * x + y * y;
-        if r2.is_finite() && r2 >= f64::MIN_POSITIVE {
-            let inv = 1.0 / r2.sqrt();
-            return HeadingFrame { cos: x * inv, sin: y * inv };
+        let mut r2 = x * x + y * y;
+        let (mut x, mut y) = (x, y);
+        if !(r2.is_finite() && r2 >= f64::MIN_POSITIVE) {
+            // Too large (or too small) to square: scaled first, as atan2 would.
+            let m = x.abs().max(y.abs());
+            if !(m > 0.0 && m.is_finite()) {
+                return HeadingFrame::default();
+            }
+            (x, y) = (x / m, y / m);
+            r2 = x * x + y * y;
         }
-        // Too large (or too small) to square: scaled first, as atan2 would.
-        let m = x.abs().max(y.abs());
-        if !(m > 0.0 && m.is_finite()) {
-            return HeadingFrame::default();
-        }
-        let (x, y) = (x / m, y / m);
-        let inv = 1.0 / (x * x + y * y).sqrt();
+        let inv = 1.0 / r2.sqrt();
         HeadingFrame { cos: x * inv, sin: y * inv }
     }
 
     /// The yaw, in (-pi, pi].
+    #[cfg(test)]
     pub fn yaw(&self) -> f64 {
         self.sin.atan2(self.cos)
     }
