@@ -13,7 +13,6 @@ import argparse
 
 import numpy as np
 
-import gaitrt
 from _common import DATA, write
 from gaitrt.frames import recording_frames, resample_recording
 from gaitrt.labels import UNLABELLED
@@ -28,7 +27,10 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
     args = ap.parse_args()
+    from gaitrt.labelling import entries_by_name, read_entry
+
     clips = shared_clips(DATA, 120.0)
+    entries = entries_by_name(DATA)
     test = split_by_recording(clips)[2]
     if args.quick:
         test = test[::10]
@@ -39,7 +41,7 @@ def main() -> None:
         right = answered = labelled = 0
         for k in test:
             clip = clips[k]
-            rec, _ = resample_recording(gaitrt.read_recording(DATA / clip.name), 120.0)
+            rec, _ = resample_recording(read_entry(entries[clip.name]), 120.0)
             c = Classifier.for_recording(rec, str(path), hop=hop, hold=1)
             modes = np.array([c.push_frame(f).mode for f in recording_frames(rec)], dtype=object)
             offset = len(rec) - len(clip.labels)  # clips start at their first valid frame

@@ -14,10 +14,10 @@
 5. Figures: latency histograms, the shipped model's confusion matrix, delay distribution.
 
 Joined clips: a real clip of one mode followed by a real clip of another (stand -> walk,
-walk -> jog, jog -> stand, ...), the second moved so that its first pelvis position (ground
-plane) and heading continue the first's last, its clock continued at the same rate. The seam
-is still a jump in the feet's positions, which real transitions do not have; that is stated
-with the figures, and the SIMULATED switches (smooth by construction) are given beside them.
+walk -> jog, jog -> stand, ...), joined by `gaitrt.joins` (the second turned and moved so that
+its pelvis and heading continue the first's, every body blended over 0.4 s, so nothing
+jumps at the seam; the true switch is the blend's start). A blend is quicker than most real
+transitions; the SIMULATED switches (smooth by construction) are given beside them.
 
 Published baselines, cited (not measured here): 89 ms per recognition for the best classical
 real-time recognizer (weighted KNN, the second reference); 300 to 650 ms detection delay in
@@ -38,7 +38,7 @@ import gaitrt
 from _common import DATA, RESULTS, machine, write
 from bench_runtime import end_to_end, features_alone, inference_alone
 from gaitrt.frames import recording_frames, resample_recording
-from gaitrt.io.rotations import quat_multiply, quat_rotate
+from gaitrt.joins import join, join_labels
 from gaitrt.model import BUNDLED, bundled_model_path, load_model
 from gaitrt.runtime import Classifier
 from gaitrt.simulate import Realism, simulate
@@ -48,28 +48,6 @@ ENGINES = BUNDLED
 
 
 # --- detection delay ---------------------------------------------------------------------
-
-def _yaw(rec: gaitrt.Recording, k: int) -> float:
-    """Heading about Y (Y-up) of the base's forward axis at frame k."""
-    f = quat_rotate(rec.base_quat[k], np.array(rec.forward_axis))
-    return float(np.arctan2(f[0], f[2]))
-
-
-def join(a: gaitrt.Recording, b: gaitrt.Recording) -> gaitrt.Recording:
-    """b after a: b turned about Y and moved on the ground so it continues a's last pose."""
-    turn = _yaw(a, -1) - _yaw(b, 0)
-    c, s = np.cos(turn), np.sin(turn)
-    rot = np.array([[c, 0, s], [0, 1, 0], [-s, 0, c]])
-    shift = a.base[-1] - b.base[0] @ rot.T
-    shift[1] = 0.0
-    moved = lambda p: p @ rot.T + shift  # noqa: E731
-    quat = quat_multiply(np.array([0.0, np.sin(turn / 2), 0.0, np.cos(turn / 2)]), b.base_quat)
-    dt = 1.0 / a.rate_hz
-    return gaitrt.Recording(
-        t=np.concatenate([a.t, a.t[-1] + dt + (b.t - b.t[0])]), base=np.concatenate([a.base, moved(b.base)]), left=np.concatenate([a.left, moved(b.left)]),
-        right=np.concatenate([a.right, moved(b.right)]), base_quat=np.concatenate([a.base_quat, quat]), valid=np.concatenate([a.valid, b.valid]), rate_hz=a.rate_hz, up="y", forward_axis=a.forward_axis,
-    )
-
 
 def delays(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[int], keep_s: float = 0.5) -> tuple[list[float], int]:
     """Delay (s) from each true switch to the first frame reporting the new mode and keeping
@@ -128,8 +106,8 @@ def joined_real(quick: bool) -> list[tuple[gaitrt.Recording, np.ndarray]]:
     for a_label, b_label in pairs * (1 if quick else 5):
         a_e, b_e = (by_label[x][rng.integers(len(by_label[x]))] for x in (a_label, b_label))
         a, b = (resample_recording(gaitrt.read_recording(e.path), 120.0)[0] for e in (a_e, b_e))
-        rec = join(a, b)
-        truth = np.array([a_label] * len(a) + [b_label] * len(b), dtype=object)
+        rec, seam = join(a, b)  # the switch is at the seam, where the blend into b starts
+        truth = join_labels(np.full(len(a), a_label, dtype=object), np.full(len(b), b_label, dtype=object), seam, b_label)
         out.append((rec, truth))
     return out
 

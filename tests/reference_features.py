@@ -10,8 +10,10 @@ import numpy as np
 D = dict(
     position_cutoff_hz=6.0, derivative_cutoff_hz=6.0, contact_speed=0.5, contact_speed_width=0.05,
     still_speed=0.2, still_acceleration=2.0, still_acceleration_width=0.5, contact_height=0.04, contact_height_width=0.01,
-    ground_time_constant_s=0.05, max_height_horizon_s=1.0, settle_s=0.25,
+    ground_time_constant_s=0.05, max_height_horizon_s=1.0, settle_s=0.25, step_rest_s=0.6,
+    units="si", leg_rise_s=0.5, leg_fall_s=30.0, upright_fraction=0.9, leg_min_m=0.45, leg_max_m=1.5, posture_s=4.0,
 )
+G = 9.81
 
 # Source Y-up -> canonical Z-up: new (x, y, z) = old (z, x, y).
 Y_TO_Z = np.array([[0, 0, 1], [1, 0, 0], [0, 1, 0]], dtype=float)
@@ -137,11 +139,19 @@ def reference_features(rec, **settings) -> tuple[np.ndarray, np.ndarray]:
 
     steps = np.zeros((len(t), 3))
     current = np.zeros(3)
+    down_since = None
     for k in range(len(t)):
         for me, other in (("left", "right"), ("right", "left")):
             if contact[me][3][k]:
                 d = to_heading[k] @ (contact[me][4][k] - contact[other][4][k])
                 current = np.array([d[0], abs(d[1]), d[2]])
+        # both feet down for step_rest_s: standing, no step
+        if contact["left"][2][k] and contact["right"][2][k]:
+            down_since = t[k] if down_since is None else down_since
+            if t[k] - down_since >= c["step_rest_s"]:
+                current = np.zeros(3)
+        else:
+            down_since = None
         steps[k] = current
     both_heights = np.maximum(contact["left"][1], contact["right"][1])
     max_height = np.array([both_heights[(t > t[k] - c["max_height_horizon_s"]) & (t <= t[k])].max() for k in range(len(t))])
@@ -149,11 +159,33 @@ def reference_features(rec, **settings) -> tuple[np.ndarray, np.ndarray]:
     phase = np.where(l_on & r_on, 1.0, np.where(~l_on & ~r_on, 2.0, 0.0))
 
     bp, bv, ba = tracks["base"]
-    cols = [heading(bv), heading(omega), heading(ba)]
+    # Body units (lib.rs "Units", body_scale.rs): leg length L tracked from the base height
+    # over the feet midpoint, the midpoint's running mean as the posture baseline.
+    leg, origin = np.ones(len(t)), np.zeros((len(t), 3))
+    length, speed, rate, accel = np.ones(len(t)), np.ones(len(t)), np.ones(len(t)), np.ones(len(t))
+    if c["units"] == "body":
+        midpoint = heading((tracks["left"][0] + tracks["right"][0]) / 2 - bp)
+        rise, fall = 1 - np.exp(-dt / c["leg_rise_s"]), 1 - np.exp(-dt / c["leg_fall_s"])
+        for k in range(len(t)):
+            h = -midpoint[k, 2]
+            if k == 0:
+                est = h
+            elif h > leg[k - 1]:
+                est = leg[k - 1] + rise[k] * (h - leg[k - 1])
+            elif h > c["upright_fraction"] * leg[k - 1]:
+                est = leg[k - 1] + fall[k] * (h - leg[k - 1])
+            else:
+                est = leg[k - 1]
+            leg[k] = min(max(est, c["leg_min_m"]), c["leg_max_m"])
+        posture = lowpass(midpoint[:, :2], 1 - np.exp(-dt / c["posture_s"]))
+        origin = np.column_stack([posture, -leg])
+        length, speed, rate, accel = 1 / leg, 1 / np.sqrt(G * leg), np.sqrt(leg / G), np.full(len(t), 1 / G)
+    col = lambda v, k: v * k[:, None]  # noqa: E731
+    cols = [col(heading(bv), speed), col(heading(omega), rate), col(heading(ba), accel)]
     for name in ("left", "right"):
         p, v, a = tracks[name]
-        cols += [heading(v), heading(a), heading(p - bp)]
-    cols += [steps, max_height[:, None], contact["left"][0][:, None], contact["right"][0][:, None], phase[:, None]]
+        cols += [col(heading(v), speed), col(heading(a), accel), col(heading(p - bp) - origin, length)]
+    cols += [col(steps, length), col(max_height[:, None], length), contact["left"][0][:, None], contact["right"][0][:, None], phase[:, None]]
     features = np.concatenate(cols, axis=1)
     valid = t >= t[0] + c["settle_s"]
     return features, valid

@@ -25,10 +25,11 @@ def push_all(rec: Recording, config: FeatureConfig) -> tuple[np.ndarray, np.ndar
     return np.array(rows), np.array(flags)
 
 
+@pytest.mark.parametrize("units", ["si", "body"])
 @pytest.mark.parametrize("which", ["bandai_walk", "hdm05_jog"])
-def test_batch_and_push_agree_on_a_real_recording(which, request):
+def test_batch_and_push_agree_on_a_real_recording(which, units, request):
     rec = request.getfixturevalue(which)
-    config = config_for(rec)
+    config = config_for(rec, units=units)
     batch, valid = recording_features(rec, config)
     pushed, pushed_valid = push_all(rec, config)
     assert batch.shape == (len(rec), 34) and batch.dtype == np.float32
@@ -36,11 +37,12 @@ def test_batch_and_push_agree_on_a_real_recording(which, request):
     assert np.array_equal(valid, pushed_valid)
 
 
+@pytest.mark.parametrize("units", ["si", "body"])
 @pytest.mark.parametrize("which", ["bandai_walk", "hdm05_jog"])
-def test_an_independent_numpy_reference_agrees(which, request):
+def test_an_independent_numpy_reference_agrees(which, units, request):
     rec = request.getfixturevalue(which)
-    features, valid = recording_features(rec)
-    expected, expected_valid = reference_features(rec)
+    features, valid = recording_features(rec, config_for(rec, units=units))
+    expected, expected_valid = reference_features(rec, units=units)
     assert np.array_equal(valid, expected_valid)
     worst = np.abs(features - expected).max(axis=0)
     bad = {FEATURE_NAMES[k]: float(worst[k]) for k in np.flatnonzero(worst > 1e-4)}
@@ -62,11 +64,67 @@ def rotate_about_vertical(rec: Recording, angle: float) -> Recording:
     )
 
 
+@pytest.mark.parametrize("units", ["si", "body"])
 @pytest.mark.parametrize("angle", [0.7, -2.1, np.pi])
-def test_turning_the_whole_recording_leaves_the_features_unchanged(bandai_walk, angle):
-    a, _ = recording_features(bandai_walk)
-    b, _ = recording_features(rotate_about_vertical(bandai_walk, angle))
+def test_turning_the_whole_recording_leaves_the_features_unchanged(bandai_walk, angle, units):
+    config = config_for(bandai_walk, units=units)
+    a, _ = recording_features(bandai_walk, config)
+    b, _ = recording_features(rotate_about_vertical(bandai_walk, angle), config)
     assert np.max(np.abs(a - b)) <= 1e-4
+
+
+def _moved(rec: Recording, *, scale: float = 1.0, base_up: float = 0.0) -> Recording:
+    """The recording of a person `scale` times as large (positions times s, time times
+    sqrt(s): Hof's dynamic similarity), with the waist body `base_up` metres higher."""
+    up = np.array([0.0, base_up, 0.0])
+    return Recording(
+        t=rec.t * np.sqrt(scale), base=(rec.base + up) * scale, left=rec.left * scale, right=rec.right * scale, base_quat=rec.base_quat,
+        valid=rec.valid, rate_hz=rec.rate_hz / np.sqrt(scale), up=rec.up, forward_axis=rec.forward_axis,
+    )
+
+
+def test_body_units_make_a_standing_person_of_any_height_alike(bandai_walk):
+    """Quiet standing: a tall and a short person, and a belt 15 cm above the hip joints,
+    give feet at zero height in body units, where SI units tell them apart."""
+    n = 600
+    t = np.arange(n) / 120.0
+    for pelvis in (0.75, 0.9, 1.05, 1.05 + 0.15):
+        base = np.tile([0.0, pelvis, 0.0], (n, 1))
+        left, right = np.tile([0.1, 0.0, 0.0], (n, 1)), np.tile([-0.1, 0.0, 0.0], (n, 1))
+        q = np.tile([0.0, 0.0, 0.0, 1.0], (n, 1))
+        body, ok = extract(t, base, left, right, base_quat=q, config=FeatureConfig(units="body"))
+        si, _ = extract(t, base, left, right, base_quat=q)
+        z = FEATURE_NAMES.index("left_rel_z")
+        assert abs(body[ok, z]).max() < 1e-6
+        assert abs(si[ok, z] + pelvis).max() < 1e-6
+
+
+def test_body_units_scale_out_the_build_of_a_real_walker(bandai_walk):
+    """The same walk by a person 0.85 or 1.15 times as large (dynamically similar) reads
+    alike in body units: speeds as Froude-like numbers, lengths in legs; SI does not."""
+    config = config_for(bandai_walk, units="body")
+    a, va = recording_features(bandai_walk, config)
+    cols = [FEATURE_NAMES.index(n) for n in ("base_vel_x", "step_length", "left_rel_x", "left_rel_z", "max_foot_height")]
+    for s in (0.85, 1.15):
+        b, vb = recording_features(_moved(bandai_walk, scale=s), config)
+        ok = va & vb
+        # The filters run in seconds, so a slower (taller) walker is filtered a little
+        # differently: equal within a few percent of each feature's range, not exactly.
+        spread = np.ptp(a[ok][:, cols], axis=0)
+        assert np.all(np.median(np.abs(a[ok][:, cols] - b[ok][:, cols]), axis=0) < 0.03 * spread)
+        si_a, _ = recording_features(bandai_walk)
+        si_b, _ = recording_features(_moved(bandai_walk, scale=s))
+        assert abs(np.median(si_a[ok, cols[0]]) - np.median(si_b[ok, cols[0]])) > 0.05
+
+
+def test_body_units_cancel_a_raised_waist_body(bandai_walk):
+    config = config_for(bandai_walk, units="body")
+    a, va = recording_features(bandai_walk, config)
+    b, vb = recording_features(_moved(bandai_walk, base_up=0.12), config)
+    ok = va & vb
+    z = [FEATURE_NAMES.index("left_rel_z"), FEATURE_NAMES.index("right_rel_z")]
+    # In SI the feet drop by the whole 12 cm; in body units they stay within 2 cm of a leg.
+    assert np.median(np.abs(a[ok][:, z] - b[ok][:, z])) < 0.02
 
 
 def test_turning_the_recording_leaves_feet_heading_features_unchanged(bandai_walk):

@@ -22,9 +22,10 @@ from conftest import HDM05_JOG, data_path
 
 
 def offline_features(rec):
-    """The model-rate features of a recording from its first valid frame: what an engine sees."""
+    """The model-rate features of a recording from its first valid frame, in the models'
+    body units: what an engine sees."""
     on_clock, _ = resample_recording(rec, 120.0)
-    f, v = gaitrt.recording_features(on_clock)
+    f, v = gaitrt.recording_features(on_clock, gaitrt.config_for(on_clock, units="body"))
     first = int(np.argmax(v))
     return f[first:], v[first:]
 

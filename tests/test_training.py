@@ -232,3 +232,43 @@ def test_evaluate_scores_the_bundled_models_on_held_out_clips():
         assert r.exit_code == 0, r.output
         metrics = json.loads(r.stdout)  # the progress bar goes to stderr
         assert metrics["n"] > 20 and 0.0 <= metrics["accuracy"] <= 1.0 and metrics["split"] == "actor:dg"
+
+
+# --- augmentation and the leave-one-group-out splits -------------------------------------
+
+def test_augmentation_changes_the_person_and_carries_the_labels():
+    from gaitrt.simulate import simulate
+    from gaitrt_train.augment import Augmentation, augment
+
+    rec, labels = simulate("stand 2s, walk 4s", rate_hz=120.0)
+    aug = Augmentation(scale=(1.2, 1.2), base_up_m=(0.1, 0.1), base_forward_m=(0.0, 0.0), rates_hz=(120.0,), noise_mm=(0.0, 0.0), gaps_per_minute=0.0)
+    out = augment(rec, labels, np.random.default_rng(0), aug).recording
+    assert out.duration_s == pytest.approx(rec.duration_s * np.sqrt(1.2), abs=0.02)  # dynamically similar: slower
+    lab = augment(rec, labels, np.random.default_rng(0), aug).labels
+    assert list(lab[:10]) == ["stand"] * 10 and lab[-1] == "walk"
+    height = lambda r: np.median(r.base[:120, 1] - (r.left[:120, 1] + r.right[:120, 1]) / 2)  # noqa: E731
+    assert height(out) == pytest.approx(1.2 * (height(rec) + 0.1), abs=0.01)  # raised 10 cm, then scaled
+
+
+def test_a_foot_point_on_the_heel_lies_behind_and_below_the_ankle():
+    from gaitrt_train.augment import foot_point
+
+    ankle, toe = np.array([[0.0, 0.1, 0.0]]), np.array([[0.0, 0.02, 0.15]])  # Y up, foot along +Z
+    heel = foot_point(ankle, toe, np.array([0.0, 1.0, 0.0]), -0.25, 0.06)[0]
+    assert heel[2] < 0 and heel[1] < ankle[0, 1]
+
+
+def test_synthetic_clips_train_only_when_every_part_is_in_training():
+    from gaitrt_train.experiment import _split
+
+    def clip(name, group, parts=(), synthetic=False):
+        return Clip(name, "s", group, np.zeros((60, 34), np.float32), np.ones(60, bool), np.array(["walk"] * 60, dtype=object), parts, synthetic)
+
+    real = [clip(f"r{i}", "a" if i < 10 else "b") for i in range(20)]
+    synthetic = [clip("r0#aug0", "a", ("r0",), True), clip("r15#aug0", "b", ("r15",), True), clip("r0+r15", "a", ("r0", "r15"), True)]
+    clips = real + synthetic
+    w = make_windows(clips, ["walk"], length=50, stride=50, min_context=30)
+    tr, va, te = _split("group:b", clips, w, 0)
+    trained = {clips[k].name for k in w.clip[tr]}
+    assert "r0#aug0" in trained and "r15#aug0" not in trained and "r0+r15" not in trained
+    assert {clips[k].group for k in w.clip[te]} == {"b"} and not any(clips[k].synthetic for k in w.clip[np.concatenate([va, te])])

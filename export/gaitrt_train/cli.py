@@ -30,7 +30,7 @@ def train(config: Path, out: Path, resume: bool) -> None:
 @click.command()
 @click.argument("model", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--data", "data_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("../shared/data"), show_default=True)
-@click.option("--split", default="recording", show_default=True, help="Which clips to score: the test part of 'recording', 'actor:<name>', or 'all'.")
+@click.option("--split", default="recording", show_default=True, help="Which clips to score: the test part of a split ('recording', 'group:<performer>', 'source:<source>', 'folds:<source>:<k>/<n>'), or 'all'.")
 @click.option("--seed", type=int, default=0, show_default=True)
 def evaluate(model: Path, data_dir: Path, split: str, seed: int) -> None:
     """Score an exported MODEL (window or streaming ONNX) on the shared recordings."""

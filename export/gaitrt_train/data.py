@@ -1,16 +1,24 @@
-"""Recordings -> labels -> features (the Rust extractor) on the model's clock -> clips.
+"""Recordings -> labels -> takes on the model's clock -> features (the Rust extractor) -> clips.
 
-A clip is one recording at the model rate from its first valid feature frame (the runtime
-feeds its model valid frames only, so training does too): its features, their validity,
-its per-frame labels, and the group it belongs to for honest splits (the HDM05 actor; for Bandai, whose
-files do not name the actor, the recording itself). Clips are cached on disk by feature
-version and rate, outside the project (the shared data's derivatives stay out of it).
+A **take** is one labelled recording on the model clock, before features: the ankle
+positions, the toe positions where the source has them (for foot-placement augmentation),
+and per-frame labels from the rule-based labeller (`gaitrt.labelling`, on SI features).
+A **clip** is what training sees: a take's features from its first valid frame (the
+runtime feeds its model valid frames only, so training does too), their validity, labels,
+the group it belongs to for honest splits (the HDM05 actor, the CMU subject; for Bandai,
+whose files do not name the actor, the recording itself), and the real recording it comes
+from. Synthetic clips (augmented copies, joined takes) are only ever trained on.
+
+Takes and clips are cached on disk by feature version, rate and settings, outside the
+project (the shared data's derivatives stay out of it).
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
 import pickle
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -18,12 +26,14 @@ from tqdm import tqdm
 
 import gaitrt
 from gaitrt.frames import resample_recording
-from gaitrt.labelling import label_frames, read_manifest
+from gaitrt.labelling import ManifestEntry, label_frames, read_entry, read_manifest
 from gaitrt.labels import UNLABELLED, read_labels
 from gaitrt.paths import cache_dir
 
+from .augment import Augmentation, augment
 
-CACHE_LAYOUT = 2  # bump when what a cached clip holds changes
+CACHE_LAYOUT = 4  # bump when what a cached take or clip holds changes (or the features do, before a version ships)
+MODEL_UNITS = "body"  # the models read body units (gaitrt.FeatureConfig(units="body"))
 
 
 @dataclass
@@ -34,6 +44,12 @@ class Clip:
     features: np.ndarray  # (T, F) float32
     valid: np.ndarray  # (T,) bool
     labels: np.ndarray  # (T,) str, "" unlabelled
+    parts: tuple[str, ...] = ()  # the real recordings it is made of (its own name for a real clip)
+    synthetic: bool = False  # an augmented copy or a joined take: training only
+
+    def __post_init__(self) -> None:
+        if not self.parts:
+            self.parts = (self.name,)
 
     @property
     def majority(self) -> str:
@@ -44,49 +60,129 @@ class Clip:
         return str(names[np.argmax(counts)])
 
 
-def _from_first_valid(name: str, source: str, group: str, features: np.ndarray, valid: np.ndarray, labels: np.ndarray) -> Clip:
-    first = int(np.argmax(valid)) if valid.any() else len(valid)
-    return Clip(name, source, group, features[first:], valid[first:], np.asarray(labels, dtype=object)[first:])
+@dataclass
+class Take:
+    name: str
+    source: str
+    group: str
+    recording: gaitrt.Recording  # on the model clock, feet at the ankles
+    labels: np.ndarray
+    toes: tuple[np.ndarray, np.ndarray] | None = None  # left and right toe positions, same frames
+    parts: list[str] = field(default_factory=list)  # the real recordings of a joined take
 
 
-def clip_of(recording: gaitrt.Recording, labels: np.ndarray, rate_hz: float, name: str, source: str, group: str) -> Clip:
+def group_of(entry: ManifestEntry, data_dir: Path) -> str:
+    """Who performed it, as far as the data tells: HDM05 actor, CMU subject, else the file."""
+    if entry.source in ("hdm05_subset", "cmu_subsets"):
+        return entry.subject
+    return entry.path.name
+
+
+def _first_valid(valid: np.ndarray) -> int:
+    return int(np.argmax(valid)) if valid.any() else len(valid)
+
+
+def clip_of_take(take: Take, units: str = MODEL_UNITS, synthetic: bool = False, name: str | None = None) -> Clip:
+    rec = take.recording
+    features, valid = gaitrt.recording_features(rec, gaitrt.config_for(rec, units=units))
+    labels = np.where(valid, np.asarray(take.labels, dtype=object), UNLABELLED)
+    first = _first_valid(valid)
+    return Clip(name or take.name, take.source, take.group, features[first:], valid[first:], labels[first:], tuple(take.parts) or (take.name,), synthetic)
+
+
+def clip_of(recording: gaitrt.Recording, labels: np.ndarray, rate_hz: float, name: str, source: str, group: str, units: str = MODEL_UNITS) -> Clip:
     on_clock, carried = resample_recording(recording, rate_hz, labels)
-    features, valid = gaitrt.recording_features(on_clock)
-    carried = np.where(valid, carried, UNLABELLED)
-    return _from_first_valid(name, source, group, features, valid, carried)
+    return clip_of_take(Take(name, source, group, on_clock, carried), units)
 
 
-def shared_clips(data_dir: str | Path, rate_hz: float, use_cache: bool = True, limit: int | None = None) -> list[Clip]:
-    """Every labelled recording of ../shared/data (MANIFEST.csv) as clips, labelled by the
-    rule-based labeller (`gaitrt.labelling`)."""
-    data_dir = Path(data_dir)
+def _cache(key: str, build):
+    path = cache_dir() / f"{key}-{CACHE_LAYOUT}.pkl"
+    if path.exists():
+        with open(path, "rb") as f:
+            return pickle.load(f)
+    value = build()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    with open(tmp, "wb") as f:
+        pickle.dump(value, f)
+    tmp.replace(path)
+    return value
+
+
+def _entries(data_dir: Path, limit: int | None) -> list[ManifestEntry]:
     entries = [e for e in read_manifest(data_dir) if e.label]
     if limit is not None:
         entries = entries[:: max(1, len(entries) // limit)][:limit]
-    key = cache_dir() / f"shared-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{len(entries)}-{CACHE_LAYOUT}.pkl"
-    if use_cache and key.exists():
-        with open(key, "rb") as f:
-            return pickle.load(f)
-    clips = []
-    for e in tqdm(entries, desc="features", unit="clip", leave=False):
-        rec = gaitrt.read_recording(e.path)
-        resampled, _ = resample_recording(rec, rate_hz)
-        features, valid = gaitrt.recording_features(resampled)
-        labels = label_frames(e.label, resampled.t, features, valid)
-        group = e.subject if e.source == "hdm05_subset" else e.path.name
-        clips.append(_from_first_valid(str(e.path.relative_to(data_dir)), e.source, group, features, valid, labels))
-    if use_cache:
-        key.parent.mkdir(parents=True, exist_ok=True)
-        with open(key, "wb") as f:
-            pickle.dump(clips, f)
-    return clips
+    return entries
+
+
+def take_of_entry(entry: ManifestEntry, data_dir: Path, rate_hz: float) -> Take:
+    rec = read_entry(entry)
+    on_clock, _ = resample_recording(rec, rate_hz)
+    si, valid = gaitrt.recording_features(on_clock)
+    labels = label_frames(entry.label or "", on_clock.t, si, valid)
+    toes = None
+    if rec.format in ("bvh", "amc"):
+        toe_rec, _ = resample_recording(read_entry(entry, foot="toe"), rate_hz)
+        toes = (toe_rec.left, toe_rec.right)
+    name = str(entry.path.relative_to(data_dir))
+    return Take(name, entry.source, group_of(entry, data_dir), on_clock, labels, toes, [name])
+
+
+def shared_takes(data_dir: str | Path, rate_hz: float, use_cache: bool = True, limit: int | None = None) -> list[Take]:
+    """Every labelled recording of ../shared/data (its manifests) as a take."""
+    data_dir = Path(data_dir)
+    entries = _entries(data_dir, limit)
+    build = lambda: [take_of_entry(e, data_dir, rate_hz) for e in tqdm(entries, desc="takes", unit="file", leave=False)]  # noqa: E731
+    if not use_cache:
+        return build()
+    return _cache(f"takes-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{len(entries)}", build)
+
+
+def shared_clips(data_dir: str | Path, rate_hz: float, use_cache: bool = True, limit: int | None = None, units: str = MODEL_UNITS) -> list[Clip]:
+    """Every labelled real recording of ../shared/data as a clip, in `units` (the models'
+    body units by default; the classical baseline's strides use SI)."""
+    takes = shared_takes(data_dir, rate_hz, use_cache, limit)
+    build = lambda: [clip_of_take(t, units) for t in tqdm(takes, desc=f"features ({units})", unit="clip", leave=False)]  # noqa: E731
+    if not use_cache:
+        return build()
+    return _cache(f"shared-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{len(takes)}-{units}", build)
+
+
+def synthetic_clips(takes: list[Take], aug: Augmentation, joins: int, seed: int, rate_hz: float, use_cache: bool = True) -> list[Clip]:
+    """Training material beyond the real recordings: `joins` joined takes per group
+    (`gaitrt_train.joins`), then `aug.copies` augmented copies of every take, real and
+    joined (`gaitrt_train.augment`), each back on the model clock in body units."""
+    from .joins import joined_takes
+
+    def build() -> list[Clip]:
+        rng = np.random.default_rng(seed)
+        joined = joined_takes(takes, joins, rng)
+        out = [clip_of_take(t, synthetic=True) for t in joined]
+        for take in tqdm(takes + joined, desc="augmenting", unit="take", leave=False):
+            for k in range(aug.copies):
+                a = augment(take.recording, take.labels, rng, aug, take.toes)
+                on_clock, labels = resample_recording(a.recording, rate_hz, a.labels)
+                copy = Take(f"{take.name}#aug{k}", take.source, take.group, on_clock, labels, None, take.parts)
+                out.append(clip_of_take(copy, synthetic=True))
+        return out
+
+    if not use_cache:
+        return build()
+    digest = hashlib.sha1(json.dumps([sorted(t.name for t in takes), repr(aug), joins, seed]).encode()).hexdigest()[:12]
+    return _cache(f"synthetic-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{digest}", build)
 
 
 def labelled_clips(pairs: list[tuple[Path, Path]], rate_hz: float) -> list[Clip]:
     """A user's own recordings with label files (recording, labels), one group each."""
-    clips = []
+    return [clip_of_take(t) for t in user_takes(pairs, rate_hz)]
+
+
+def user_takes(pairs: list[tuple[Path, Path]], rate_hz: float) -> list[Take]:
+    """A user's own recordings with label files as takes (for augmentation and joins)."""
+    takes = []
     for rec_path, label_path in pairs:
         rec = gaitrt.read_recording(rec_path)
-        labels = read_labels(label_path, rec.t)
-        clips.append(clip_of(rec, labels, rate_hz, str(rec_path), "user", str(rec_path)))
-    return clips
+        on_clock, labels = resample_recording(rec, rate_hz, read_labels(label_path, rec.t))
+        takes.append(Take(str(rec_path), "user", str(rec_path), on_clock, labels, None, [str(rec_path)]))
+    return takes

@@ -12,21 +12,16 @@ from gaitrt.model import load_model
 
 from .data import shared_clips
 from .metrics import scores
-from .windows import make_windows, split_by_recording, split_leave_group_out
+from .windows import make_windows
 
 
 def evaluate_model(path: Path, data_dir: Path, split: str = "recording", seed: int = 0) -> dict:
     model = load_model(path)
     info = model.info
     clips = shared_clips(data_dir, info.rate_hz)
-    if split == "all":
-        chosen = list(range(len(clips)))
-    elif split == "recording":
-        chosen = split_by_recording(clips, seed=seed)[2]
-    elif split.startswith("actor:"):
-        chosen = split_leave_group_out(clips, split.split(":", 1)[1], seed=seed)[2]
-    else:
-        raise ValueError(f"unknown split {split!r}")
+    from .experiment import real_split
+
+    chosen = list(range(len(clips))) if split == "all" else real_split(split, clips, seed)[2]
     subset = [clips[i] for i in chosen]
     windows = make_windows(subset, info.classes, info.window, 50, info.min_context)
     if model.kind == "window":

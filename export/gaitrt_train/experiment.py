@@ -2,10 +2,21 @@
 
     [data]    source ("shared" or a folder of recordings with .labels.csv beside them), dir,
               rate_hz, classes, window, stride, min_context, label_rule, limit (clips)
-    [split]   kinds (any of "recording", "actor:<name>", "random"), seed
+    [augment] training material beyond the real recordings (optional): `joins` joined takes
+              per performer (`gaitrt_train.joins`) and the `Augmentation` fields
+              (`gaitrt_train.augment`: copies, scale, base_up_m, base_forward_m, foot_along,
+              foot_down_m, rates_hz, noise_mm, gaps_per_minute, gap_s), seed
+    [split]   kinds, any of: "recording" (by recording, stratified), "group:<g>" (leave one
+              performer out: an HDM05 actor "bd", a CMU subject "cmu07"; "actor:<g>" is the
+              same), "source:<s>" (leave one source out), "folds:<source>:<k>/<n>" (the
+              source's performers in n folds, test on fold k), "random" (LEAKY); seed
     [model]   kinds (any of "cnn", "bitcn", "tcn", "streaming"), channels, kernel, head, ...
     [train]   TrainSettings fields
     [export]  onnx (true/false): the ONNX file of every run, with a parity check
+
+Test sets hold real recordings only. Synthetic clips (augmented copies, joined takes) are
+trained on only when every real recording they are made of is in the training part, so
+nothing of a held-out person or recording reaches training.
 
 Every (split, model) pair is a run with its own folder (`<out>/<split>/<model>/`):
 metrics.json, loss curves and confusion matrix as PNG, checkpoint.pt (resumable), the ONNX
@@ -25,7 +36,8 @@ import numpy as np
 
 import gaitrt
 
-from .data import Clip, labelled_clips, shared_clips
+from .augment import Augmentation
+from .data import Clip, shared_clips, shared_takes, synthetic_clips, user_takes, clip_of_take
 from .metrics import scores
 from .models import Architecture
 from .train import StreamingBatches, TrainSettings, build_model, fit, fit_minmax, predict
@@ -35,40 +47,82 @@ MODEL_NAMES = {"cnn": "CNN", "bitcn": "Bi-TCN", "tcn": "TCN", "streaming": "Stre
 LICENCES = {
     "bandai_namco_motiondataset": "Bandai-Namco-Research-Motiondataset, CC BY-NC 4.0 (non-commercial)",
     "hdm05_subset": "HDM05 (Mueller et al. 2007), free for research use",
+    "cmu_subsets": "CMU Graphics Lab Motion Capture Database (mocap.cs.cmu.edu, NSF EIA-0196217), free for research and commercial use",
     "user": "the user's own recordings",
 }
 
 
 def load_config(path: Path) -> dict:
+    """A TOML config; `extends = "other.toml"` (beside it) starts from that one's tables,
+    which this file's tables then update key by key."""
     try:
-        return tomllib.loads(path.read_text())
+        cfg = tomllib.loads(path.read_text())
     except tomllib.TOMLDecodeError as e:
         raise ValueError(f"{path}: {e}") from None
+    parent = cfg.pop("extends", None)
+    if parent is None:
+        return cfg
+    merged = load_config(path.parent / parent)
+    for table, values in cfg.items():
+        merged[table] = {**merged.get(table, {}), **values} if isinstance(values, dict) else values
+    return merged
 
 
-def _clips(cfg: dict, base: Path) -> list[Clip]:
+def _clips(cfg: dict, base: Path) -> tuple[list[Clip], list[Clip]]:
+    """The real clips, and the synthetic ones when the config has an [augment] table."""
     data = cfg.get("data", {})
     rate = float(data.get("rate_hz", 120.0))
     source = data.get("source", "shared")
     if source == "shared":
-        return shared_clips((base / data.get("dir", "../shared/data")).resolve(), rate, limit=data.get("limit") or None)
-    folder = (base / source).resolve()
-    pairs = [(p, p.with_suffix(".labels.csv")) for p in sorted(folder.iterdir()) if p.suffix in (".csv", ".bvh", ".amc") and not p.name.endswith(".labels.csv") and p.with_suffix(".labels.csv").exists()]
-    if not pairs:
-        raise ValueError(f"{folder}: no recordings with a .labels.csv beside them")
-    return labelled_clips(pairs, rate)
+        data_dir = (base / data.get("dir", "../shared/data")).resolve()
+        limit = data.get("limit") or None
+        real = shared_clips(data_dir, rate, limit=limit)
+        takes = shared_takes(data_dir, rate, limit=limit) if "augment" in cfg else []
+    else:
+        folder = (base / source).resolve()
+        pairs = [(p, p.with_suffix(".labels.csv")) for p in sorted(folder.iterdir()) if p.suffix in (".csv", ".bvh", ".amc") and not p.name.endswith(".labels.csv") and p.with_suffix(".labels.csv").exists()]
+        if not pairs:
+            raise ValueError(f"{folder}: no recordings with a .labels.csv beside them")
+        takes = user_takes(pairs, rate)
+        real = [clip_of_take(t) for t in takes]
+    if "augment" not in cfg:
+        return real, []
+    table = dict(cfg["augment"])
+    joins, seed = int(table.pop("joins", 0)), int(table.pop("seed", 0))
+    return real, synthetic_clips(takes, Augmentation.from_config(table), joins, seed, rate)
+
+
+def real_split(kind: str, real: list[Clip], seed: int) -> tuple[list[int], list[int], list[int]]:
+    """Indices of the real clips in train, validation and test for a split kind."""
+    if kind == "recording":
+        return split_by_recording(real, seed=seed)
+    if kind.startswith(("actor:", "group:")):
+        return split_leave_group_out(real, lambda c: c.group == kind.split(":", 1)[1], seed=seed)
+    if kind.startswith("source:"):
+        return split_leave_group_out(real, lambda c: c.source == kind.split(":", 1)[1], seed=seed)
+    if kind.startswith("folds:"):
+        source, fold = kind.split(":")[1:]
+        k, n = (int(v) for v in fold.split("/"))
+        groups = sorted({c.group for c in real if c.source == source})
+        held = set(groups[k::n])
+        return split_leave_group_out(real, lambda c: c.source == source and c.group in held, seed=seed)
+    raise ValueError(f"unknown split {kind!r} (recording, group:<g>, source:<s>, folds:<source>:<k>/<n>, random)")
 
 
 def _split(kind: str, clips: list[Clip], windows: Windows, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Window indices of train, validation and test. `clips` holds the real clips first,
+    then the synthetic ones, which join training only when all their parts are in it."""
+    real_index = [k for k, c in enumerate(clips) if not c.synthetic]
     if kind == "random":
-        return split_random_windows(len(windows), seed=seed)
-    if kind == "recording":
-        parts = split_by_recording(clips, seed=seed)
-    elif kind.startswith("actor:"):
-        parts = split_leave_group_out(clips, kind.split(":", 1)[1], seed=seed)
-    else:
-        raise ValueError(f"unknown split {kind!r} (recording, actor:<name>, random)")
-    return tuple(np.flatnonzero(np.isin(windows.clip, p)) for p in parts)  # type: ignore[return-value]
+        tr, va, te = split_random_windows(len(windows), seed=seed)
+        synthetic = np.isin(windows.clip, [k for k, c in enumerate(clips) if c.synthetic])
+        return tr, va[~synthetic[va]], te[~synthetic[te]]
+    real = [clips[k] for k in real_index]
+    parts = real_split(kind, real, seed)
+    tr, va, te = ([real_index[i] for i in p] for p in parts)
+    train_names = {clips[k].name for k in tr}
+    tr += [k for k, c in enumerate(clips) if c.synthetic and set(c.parts) <= train_names]
+    return tuple(np.flatnonzero(np.isin(windows.clip, p)) for p in (tr, va, te))  # type: ignore[return-value]
 
 
 def _figures(run_dir: Path, history: dict, metrics: dict, classes: list[str], title: str) -> None:
@@ -103,7 +157,8 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
     classes = list(data.get("classes", ["stand", "walk", "jog", "quasi-static", "jump"]))
     rate, length = float(data.get("rate_hz", 120.0)), int(data.get("window", 200))
     stride, min_context = int(data.get("stride", 50)), int(data.get("min_context", 30))
-    clips = _clips(cfg, base)
+    real, synthetic = _clips(cfg, base)
+    clips = real + synthetic
     windows = make_windows(clips, classes, length, stride, min_context, data.get("label_rule", "majority"))
     if len(windows) == 0:
         raise ValueError("no labelled windows: check the classes against the labels")
@@ -115,11 +170,13 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
     arch_fields = {f.name for f in fields(Architecture)}
     splits = cfg.get("split", {}).get("kinds", ["recording"])
     seed = int(cfg.get("split", {}).get("seed", 0))
-    sources = sorted({c.source for c in clips})
+    sources = sorted({c.source for c in real})
     results = {}
     for split in splits:
         tr, va, te = _split(split, clips, windows, seed)
         train_w, val_w, test_w = windows.subset(tr), windows.subset(va), windows.subset(te)
+        if not (len(train_w) and len(val_w) and len(test_w)):
+            raise ValueError(f"split {split!r}: {len(train_w)} training, {len(val_w)} validation and {len(test_w)} test windows; every part needs some")
         lo, hi = fit_minmax(train_w)
         for kind in kinds:
             arch = Architecture(kind=kind, context=length, **{k: (tuple(v) if isinstance(v, list) else v) for k, v in model_cfg.items() if k in arch_fields})

@@ -18,6 +18,8 @@ from torch import nn
 
 import gaitrt
 
+from .data import MODEL_UNITS
+
 from .models import Normalised
 from .step import StepModel
 
@@ -44,6 +46,7 @@ def _metadata(kind: str, classes: list[str], rate_hz: float, window: int, min_co
         "gaitrt.min_context": str(min_context),
         "gaitrt.feature_version": str(gaitrt.FEATURE_VERSION),
         "gaitrt.feature_names": json.dumps(list(gaitrt.FEATURE_NAMES)),
+        "gaitrt.units": MODEL_UNITS,
     }
     for key, value in info.items():
         meta[f"gaitrt.{key}"] = value if isinstance(value, str) else json.dumps(value)

@@ -1,6 +1,6 @@
 """Copy trained models into the package (`python/gaitrt/models/`) with a model card.
 
-    python -m gaitrt_train.ship RUNS [--classical DIR] [--streaming RUN]
+    python -m gaitrt_train.ship RUNS [--classical DIR] [--streaming RUN] [--people benches/results/people.json]
 
 RUNS is a `gaitrt train` output folder; the honest recording-wise runs of the TCN (window
 engine) and the streaming TCN are shipped, with the classical KNN from DIR when given.
@@ -19,10 +19,22 @@ PACKAGE_MODELS = Path(__file__).resolve().parents[2] / "python" / "gaitrt" / "mo
 SOURCES = """- Bandai-Namco-Research-Motiondataset 1 and 2 (BandaiNamcoResearchInc, GitHub), **CC BY-NC 4.0**:
   the models trained on it are for **non-commercial use only**.
 - HDM05 motion capture database (Müller, Röder, Clausen, Eberhardt, Krüger, Weber; Univ. Bonn,
-  TR CG-2007-2), free for research use."""
+  TR CG-2007-2), free for research use.
+- CMU Graphics Lab Motion Capture Database, 20 subjects: "The data used in this project was obtained
+  from mocap.cs.cmu.edu. The database was created with funding from NSF EIA-0196217." Free for research
+  and commercial use."""
 
 
-def card(runs: Path, classical: Path | None, streaming_run: str = "streaming") -> str:
+def _people_table(people: dict, classes: list[str]) -> list[str]:
+    lines = ["| held out (never trained on) | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " | window macro-F1 |",
+             "|---|---|---|---|---|" + "---|" * len(classes) + "---|"]
+    for r in people.values():
+        f1 = " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes)
+        lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']:,} | **{r['macro_f1']:.3f}** | {f1} | {r['window_macro_f1']:.3f} |")
+    return lines
+
+
+def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None) -> str:
     table = json.loads((runs / "table.json").read_text())
     honest = [m for m in table.values() if not m["leaky"]]
     leaky = [m for m in table.values() if m["leaky"]]
@@ -30,6 +42,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming") -
     stream = json.loads((runs / "recording" / streaming_run / "metrics.json").read_text())
     classes = list(window["per_class_f1"]) if window.get("per_class_f1") else []
     row = lambda m: f"| {m['model']} | {m['split']}{' (LEAKY)' if m['leaky'] else ''} | {m['train_loss']:.3f} | {m['val_loss']:.3f} | {m['accuracy']:.3f} | {m['precision']:.3f} | {m['recall']:.3f} | {m['f1']:.3f} | {m['mcc']:.3f} |"  # noqa: E731
+    folds = json.loads(people.read_text())["folds"] if people is not None and people.exists() else {}
     lines = [
         "# gaitrt bundled models", "",
         "| file | engine | architecture | parameters |", "|---|---|---|---|",
@@ -41,30 +54,42 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming") -
     lines += [
         "", f"Label set: {', '.join(classes)} (what the shared recordings support: no stairs or steps were available). "
         "Model rate 120 Hz (any input rate is resampled), window 200 frames (1.67 s), answers from 30 frames (0.25 s) of valid input. "
-        f"Feature version {gaitrt.FEATURE_VERSION}.", "",
+        f"Feature version {gaitrt.FEATURE_VERSION}, in **body units** (`FeatureConfig(units=\"body\")`, recorded in the file and applied by the runtime): "
+        "lengths over a leg length that the stream itself gives (the pelvis height over the feet, followed up fast and down only slowly while upright), "
+        "speeds over sqrt(g L), rates times sqrt(L / g), accelerations over g, the feet's height below the base as a share of that leg and their "
+        "fore-aft position from a running posture baseline (Hof 1996). A tall and a short person, or a waist body on a belt and at the hip joint, "
+        "give (nearly) the same inputs; no calibration step.", "",
+        "## Accuracy on people the model never saw (the headline)", "",
+        "Leave-one-group-out: each HDM05 actor, the Bandai source as a whole, CMU's subjects in three folds; the model of each row never saw "
+        "any recording of the held-out people (nor any augmented or joined take made from them). Scored frame by frame through the runtime "
+        "(`benches/bench_people.py`: window engine, hop 10, the command line's hysteresis of 12 frames) against the rule-based labels; "
+        "macro-F1 over the classes each test set holds (a '-' is a class it does not hold: CMU has no quasi-static work, Bandai no jumps).", "",
+        *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
         "## Training data and licences", "", SOURCES, "",
-        "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifest's per-clip proposals. "
-        "Kicks are left out; Bandai's dash joins jog.", "",
-        "## Splits and figures", "",
-        "Honest: recording-wise (70/15/15 of the recordings, stratified by class; no recording in two parts; "
-        "HDM05 actors are not held out in this split). The paper's random split of overlapping windows leaks and is shown only as such.", "",
+        "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
+        "(CMU's `mixed` trials are left out; kicks too; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`).", "",
+        "Training material (`export/configs/people.toml`): every labelled real recording; joined takes of one performer's clips (8 per performer: "
+        "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); two augmented copies of "
+        "every take, real and joined (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "
+        "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, input rate 30 to 240 Hz, noise up to "
+        "2 mm, short occlusion gaps).", "",
+        "## Window-level tables", "",
         "| model | split | train loss | val loss | accuracy | precision | recall | F1 | MCC |", "|---|---|---|---|---|---|---|---|---|",
         *[row(m) for m in honest], *[row(m) for m in leaky], "",
-        "Test windows: 200-frame windows every 50 frames, never across clips, edge-padded at a clip's start; label by majority. "
-        "The streaming TCN is read at each window's last frame with up to 200 earlier frames of its clip.", "",
-        "## Known limitations (measured: `python benches/bench_confounds.py`, SIMULATED takes)", "",
-        "- **Build**: the standing clips are nearly all Bandai performers (pelvis about 0.78 m above the ankles), the quasi-static clips nearly all "
-        "HDM05 actors (0.8 to 1.0 m). The model partly separates standing from quasi-static work by build: a simulated person standing with the pelvis "
-        "0.84 to 0.88 m high is `stand` (99%), at 0.96 to 1.00 m `quasi-static` (99%). The demo walker is built like the Bandai performers for this reason.",
-        "- **Standing after moving**: every standing clip starts from standing, so still feet after steps were never seen: standing after walking is "
-        "`stand` only about half the time, and after jogging it stays `walk`. Training on joined clips, or step metrics that return to zero "
-        "while the feet stand still, would address both.",
-        "- **Simulated squats** are read as `stand`: the quasi-static class is learned from HDM05's squats, bends and reaches, "
-        "which differ from the walker's.", "",
+        "Test windows: 200-frame windows every 50 frames of the held-out real recordings, never across clips, edge-padded at a clip's start; "
+        "label by majority. The recording split (70/15/15 of the recordings, stratified by class) keeps a recording on one side but not a person: "
+        "it is shown beside the leave-one-group-out figures, not instead of them. The paper's random split of overlapping windows leaks and is "
+        "shown only as such.", "",
+        "## Known limitations", "",
+        "- Jumping is scarce (0.3 minutes of labelled frames, HDM05's single hops and a few CMU jumps): its F1 is the weakest and varies most between folds.",
+        "- Standing is mostly Bandai's performers gesturing; HDM05 gives a few seconds per actor, CMU a few standing starts and ends.",
+        "- The leg estimate starts from the first frames: a stream that starts crouched reads its crouch as upright until the person stands once.",
+        "- Body units scale lengths and speeds, not the window: a 200-frame window is 1.67 s for everyone (a taller person's slower cadence is left to the augmentation).",
+        "- No stairs or steps in the label set (no public recordings of them were available).", "",
         "## Why these", "",
         "The streaming TCN is the default engine: it meets the per-frame budget at 240 Hz input with one new column per layer per frame "
-        "(see the README's runtime figures) and its honest accuracy is within a point of the window TCN's. "
-        "Widths 32/64/128 (not the paper's 128/256/512) keep training on this 2-core machine to minutes per model and a frame's inference well under 1 ms.",
+        "(see the README's runtime figures). Widths 32/64/128 (not the paper's 128/256/512) keep training on this 2-core machine to minutes per "
+        "model and a frame's inference well under 1 ms.",
     ]
     return "\n".join(lines) + "\n"
 
@@ -74,13 +99,14 @@ def main() -> None:
     ap.add_argument("runs", type=Path)
     ap.add_argument("--classical", type=Path)
     ap.add_argument("--streaming", default="streaming", help="the streaming run's folder under RUNS/recording")
+    ap.add_argument("--people", type=Path, help="benches/results/people.json: the frame-level leave-one-group-out figures")
     args = ap.parse_args()
     PACKAGE_MODELS.mkdir(parents=True, exist_ok=True)
     shutil.copy(args.runs / "recording" / "tcn" / "gaitrt-tcn.onnx", PACKAGE_MODELS / "gaitrt-window.onnx")
     shutil.copy(args.runs / "recording" / args.streaming / "gaitrt-streaming.onnx", PACKAGE_MODELS / "gaitrt-streaming.onnx")
     if args.classical:
         shutil.copy(args.classical / "gaitrt-classical.npz", PACKAGE_MODELS / "gaitrt-classical.npz")
-    (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical, args.streaming))
+    (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical, args.streaming, args.people))
     print(f"shipped to {PACKAGE_MODELS}")
 
 

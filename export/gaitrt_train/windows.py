@@ -95,11 +95,15 @@ def split_by_recording(clips: list[Clip], fractions=(0.7, 0.15, 0.15), seed: int
     return tuple(sorted(p) for p in parts)  # type: ignore[return-value]
 
 
-def split_leave_group_out(clips: list[Clip], group: str, seed: int = 0, val_fraction: float = 0.15) -> tuple[list[int], list[int], list[int]]:
-    """Test on every clip of `group` (an HDM05 actor); validate on a random share of the rest."""
+def split_leave_group_out(clips: list[Clip], held_out, seed: int = 0, val_fraction: float = 0.15) -> tuple[list[int], list[int], list[int]]:
+    """Test on every clip that `held_out(clip)` picks (a performer, a source, a fold; a
+    string is a group's name); validate on a random share of the rest."""
+    if isinstance(held_out, str):
+        name = held_out
+        held_out = lambda c: c.group == name  # noqa: E731
     rng = np.random.default_rng(seed)
-    test = [k for k, c in enumerate(clips) if c.group == group]
-    rest = [k for k, c in enumerate(clips) if c.group != group]
+    test = [k for k, c in enumerate(clips) if held_out(c)]
+    rest = [k for k, c in enumerate(clips) if not held_out(c)]
     rest = list(rng.permutation(rest))
     n_val = round(val_fraction * len(rest))
     return sorted(rest[n_val:]), sorted(rest[:n_val]), sorted(test)

@@ -22,6 +22,7 @@ class FeatureConfig:
         up: str = "y",
         heading: str = "orientation",
         forward_axis: Sequence[float] | None = None,
+        units: str = "si",
         position_cutoff_hz: float | None = None,
         derivative_cutoff_hz: float | None = None,
         feet_heading_cutoff_hz: float | None = None,
@@ -34,8 +35,15 @@ class FeatureConfig:
         contact_height_width: float | None = None,
         ground_time_constant_s: float | None = None,
         max_height_horizon_s: float | None = None,
+        step_rest_s: float | None = None,
         max_gap_s: float | None = None,
         settle_s: float | None = None,
+        leg_rise_s: float | None = None,
+        leg_fall_s: float | None = None,
+        upright_fraction: float | None = None,
+        leg_min_m: float | None = None,
+        leg_max_m: float | None = None,
+        posture_s: float | None = None,
     ) -> FeatureConfig: ...
     @property
     def up(self) -> str: ...
@@ -68,9 +76,25 @@ class FeatureConfig:
     @property
     def max_height_horizon_s(self) -> float: ...
     @property
+    def step_rest_s(self) -> float: ...
+    @property
     def max_gap_s(self) -> float: ...
     @property
     def settle_s(self) -> float: ...
+    @property
+    def leg_rise_s(self) -> float: ...
+    @property
+    def leg_fall_s(self) -> float: ...
+    @property
+    def upright_fraction(self) -> float: ...
+    @property
+    def leg_min_m(self) -> float: ...
+    @property
+    def leg_max_m(self) -> float: ...
+    @property
+    def posture_s(self) -> float: ...
+    @property
+    def units(self) -> str: ...
     def to_dict(self) -> dict[str, Any]: ...
 
 @final

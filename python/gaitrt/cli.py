@@ -17,16 +17,52 @@ def main() -> None:
     """Real-time gait mode recognition from waist and foot motion capture."""
 
 
+_reader_options = [
+    click.option("--scale", type=float, help="BVH: metres per file unit (default: guessed from the pelvis height)."),
+    click.option("--asf", type=click.Path(dir_okay=False, path_type=Path), help="AMC: the skeleton file (default: the one beside it)."),
+    click.option("--rate-hz", "rate_hz", type=float, help="BVH/AMC: the frame rate, overriding the header or file name."),
+    click.option("--foot", type=click.Choice(["ankle", "toe"]), help="BVH/AMC: which foot joint stands for the foot body (default ankle)."),
+]
+
+
+def reader_options(f):
+    """--scale, --asf, --rate-hz, --foot, passed to the recording's reader as `read_options`."""
+    for option in reversed(_reader_options):
+        f = option(f)
+    return f
+
+
+def _read_options(recording: Path, names: dict, **given) -> dict:
+    """The reader options the user gave, checked against the file's format (CLI syntax)."""
+    from .io.read import FORMAT_NAMES, READER_OPTIONS, sniff_format, unsupported_options
+
+    options = {k: (str(v) if isinstance(v, Path) else v) for k, v in {**given, **names}.items() if v is not None}
+    if str(recording).startswith("natnet:"):
+        return options
+    fmt = sniff_format(recording)
+    bad = unsupported_options(fmt, options)
+    if bad:
+        flags = ", ".join(next(flag for table in READER_OPTIONS.values() for key, flag in table.items() if key == b) for b in bad)
+        raise ReadError(recording, f"{flags} does not apply to {FORMAT_NAMES[fmt]}")
+    return options
+
+
 @main.command()
 @click.argument("recording", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), help="Write per-frame features as CSV.")
-def features(recording: Path, output: Path | None) -> None:
+@click.option("--units", type=click.Choice(["si", "body"]), default="si", show_default=True, help="SI units, or the body units the models read.")
+@click.option("--base", "base_name", help="Body or joint standing for the waist.")
+@click.option("--left", "left_name", help="Body or joint standing for the left foot.")
+@click.option("--right", "right_name", help="Body or joint standing for the right foot.")
+@reader_options
+def features(recording: Path, output: Path | None, units: str, base_name: str | None, left_name: str | None, right_name: str | None, **read) -> None:
     """Read RECORDING (Motive CSV, BVH or AMC) and compute its 34 features per frame."""
     from . import FEATURE_NAMES, read_recording, recording_features
+    from .features import config_for
 
     try:
-        rec = read_recording(recording)
-        f, valid = recording_features(rec)
+        rec = read_recording(recording, **_read_options(recording, {"base": base_name, "left": left_name, "right": right_name}, **read))
+        f, valid = recording_features(rec, config_for(rec, units=units))
     except (ReadError, FeatureError) as e:
         click.echo(f"gaitrt: {e}", err=True)
         sys.exit(2)
@@ -87,21 +123,26 @@ def label(data_dir: Path, output: Path) -> None:
 @click.option("--gaps", type=int, default=0, show_default=True, help="Number of occlusion gaps.")
 @click.option("--drop", type=float, default=0.0, show_default=True, help="Fraction of frames dropped.")
 @click.option("--heading", type=float, default=None, help="Initial heading in degrees (default: random from the seed).")
+@click.option("--pelvis-height", type=float, default=None, help="The walker's build: pelvis height standing, m (default 0.95; others walk dynamically similar).")
+@click.option("--random-build", is_flag=True, help="Draw the build from the seed (pelvis 0.75 to 1.05 m, step width 0.10 to 0.20 m).")
 @click.option("--seed", type=int, default=0, show_default=True)
-def simulate(script: str, output: Path, rate: float, noise_mm: float, gaps: int, drop: float, heading: float | None, seed: int) -> None:
+def simulate(script: str, output: Path, rate: float, noise_mm: float, gaps: int, drop: float, heading: float | None, pelvis_height: float | None, random_build: bool, seed: int) -> None:
     """Write a SIMULATED walker take of SCRIPT, e.g. "stand 2s, walk 5s, stairs-up 4s".
 
     Modes: stand, walk, jog, walk-backward, sideways-left/right, turn-left/right,
     stairs-up/down, step-up/down, squat; settings follow a duration (walk 5s speed=1.5)."""
-    from .simulate import Realism, simulate as run, write_simulated
+    from .simulate import Body, Realism, simulate as run, write_simulated
 
+    if random_build and pelvis_height is not None:
+        _fail(click.UsageError("give --pelvis-height or --random-build, not both"))
+    body = Body.random(seed) if random_build else Body(pelvis_height=pelvis_height) if pelvis_height is not None else Body()
     try:
-        rec, labels = run(script, rate_hz=rate, realism=Realism(noise_mm=noise_mm, gaps=gaps, drop_fraction=drop, seed=seed), heading_deg=heading)
+        rec, labels = run(script, rate_hz=rate, realism=Realism(noise_mm=noise_mm, gaps=gaps, drop_fraction=drop, seed=seed), heading_deg=heading, body=body)
     except ValueError as e:
         click.echo(f"gaitrt: {e}", err=True)
         sys.exit(2)
     csv_path, label_path = write_simulated(rec, labels, output)
-    click.echo(f"wrote {csv_path} and {label_path}: SIMULATED, {len(rec)} frames, {rec.duration_s:.1f} s at {rate:g} Hz")
+    click.echo(f"wrote {csv_path} and {label_path}: SIMULATED, {len(rec)} frames, {rec.duration_s:.1f} s at {rate:g} Hz, pelvis {body.pelvis_height:.2f} m")
 
 
 def _classifier(config, rate_hz: float | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int):
@@ -155,7 +196,8 @@ def engine_options(f):
 @click.option("--realtime/--fast", default=True, help="Pace by the recording's timestamps (default) or run as fast as possible.")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per mode change, then a summary object.")
 @engine_options
-def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast: str, data_port: int, rate: float, idle_s: float, base_name: str | None, left_name: str | None, right_name: str | None, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int) -> None:
+@reader_options
+def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast: str, data_port: int, rate: float, idle_s: float, base_name: str | None, left_name: str | None, right_name: str | None, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
     """Replay RECORDING (Motive CSV, BVH or AMC) as a live stream and print mode changes;
     or, with natnet://HOST[:PORT], classify OptiTrack's live stream."""
     from .io.source import open_source
@@ -184,7 +226,7 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
             frames, total = live.frames(), None
             realtime = False  # live frames arrive at their own pace
         else:
-            source = open_source(recording, **names)
+            source = open_source(recording, **_read_options(recording, names, **read))
             classifier = _file_classifier(source, model, engine, threads, hold, hop)
             frames, total = source.frames(), source.expected_duration_s
         check = classifier.warmup()
@@ -210,15 +252,19 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
 @main.command()
 @click.argument("recording", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True, help="CSV of per-frame predictions.")
+@click.option("--base", "base_name", help="Body or joint standing for the waist.")
+@click.option("--left", "left_name", help="Body or joint standing for the left foot.")
+@click.option("--right", "right_name", help="Body or joint standing for the right foot.")
 @engine_options
-def classify(recording: Path, output: Path, model: Path | None, engine: str | None, threads: int, hold: int, hop: int) -> None:
+@reader_options
+def classify(recording: Path, output: Path, base_name: str | None, left_name: str | None, right_name: str | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
     """Classify every frame of RECORDING; write t, mode, validity and probabilities as CSV."""
     from .io.source import open_source
     from .runtime.replay import replay
     from .sinks import CsvSink
 
     try:
-        source = open_source(recording)
+        source = open_source(recording, **_read_options(recording, {"base": base_name, "left": left_name, "right": right_name}, **read))
         classifier = _file_classifier(source, model, engine, threads, hold, hop)
         with open(output, "w", newline="") as f:
             summary = replay(source.frames(), classifier, realtime=False, sinks=[CsvSink(f, classifier.classes)])

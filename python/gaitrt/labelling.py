@@ -7,14 +7,21 @@ with the performer standing, so per frame:
    get no class. Bandai's `dash` (run_fast) joins `jog`: 15 clips, too few alone.
 2. A frame is *still* when the pelvis moves under `STILL_BASE` m/s horizontally and both
    feet under `STILL_FOOT` m/s (the extractor's filtered velocities).
-3. Locomotion clips (walk, jog): the still runs touching the clip's start or end are
-   `stand`; still runs inside the clip (a pause) are left undecided; `MARGIN_S` of frames on
-   each side of every still run are undecided too (the mode is changing there).
+3. Locomotion and jump clips (walk, jog, jump): the still runs touching the clip's start or
+   end are `stand` (CMU's jump trials stand before and after their jumps); still runs
+   inside the clip (a pause) are left undecided; `MARGIN_S` of frames on each side of
+   every still run are undecided too (the mode is changing there).
 4. Standing clips: frames where the pelvis moves faster than `MOVING_BASE` m/s (a step
-   away) are undecided. Quasi-static clips: the same. Jumps keep their label.
+   away) are undecided. Quasi-static clips: the same.
 5. Frames whose features are not valid (start-up, gaps) are undecided.
 
 Undecided is the empty label: it never enters training or scoring.
+
+`read_manifest` reads `MANIFEST.csv` and, when present, `cmu_subsets/MANIFEST.csv` (CMU's
+20 subjects; `mixed` trials get no class). Rows whose notes say the header's rate is
+suspect (CMU 16_01 and 16_02: "30 Hz" headers on 120 Hz captures, checked by their
+vertical motion: 0.28 Hz hops at 30 Hz would be implausibly slow, 1.1 Hz at 120 Hz is a
+jump rhythm) are read at `SUSPECT_RATE_HZ`.
 """
 
 from __future__ import annotations
@@ -38,6 +45,9 @@ CLASS_OF_PROPOSAL = {
     "other_hop": "jump",
 }
 LOCOMOTION = {"walk", "jog"}
+EDGE_STILL = LOCOMOTION | {"jump"}  # clips whose still edges are standing
+SUSPECT_RATE_HZ = 120.0
+EXTRA_MANIFESTS = ("cmu_subsets/MANIFEST.csv",)
 STILL_BASE = 0.15
 STILL_FOOT = 0.25
 MOVING_BASE = 0.3
@@ -56,20 +66,45 @@ class ManifestEntry:
     subject: str
     proposal: str
     direction: str
+    notes: str = ""
 
     @property
     def label(self) -> str | None:
         return CLASS_OF_PROPOSAL.get(self.proposal)
 
+    @property
+    def read_options(self) -> dict:
+        """Options for `read_recording` that this row needs (a corrected rate)."""
+        return {"rate_hz": SUSPECT_RATE_HZ} if "rate suspect" in self.notes else {}
+
 
 def read_manifest(data_dir: str | Path) -> list[ManifestEntry]:
-    """The rows of `data_dir/MANIFEST.csv`, with paths made absolute."""
+    """The rows of `data_dir/MANIFEST.csv` and of the extra manifests present beside it,
+    with paths made absolute."""
     data_dir = Path(data_dir)
-    with open(data_dir / "MANIFEST.csv", encoding="utf-8") as f:
-        return [
-            ManifestEntry(data_dir / row["file"], row["source"], float(row["rate_hz"] or 0), row["subject"], row["label"], row["direction"])
-            for row in csv.DictReader(f)
-        ]
+    entries = []
+    for name in ("MANIFEST.csv", *EXTRA_MANIFESTS):
+        if name != "MANIFEST.csv" and not (data_dir / name).exists():
+            continue
+        with open(data_dir / name, encoding="utf-8") as f:
+            entries += [
+                ManifestEntry(data_dir / row["file"], row["source"], float(row["rate_hz"] or 0), row["subject"], row["label"], row["direction"], row.get("notes") or "")
+                for row in csv.DictReader(f)
+            ]
+    return entries
+
+
+def read_entry(entry: ManifestEntry, **options: object) -> Recording:
+    """The recording of a manifest row, read with what the row needs (a corrected rate)."""
+    from .io import read_recording
+
+    return read_recording(entry.path, **{**entry.read_options, **options})
+
+
+def entries_by_name(data_dir: str | Path) -> dict[str, ManifestEntry]:
+    """Manifest rows by their path relative to `data_dir` (the clips' names)."""
+    data_dir = Path(data_dir)
+    return {str(e.path.relative_to(data_dir)): e for e in read_manifest(data_dir)}
 
 
 def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
@@ -84,7 +119,7 @@ def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndar
     out = np.full(n, label, dtype=object)
     base_speed = np.hypot(*features[:, _BASE_VEL].T)
     foot_speed = np.maximum(np.linalg.norm(features[:, _LEFT_VEL], axis=1), np.linalg.norm(features[:, _RIGHT_VEL], axis=1))
-    if label in LOCOMOTION:
+    if label in EDGE_STILL:
         still = (base_speed < STILL_BASE) & (foot_speed < STILL_FOOT) & valid
         dt = float(np.median(np.diff(t))) if n > 1 else 1.0
         margin = int(round(MARGIN_S / dt))
@@ -102,9 +137,8 @@ def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndar
 def label_manifest_entry(entry: ManifestEntry) -> tuple[Recording, np.ndarray, np.ndarray, np.ndarray]:
     """Read one manifest recording: `(recording, features, valid, labels)`."""
     from .features import recording_features
-    from .io import read_recording
 
-    recording = read_recording(entry.path)
+    recording = read_entry(entry)
     features, valid = recording_features(recording)
     labels = label_frames(entry.label or "", recording.t, features, valid) if entry.label else np.full(len(recording), UNLABELLED, dtype=object)
     return recording, features, valid, labels

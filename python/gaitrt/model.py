@@ -37,6 +37,7 @@ class ModelInfo:
     min_context: int
     feature_version: int
     state: dict[str, list[int]] = field(default_factory=dict)
+    units: str = "si"  # the feature units it reads (FeatureConfig.units)
     metadata: dict[str, str] = field(default_factory=dict)
 
 
@@ -73,7 +74,10 @@ def _info(path: Path, meta: dict[str, str], rate_hz: float | None) -> ModelInfo:
     info = ModelInfo(
         kind=need("kind"), classes=json.loads(need("classes")), rate_hz=float(need("rate_hz")), window=int(need("window")),
         min_context=int(need("min_context")), feature_version=version, state=json.loads(meta.get("gaitrt.state", "{}")), metadata=meta,
+        units=meta.get("gaitrt.units", "si"),
     )
+    if info.units not in ("si", "body"):
+        raise ModelError(f"{path}: unknown feature units {info.units!r} (si or body)")
     if info.kind not in ("window", "streaming"):
         raise ModelError(f"{path}: unknown model kind {info.kind!r}")
     if not info.rate_hz > 0:

@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -194,17 +195,38 @@ def forward_kinematics(skeleton: Skeleton, motion: dict[str, np.ndarray], wanted
     return {name: world(name) for name in wanted}
 
 
+CMU_NAME = re.compile(r"^(\d+)_\d+$")  # CMU's NN_MM.amc, skeleton NN.asf
+CMU_RATE_HZ = 120.0  # the CMU database's capture rate
+
+
 def find_asf(amc: Path) -> Path:
-    """The skeleton of an AMC: HDM_<actor>.asf beside it (HDM05 naming), else the only .asf there."""
+    """The skeleton of an AMC: HDM_<actor>.asf beside it (HDM05 naming), NN.asf beside
+    NN_MM.amc (CMU naming), else the only .asf there."""
     parts = amc.stem.split("_")
+    candidates = []
     if len(parts) > 2:
-        candidate = amc.with_name(f"{parts[0]}_{parts[1]}.asf")
+        candidates.append(amc.with_name(f"{parts[0]}_{parts[1]}.asf"))
+    if CMU_NAME.match(amc.stem):
+        candidates.append(amc.with_name(f"{parts[0]}.asf"))
+    for candidate in candidates:
         if candidate.exists():
             return candidate
     found = sorted(amc.parent.glob("*.asf"))
     if len(found) == 1:
         return found[0]
-    raise ReadError(amc, f"cannot tell which skeleton (.asf) belongs to this motion ({len(found)} in its folder); pass asf=")
+    raise ReadError(
+        amc,
+        f"cannot tell which skeleton (.asf) belongs to this motion ({len(found)} in its folder); name it "
+        "(Python: read_recording(path, asf=...); command line: --asf FILE)",
+    )
+
+
+def rate_from_name(path: Path) -> float | None:
+    """HDM05's `..._120.amc` names the rate; CMU's `NN_MM.amc` is the database's 120 Hz."""
+    if CMU_NAME.match(path.stem):
+        return CMU_RATE_HZ
+    suffix = path.stem.rsplit("_", 1)[-1]
+    return float(suffix) if suffix.isdigit() and len(path.stem.split("_")) > 2 else None
 
 
 def read_amc(
@@ -226,10 +248,9 @@ def read_amc(
     skeleton = parse_asf(asf_path)
     motion = parse_amc(path, skeleton, path.read_text(encoding="latin-1"))
     if rate_hz is None:
-        suffix = path.stem.rsplit("_", 1)[-1]
-        if not suffix.isdigit():
-            raise ReadError(path, "the frame rate is not in the file name (…_120.amc); pass rate_hz=")
-        rate_hz = float(suffix)
+        rate_hz = rate_from_name(path)
+        if rate_hz is None:
+            raise ReadError(path, "the frame rate is not in the file name (…_120.amc); give it (Python: read_recording(path, rate_hz=...); command line: --rate-hz)")
     names = list(skeleton.bones)
     if foot == "ankle":
         lname = joints.pick(names, left, joints.LEFT_FOOT_NAMES)

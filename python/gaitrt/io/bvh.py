@@ -7,10 +7,17 @@ forward kinematics to the world positions of the pelvis and both feet.
   selects OFFSET + channels for exporters that write it that way.
 - Rotation channels compose in the written order, the first written outermost:
   R = R(ch1) @ R(ch2) @ R(ch3); world = parent_world @ local.
-- The feet are the ankle (the `Foot` joint's origin) by default, or the toe joint.
+- The feet are the ankle (the `Foot` joint's origin) by default, or the toe joint; a
+  skeleton without toe joints (CMU's daz conversion: `hip`, `lFoot`, `rFoot`) has its
+  toes at the foot joint's End Site.
+- Leading frames that put the pelvis exactly at the origin are a converter's placeholders
+  (CMU's conversions open some files with a rest pose there; a pelvis never stands at
+  floor level): they are occluded (NaN, not valid), and the units are guessed from the
+  first frame after.
 - Units: `scale` converts file units to metres. Left as None, it is read off the pelvis
-  height of the first frame: 0.3 to 3 means metres, 30 to 300 centimetres; anything else
-  is an error asking for `scale`.
+  height of the first frame: 0.3 to 3 means metres, 30 to 300 centimetres, 8 to 30 the
+  Acclaim units of CMU's conversions (1/0.45 inch: the pelvis stands about 17 high);
+  anything else is an error asking for `scale`.
 """
 
 from __future__ import annotations
@@ -27,6 +34,7 @@ from . import joints
 from .numbers import parse_numbers
 from .rotations import euler_rotation, matrix_to_quat
 
+END_SITE = "/end"  # an End Site is kept as a joint named after its parent plus this
 VALID_CHANNELS = {"xposition", "yposition", "zposition", "xrotation", "yrotation", "zrotation"}
 
 
@@ -114,9 +122,9 @@ def _parse_joint(tok: _Tokens, parent: Joint | None, out: list[Joint], n_channel
             tok.take("Site")
             tok.take("{")
             tok.take("OFFSET")
-            for _ in range(3):
-                tok.number("an End Site OFFSET value")
+            end = np.array([tok.number("an End Site OFFSET value") for _ in range(3)])
             tok.take("}")
+            out.append(Joint(joint.name + END_SITE, joint, end))
         elif kw == "}":
             tok.take()
             return
@@ -208,9 +216,11 @@ def read_bvh(
     scale: float | None = None,
     forward_axis: tuple[float, float, float] = (0.0, 0.0, 1.0),
     position_channels: str = "replace",
+    rate_hz: float | None = None,
     text: str | None = None,
 ) -> Recording:
-    """Read a BVH file into a Recording of the pelvis and both feet (metres, Y up)."""
+    """Read a BVH file into a Recording of the pelvis and both feet (metres, Y up).
+    `rate_hz` overrides the header's frame time (some conversions write a wrong one)."""
     path = Path(path)
     if foot not in ("ankle", "toe"):
         raise ValueError(f"foot must be 'ankle' or 'toe', got {foot!r}")
@@ -219,19 +229,32 @@ def read_bvh(
     if text is None:
         text = path.read_text(encoding="utf-8", errors="replace")
     joint_list, motion, frame_time = parse_bvh(path, text)
+    if rate_hz is not None:
+        if not (rate_hz > 0 and np.isfinite(rate_hz)):
+            raise ValueError(f"rate_hz must be a positive number, got {rate_hz}")
+        frame_time = 1.0 / rate_hz
     names = [j.name for j in joint_list]
     base_name = joints.pick(names, base, joints.BASE_NAMES) or joint_list[0].name
     left_names = joints.LEFT_FOOT_NAMES if foot == "ankle" else joints.LEFT_TOE_NAMES
     right_names = joints.RIGHT_FOOT_NAMES if foot == "ankle" else joints.RIGHT_TOE_NAMES
     chosen = {"base": base_name, "left": joints.pick(names, left, left_names), "right": joints.pick(names, right, right_names)}
+    if foot == "toe":
+        for side, ankles in (("left", joints.LEFT_FOOT_NAMES), ("right", joints.RIGHT_FOOT_NAMES)):
+            ankle = joints.pick(names, None, ankles)
+            if chosen[side] is None and ankle is not None and ankle + END_SITE in names:
+                chosen[side] = ankle + END_SITE
     missing = [role for role, name in chosen.items() if name is None or name not in names]
     if missing:
-        raise ReadError(path, f"no joint for the {' and '.join(missing)} {'foot' if 'base' not in missing else 'body'}; joints here: {', '.join(names)}")
+        raise ReadError(path, f"no joint for the {' and '.join(missing)} {'foot' if 'base' not in missing else 'body'}; joints here: {', '.join(n for n in names if not n.endswith(END_SITE))}")
     fk = forward_kinematics(joint_list, motion, list(chosen.values()), add_offsets=position_channels == "add")
     (base_pos, base_rot), (left_pos, _), (right_pos, _) = (fk[chosen[r]] for r in ("base", "left", "right"))
-    if scale is None:
-        scale = _guess_scale(path, float(base_pos[0, 1]) if len(base_pos) else 1.0)
     n = motion.shape[0]
+    placeholders = _leading_placeholders(base_pos)
+    if scale is None:
+        scale = _guess_scale(path, float(base_pos[placeholders, 1]) if placeholders < n else 1.0)
+    valid = np.ones((n, 3), dtype=bool)
+    valid[:placeholders] = False
+    base_pos, left_pos, right_pos = (np.where(valid[:, :1], p, np.nan) for p in (base_pos, left_pos, right_pos))
     rate = 1.0 / frame_time
     return Recording(
         t=np.arange(n) * frame_time,
@@ -239,7 +262,7 @@ def read_bvh(
         left=left_pos * scale,
         right=right_pos * scale,
         base_quat=matrix_to_quat(base_rot) if n else np.zeros((0, 4)),
-        valid=np.ones((n, 3), dtype=bool),
+        valid=valid,
         rate_hz=round(rate, 3),
         up="y",
         forward_axis=forward_axis,
@@ -249,9 +272,25 @@ def read_bvh(
     )
 
 
+def _leading_placeholders(pelvis: np.ndarray) -> int:
+    """How many frames at the start have the pelvis exactly at the origin (none when every
+    frame does: nothing to tell a placeholder from)."""
+    zero = (pelvis == 0.0).all(axis=1)
+    return 0 if zero.all() else int(np.argmin(zero))
+
+
+ACCLAIM_UNIT = 0.0254 / 0.45  # CMU's ASF `length 0.45`: one unit is 1/0.45 inch
+
+
 def _guess_scale(path: Path, pelvis_height: float) -> float:
     if 0.3 <= pelvis_height <= 3.0:
         return 1.0
     if 30.0 <= pelvis_height <= 300.0:
         return 0.01
-    raise ReadError(path, f"cannot tell the units from a pelvis height of {pelvis_height:g} in the first frame; pass scale= (metres per file unit)")
+    if 8.0 <= pelvis_height < 30.0:
+        return ACCLAIM_UNIT
+    raise ReadError(
+        path,
+        f"cannot tell the units from a pelvis height of {pelvis_height:g} in the first frame; give the metres per file unit "
+        "(Python: read_recording(path, scale=...); command line: --scale)",
+    )

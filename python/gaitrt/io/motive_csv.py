@@ -132,7 +132,7 @@ def resolve_layout(path: Path, h: Header, base: str | None, left: str | None, ri
     }
     missing = [role for role, name in chosen.items() if name is None]
     if missing:
-        raise ReadError(path, f"no body for the {', '.join(missing)} (name them with base=/left=/right=); bodies here: {', '.join(names)}")
+        raise ReadError(path, f"no body for the {', '.join(missing)} (name them: command line --base/--left/--right NAME, Python read_recording(path, base=..., left=..., right=...)); bodies here: {', '.join(names)}")
     base_body = complete[chosen["base"]]  # type: ignore[index]
     has_quat = set(base_body.rotation) == {"X", "Y", "Z", "W"}
     columns = [h.time_column]

@@ -9,6 +9,19 @@ from ..recording import Recording
 
 FORMATS = ("bvh", "amc", "motive_csv")
 
+# The options each reader takes, with the command line's name for each.
+READER_OPTIONS = {
+    "bvh": {"base": "--base", "left": "--left", "right": "--right", "foot": "--foot", "scale": "--scale", "rate_hz": "--rate-hz"},
+    "amc": {"asf": "--asf", "left": "--left", "right": "--right", "foot": "--foot", "rate_hz": "--rate-hz"},
+    "motive_csv": {"base": "--base", "left": "--left", "right": "--right"},
+}
+FORMAT_NAMES = {"bvh": "a BVH file", "amc": "an AMC file", "motive_csv": "a Motive CSV"}
+
+
+def unsupported_options(fmt: str, options: dict) -> list[str]:
+    """The given options (not None) that the reader of `fmt` does not take."""
+    return [k for k, v in options.items() if v is not None and k not in READER_OPTIONS.get(fmt, {})]
+
 
 def sniff_format(path: str | Path) -> str:
     """The format of a file from its first bytes (the extension only breaks ties)."""

@@ -97,7 +97,10 @@ class Classifier:
         self.model = load_model(model, threads=threads, spinning=spinning) if model is None or isinstance(model, (str, Path)) else model
         self.info = self.model.info
         self.classes = self.info.classes
-        self.config = config or FeatureConfig()
+        # The axes come from the caller; the units are the model's (body units for the
+        # neural models, SI for the classical strides).
+        given = (config or FeatureConfig()).to_dict()
+        self.config = FeatureConfig(**{**given, "units": self.info.units})
         self.engine = make_engine(self.model, hop)
         self.tracker = ModeTracker(self.classes, hold)
         self.resampler = Resampler(self.info.rate_hz)

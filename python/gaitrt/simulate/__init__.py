@@ -55,7 +55,7 @@ def simulate(
     return recording, take["labels"]
 
 
-DEMO_BODY = Body(pelvis_height=0.88)  # the Bandai performers' build; see the model card on why it matters
+DEMO_BODY = Body()  # the reference walker: the demo is not built to suit the model (it was once, see the model card)
 
 
 def demo_path() -> Path:
@@ -65,7 +65,7 @@ def demo_path() -> Path:
     from ..paths import cache_dir
 
     folder = cache_dir()
-    path = folder / "demo-v2.csv"
+    path = folder / "demo-v3.csv"
     if not path.exists():
         folder.mkdir(parents=True, exist_ok=True)
         rec, labels = simulate(DEMO_SCRIPT, rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=1), heading_deg=30.0, body=DEMO_BODY)

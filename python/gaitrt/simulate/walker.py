@@ -81,10 +81,34 @@ class Segment:
         return replace(MODES[self.mode], **self.overrides)
 
 
+REFERENCE_PELVIS = 0.95  # the default walker's pelvis height, m: MODES are its gait
+
+
 @dataclass(frozen=True)
 class Body:
-    pelvis_height: float = 0.95  # pelvis body above the floor when standing, m
+    """The walker's build. Another `pelvis_height` than the reference walks the script
+    dynamically similar to it (Hof 1996): speeds times sqrt(s), cadence over sqrt(s),
+    clearance, bounce, sway and squat depth times s, with s the ratio of pelvis heights.
+    Stair and step geometry belongs to the world and is kept."""
+
+    pelvis_height: float = REFERENCE_PELVIS  # pelvis body above the floor when standing, m
     step_width: float = 0.14  # between the feet's centres, m
+
+    @classmethod
+    def random(cls, seed: int, pelvis_range: tuple[float, float] = (0.75, 1.05)) -> "Body":
+        """A build drawn from `seed`: pelvis height in `pelvis_range`, step width 0.10 to 0.20 m."""
+        rng = np.random.default_rng([seed, 7])
+        return cls(pelvis_height=float(rng.uniform(*pelvis_range)), step_width=float(rng.uniform(0.10, 0.20)))
+
+    def similar(self, mode: "Mode") -> "Mode":
+        s = self.pelvis_height / REFERENCE_PELVIS
+        if s == 1.0:
+            return mode
+        r = math.sqrt(s)
+        return replace(
+            mode, forward=mode.forward * r, sideways=mode.sideways * r, cadence=mode.cadence / r,
+            clearance=mode.clearance * s, bounce=mode.bounce * s, sway=mode.sway * s, squat_depth=mode.squat_depth * s,
+        )
 
 
 @dataclass
@@ -167,7 +191,7 @@ def walk(
     for k in range(n):
         seg_index = int(np.searchsorted(bounds, k, side="right") - 1)
         seg = segments[min(seg_index, len(segments) - 1)]
-        mode = seg.settings()
+        mode = body.similar(seg.settings())
         if k == bounds[seg_index]:
             step_count = 0  # steps taken in this segment
         stepping_done = mode.steps and step_count >= mode.steps

@@ -1,6 +1,7 @@
 //! Extractor settings, their defaults and their checks. Every default is documented here
 //! and in the crate docs; the Python `FeatureConfig` exposes the same fields.
 
+use crate::body_scale::Units;
 use crate::error::FeatureError;
 use crate::geometry::{UpAxis, Vec3};
 
@@ -50,10 +51,27 @@ pub struct Config {
     pub ground_time_constant_s: f64,
     /// Horizon (s) of the maximum foot height.
     pub max_height_horizon_s: f64,
+    /// Both feet in contact this long (s) clears the step metrics: standing has no step.
+    /// Longer than any double support of walking (0.1 to 0.4 s).
+    pub step_rest_s: f64,
     /// Longest occlusion (s) bridged by extrapolation; longer gaps reset the body's filters.
     pub max_gap_s: f64,
     /// Time (s) after a start or a reset during which frames are marked invalid.
     pub settle_s: f64,
+    /// Units of the state vector: SI, or body units ([`crate::body_scale`]; what the
+    /// shipped models read).
+    pub units: Units,
+    /// Time constant (s) with which the leg-length estimate follows a greater base height.
+    pub leg_rise_s: f64,
+    /// Time constant (s) with which it follows a smaller one while nearly upright.
+    pub leg_fall_s: f64,
+    /// Share of the estimate above which the person counts as nearly upright.
+    pub upright_fraction: f64,
+    /// Bounds (m) of the leg-length estimate.
+    pub leg_min_m: f64,
+    pub leg_max_m: f64,
+    /// Time constant (s) of the running mean of the feet midpoint relative to the base.
+    pub posture_s: f64,
 }
 
 impl Default for Config {
@@ -74,8 +92,16 @@ impl Default for Config {
             contact_height_width: 0.01,
             ground_time_constant_s: 0.05,
             max_height_horizon_s: 1.0,
+            step_rest_s: 0.6,
             max_gap_s: 0.1,
             settle_s: 0.25,
+            units: Units::Si,
+            leg_rise_s: 0.5,
+            leg_fall_s: 30.0,
+            upright_fraction: 0.9,
+            leg_min_m: 0.45,
+            leg_max_m: 1.5,
+            posture_s: 4.0,
         }
     }
 }
@@ -95,6 +121,11 @@ impl Config {
             ("contact_height_width", self.contact_height_width),
             ("ground_time_constant_s", self.ground_time_constant_s),
             ("max_height_horizon_s", self.max_height_horizon_s),
+            ("step_rest_s", self.step_rest_s),
+            ("leg_rise_s", self.leg_rise_s),
+            ("leg_fall_s", self.leg_fall_s),
+            ("leg_min_m", self.leg_min_m),
+            ("posture_s", self.posture_s),
         ];
         for (name, value) in positive {
             if !(value.is_finite() && value > 0.0) {
@@ -105,6 +136,12 @@ impl Config {
             if !(value.is_finite() && value >= 0.0) {
                 return Err(FeatureError::Config(format!("{name} must be zero or positive, got {value}")));
             }
+        }
+        if !(self.upright_fraction > 0.0 && self.upright_fraction < 1.0) {
+            return Err(FeatureError::Config(format!("upright_fraction must be between 0 and 1, got {}", self.upright_fraction)));
+        }
+        if !(self.leg_max_m.is_finite() && self.leg_max_m > self.leg_min_m) {
+            return Err(FeatureError::Config(format!("leg_max_m must be greater than leg_min_m ({}), got {}", self.leg_min_m, self.leg_max_m)));
         }
         let n = crate::geometry::norm(self.forward_axis);
         if !(n.is_finite() && n > 1e-6) {

@@ -1,11 +1,12 @@
 //! The stateful extractor: one frame in, its 34-value state vector out. The batch entry
 //! point runs the very same code over every frame, so both give identical results.
 
+use crate::body_scale::{BodyScale, Factors, LegLimits, ScaleAlphas, Units};
 use crate::config::{Config, HeadingSource};
 use crate::contact::{support_phase, ContactModel, ContactTrack};
 use crate::error::FeatureError;
 use crate::filters::{alpha, time_constant, LowPass3, WindowMax};
-use crate::geometry::{is_finite3, norm, quat_normalize, quat_rotate, sub, HeadingFrame, Quat, Vec3};
+use crate::geometry::{is_finite3, norm, quat_normalize, quat_rotate, scale, sub, HeadingFrame, Quat, Vec3};
 use crate::tracks::{Alphas, OrientationTrack, PointTrack, Presence, Sample};
 
 pub const N_FEATURES: usize = 34;
@@ -16,7 +17,9 @@ pub const FEET_HEADING_MIN_SPEED: f64 = 0.3;
 
 /// Bumped whenever a definition, default or the order of the state vector changes; models
 /// record the version they were trained on.
-pub const FEATURE_VERSION: u32 = 1;
+/// Version 2: body units (`Units::Body`) added; step metrics cleared after `step_rest_s`
+/// with both feet down.
+pub const FEATURE_VERSION: u32 = 2;
 
 #[rustfmt::skip] // three to a line, as the state vector groups them
 pub const FEATURE_NAMES: [&str; N_FEATURES] = [
@@ -85,7 +88,13 @@ pub struct Extractor {
     contacts: [ContactTrack; 2],
     heading: Heading,
     steps: [f64; 3],
+    /// Since when both feet have been in contact (None while one is not).
+    both_down_since: Option<f64>,
     max_height: WindowMax,
+    leg_limits: LegLimits,
+    body: BodyScale,
+    /// The last body-unit factors (held while a body is not tracked).
+    factors: Option<Factors>,
 }
 
 impl Extractor {
@@ -96,7 +105,6 @@ impl Extractor {
             [time_constant(config.position_cutoff_hz), time_constant(config.derivative_cutoff_hz), time_constant(config.feet_heading_cutoff_hz), config.ground_time_constant_s];
         let contact_model = ContactModel::new(&config);
         Ok(Extractor {
-            config,
             forward,
             taus,
             velocity_lag: 2.0 * taus[0] + taus[1],
@@ -109,7 +117,12 @@ impl Extractor {
             contacts: Default::default(),
             heading: Default::default(),
             steps: [0.0; 3],
+            both_down_since: None,
             max_height: WindowMax::with_capacity(512),
+            leg_limits: LegLimits { min_m: config.leg_min_m, max_m: config.leg_max_m, upright_fraction: config.upright_fraction },
+            body: BodyScale::default(),
+            factors: None,
+            config,
         })
     }
 
@@ -201,37 +214,63 @@ impl Extractor {
                     self.steps = [d[0], d[1].abs(), d[2]];
                 }
             }
+            // Standing: both feet down for `step_rest_s` clears the last step (no gait, no step).
+            let both_down = cl.in_contact && cr.in_contact;
+            let since = *self.both_down_since.get_or_insert(f.t);
+            if !both_down {
+                self.both_down_since = None;
+            } else if f.t - since >= self.config.step_rest_s {
+                self.steps = [0.0; 3];
+            }
         }
         let max_height = self.max_height.update(f.t, cl.height.max(cr.height), self.config.max_height_horizon_s);
 
         let settled = self.presence.iter().all(|p| f.t >= p.settle_until);
+        let k = self.factors(&frame, tracked, &a);
         let base = &self.points[BASE];
         let omega = match self.config.heading {
             HeadingSource::Orientation => self.orientation.omega,
             HeadingSource::Feet => [0.0, 0.0, self.heading.yaw_rate.value().map_or(0.0, |r| r[0])],
         };
-        let mut put = |at: usize, v: Vec3| {
-            let v = frame.apply(v);
+        let mut put = |at: usize, v: Vec3, origin: Vec3, factor: f64| {
+            let v = scale(sub(frame.apply(v), origin), factor);
             features[at..at + 3].copy_from_slice(&[v[0] as f32, v[1] as f32, v[2] as f32]);
         };
-        put(0, base.vel);
-        put(3, omega);
-        put(6, base.acc);
+        const ZERO: Vec3 = [0.0; 3];
+        put(0, base.vel, ZERO, k.speed);
+        put(3, omega, ZERO, k.angular_rate);
+        put(6, base.acc, ZERO, k.acceleration);
         for (at, b) in [(9, LEFT), (18, RIGHT)] {
             let p = &self.points[b];
-            put(at, p.vel);
-            put(at + 3, p.acc);
-            put(at + 6, sub(p.position, base.position));
+            put(at, p.vel, ZERO, k.speed);
+            put(at + 3, p.acc, ZERO, k.acceleration);
+            put(at + 6, sub(p.position, base.position), k.relative_origin, k.length);
         }
         let [length, width, height] = self.steps;
         let phase = support_phase(cl.in_contact, cr.in_contact);
-        features[27..].copy_from_slice(&[length, width, height, max_height, cl.probability, cr.probability, phase].map(|v| v as f32));
+        let lengths = [length, width, height, max_height].map(|v| (v * k.length) as f32);
+        features[27..31].copy_from_slice(&lengths);
+        features[31..].copy_from_slice(&[cl.probability, cr.probability, phase].map(|v| v as f32));
         // Finite by construction; the guard keeps a pathological input from leaking NaN or
         // inf (checked as a whole first: it vectorises, and it is almost never false).
         if !features.iter().all(|v| v.is_finite()) {
             features.iter_mut().filter(|v| !v.is_finite()).for_each(|v| *v = 0.0);
         }
         Ok(tracked && settled)
+    }
+
+    /// This frame's unit factors: SI, or body units from the trackers, updated while every
+    /// body is tracked and held otherwise.
+    fn factors(&mut self, frame: &HeadingFrame, tracked: bool, a: &Alphas) -> Factors {
+        if self.config.units == Units::Si {
+            return Factors::SI;
+        }
+        if tracked || self.factors.is_none() {
+            let [b, l, r] = [BASE, LEFT, RIGHT].map(|i| self.points[i].position);
+            let midpoint = frame.apply(sub([(l[0] + r[0]) * 0.5, (l[1] + r[1]) * 0.5, (l[2] + r[2]) * 0.5], b));
+            self.factors = Some(self.body.update(-midpoint[2], midpoint, &a.scale, &self.leg_limits));
+        }
+        self.factors.expect("set above")
     }
 
     /// The filters' factors for this interval, reused while the interval stays the same to
@@ -249,6 +288,10 @@ impl Extractor {
             derivative: alpha(dt, self.taus[1]),
             feet_heading: alpha(dt, self.taus[2]),
             ground: alpha(dt, self.taus[3]),
+            scale: match self.config.units {
+                Units::Si => ScaleAlphas::default(),
+                Units::Body => ScaleAlphas { rise: alpha(dt, self.config.leg_rise_s), fall: alpha(dt, self.config.leg_fall_s), posture: alpha(dt, self.config.posture_s) },
+            },
         };
         self.last_alphas = Some((dt, a));
         a

@@ -40,7 +40,8 @@
 //! to rest, and held until the next: with `d` the striking foot's footprint minus the other
 //! foot's footprint (where each last stood still), in the heading frame, step length =
 //! `d.x` (negative when stepping backwards), step width = `|d.y|`, step height = `d.z` (the stair rise when climbing step over step, negative going down).
-//! They are zero until the first strike.
+//! They are zero until the first strike, and return to zero once both feet have been in
+//! contact for `step_rest_s` (default 0.6 s): a person standing takes no step.
 //!
 //! **Maximum foot height** is the largest height of either foot above its own ground
 //! estimate over the last `max_height_horizon_s` (default 1 s, about one stride).
@@ -48,6 +49,15 @@
 //! **Contact** is described in [`contact`]: foot speed and height above a per-foot ground
 //! estimate that follows stairs and steps. The support phase uses the contact states with
 //! hysteresis (on above 0.6, off below 0.4).
+//!
+//! ## Units
+//! By default every value is in metres, seconds and radians. With `units = Body` (what the
+//! shipped models read) the vector is in the dimensionless body units of
+//! [`body_scale`]: lengths over a leg length estimated from the stream, speeds over
+//! `sqrt(g L)`, rates times `sqrt(L / g)`, accelerations over `g`, the feet's position
+//! relative to the base taken from running posture baselines. The same motion by a taller
+//! or shorter person, or with the waist body worn higher or further forward, then gives
+//! (nearly) the same vector.
 //!
 //! ## Gaps and validity
 //! A body is occluded when its valid flag is false or a coordinate is not finite (and the
@@ -60,6 +70,7 @@
 //! frame whose time is not after the previous one is rejected with an error and changes
 //! nothing.
 
+pub mod body_scale;
 pub mod config;
 pub mod contact;
 pub mod error;
@@ -71,6 +82,7 @@ pub mod tracks;
 #[cfg(feature = "python")]
 mod python;
 
+pub use body_scale::Units;
 pub use config::{Config, HeadingSource};
 pub use error::FeatureError;
 pub use extractor::{extract_batch, extract_into, Extractor, Frame, Output, FEATURE_NAMES, FEATURE_VERSION, N_FEATURES};

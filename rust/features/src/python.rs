@@ -7,7 +7,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::{extract_into, Config, Extractor, FeatureError, Frame, HeadingSource, UpAxis};
+use crate::{extract_into, Config, Extractor, FeatureError, Frame, HeadingSource, Units, UpAxis};
 use crate::{FEATURE_NAMES, FEATURE_VERSION, N_FEATURES};
 
 pyo3::create_exception!(_features, PyFeatureError, PyValueError, "Bad input to the feature extractor: wrong shapes, bad configuration, or time not increasing.");
@@ -32,6 +32,14 @@ fn parse_heading(heading: &str) -> PyResult<HeadingSource> {
     }
 }
 
+fn parse_units(units: &str) -> PyResult<Units> {
+    match units {
+        "si" => Ok(Units::Si),
+        "body" => Ok(Units::Body),
+        other => Err(PyFeatureError::new_err(format!("units must be 'si' or 'body', got {other:?}"))),
+    }
+}
+
 /// Extractor settings. Every argument is keyword-only; omitted ones take the documented
 /// defaults of the Rust core (see the crate docs).
 #[pyclass(name = "FeatureConfig", module = "gaitrt._features", frozen, eq)]
@@ -45,14 +53,15 @@ macro_rules! config_class {
         #[pymethods]
         impl PyFeatureConfig {
             #[new]
-            #[pyo3(signature = (*, up = "y", heading = "orientation", forward_axis = None, $($field = None),*))]
+            #[pyo3(signature = (*, up = "y", heading = "orientation", forward_axis = None, units = "si", $($field = None),*))]
             #[allow(clippy::too_many_arguments)]
-            fn new(up: &str, heading: &str, forward_axis: Option<[f64; 3]>, $($field: Option<f64>),*) -> PyResult<Self> {
+            fn new(up: &str, heading: &str, forward_axis: Option<[f64; 3]>, units: &str, $($field: Option<f64>),*) -> PyResult<Self> {
                 let d = Config::default();
                 let inner = Config {
                     up: parse_up(up)?,
                     heading: parse_heading(heading)?,
                     forward_axis: forward_axis.unwrap_or(d.forward_axis),
+                    units: parse_units(units)?,
                     $($field: $field.unwrap_or(d.$field)),*
                 };
                 inner.validate().map_err(to_py)?;
@@ -83,6 +92,14 @@ macro_rules! config_class {
             }
 
             #[getter]
+            fn units(&self) -> &'static str {
+                match self.inner.units {
+                    Units::Si => "si",
+                    Units::Body => "body",
+                }
+            }
+
+            #[getter]
             fn forward_axis(&self) -> (f64, f64, f64) {
                 let [x, y, z] = self.inner.forward_axis;
                 (x, y, z)
@@ -98,6 +115,7 @@ macro_rules! config_class {
                 d.set_item("up", self.up())?;
                 d.set_item("heading", self.heading())?;
                 d.set_item("forward_axis", self.inner.forward_axis.to_vec())?;
+                d.set_item("units", self.units())?;
                 $(d.set_item(stringify!($field), self.inner.$field)?;)*
                 Ok(d)
             }
@@ -118,8 +136,15 @@ config_class!(
     contact_height_width,
     ground_time_constant_s,
     max_height_horizon_s,
+    step_rest_s,
     max_gap_s,
     settle_s,
+    leg_rise_s,
+    leg_fall_s,
+    upright_fraction,
+    leg_min_m,
+    leg_max_m,
+    posture_s,
 );
 
 fn config_or_default(config: Option<PyRef<'_, PyFeatureConfig>>) -> Config {

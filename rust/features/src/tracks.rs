@@ -1,6 +1,7 @@
 //! Per-body filter chains: position -> velocity -> acceleration, orientation -> angular
 //! velocity, and the gap bookkeeping that decides what each body's filters are fed.
 
+use crate::body_scale::ScaleAlphas;
 use crate::filters::{low_pass, LowPass3, QuatLowPass};
 use crate::geometry::{add, quat_conj, quat_mul, quat_to_rotvec, scale, sub, Quat, Vec3};
 
@@ -12,6 +13,8 @@ pub struct Alphas {
     pub derivative: f64,
     pub feet_heading: f64,
     pub ground: f64,
+    /// The body-scale trackers' factors (zero in SI units, where they are unused).
+    pub scale: ScaleAlphas,
 }
 
 /// Two cascaded low-passes on the position, then a smoothed backward difference for the
@@ -201,7 +204,7 @@ mod tests {
 
     fn alphas(dt: f64) -> Alphas {
         let a = alpha(dt, time_constant(6.0));
-        Alphas { inv_dt: 1.0 / dt, position: a, derivative: a, feet_heading: a, ground: a }
+        Alphas { inv_dt: 1.0 / dt, position: a, derivative: a, feet_heading: a, ground: a, scale: Default::default() }
     }
 
     #[test]

@@ -282,3 +282,16 @@ fn bad_configuration_is_an_error() {
     let bad = Config { forward_axis: [0.0; 3], ..Config::default() };
     assert!(Extractor::new(bad).is_err());
 }
+
+#[test]
+fn standing_after_steps_clears_the_step_metrics() {
+    // The staircase ends with 1.5 s standing on the top tread: the last step is held while
+    // both feet have been down for less than step_rest_s, then cleared.
+    let frames = staircase(0.17, 0.28, 4);
+    let out = run(z_up(), &frames);
+    let last = out.last().unwrap().features;
+    assert_eq!([last[idx("step_length")], last[idx("step_width")], last[idx("step_height")]], [0.0; 3]);
+    let rest = (z_up().step_rest_s * RATE) as usize;
+    let held = &out[out.len() - (1.5 * RATE) as usize + rest / 2].features;
+    assert!((held[idx("step_height")] - 0.17).abs() < 0.005, "the last step is held at first: {}", held[idx("step_height")]);
+}

@@ -1,0 +1,126 @@
+"""Frame by frame, on people the model never saw: every run of a `gaitrt train` folder
+(leave-one-group-out folds, the recording split) streamed over its own held-out real
+recordings through the runtime, as `gaitrt classify` would (its model file, the command
+line's hysteresis), and scored per frame against the rule-based labels: per-class F1,
+macro-F1 over the classes the fold's test set holds, the confusion matrix (also as a
+figure). Writes results/people.json, results/people.md and results/people/*.png.
+
+    python benches/bench_people.py RUNS [--quick] [--hop 10]
+
+RUNS is e.g. export/runs-people after `gaitrt train --config configs/people.toml` and
+`configs/people_logo.toml`. Needs gaitrt-train (the splits are its own).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from _common import DATA, RESULTS, write
+from gaitrt.frames import recording_frames, resample_recording
+from gaitrt.labelling import entries_by_name, read_entry
+from gaitrt.labels import UNLABELLED
+from gaitrt.model import load_model
+from gaitrt.runtime import Classifier
+
+HOLD = 12
+
+
+def frame_modes(entry, model, hop: int, n_labels: int) -> np.ndarray:
+    """The runtime's mode at every model-rate frame of a recording, aligned with its clip
+    (clips start at their first valid frame)."""
+    rec, _ = resample_recording(read_entry(entry), model.info.rate_hz)
+    c = Classifier.for_recording(rec, model, hop=hop, hold=HOLD)
+    modes = np.array([c.push_frame(f).mode for f in recording_frames(rec)], dtype=object)
+    return modes[len(modes) - n_labels :]
+
+
+def score(truth: np.ndarray, pred: np.ndarray, classes: list[str]) -> dict:
+    index = {c: i for i, c in enumerate(classes)}
+    cm = np.zeros((len(classes), len(classes) + 1), int)  # last column: no answer
+    for t, p in zip(truth, pred):
+        cm[index[t], index.get(p, len(classes))] += 1
+    present = [i for i in range(len(classes)) if cm[i].sum()]
+    f1 = {}
+    for i in present:
+        tp, fn, fp = cm[i, i], cm[i].sum() - cm[i, i], cm[:, i].sum() - cm[i, i]
+        f1[classes[i]] = float(2 * tp / max(2 * tp + fn + fp, 1))
+    answered = cm[:, :-1].sum()
+    return {
+        "frames": int(cm.sum()), "answered": int(answered), "accuracy_of_answered": float(np.trace(cm[:, :-1]) / max(answered, 1)),
+        "per_class_f1": f1, "macro_f1": float(np.mean(list(f1.values()))) if f1 else None, "classes_in_test": [classes[i] for i in present],
+        "confusion": cm.tolist(),
+    }
+
+
+def figure(name: str, result: dict, classes: list[str], out: Path) -> Path:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    cm = np.array(result["confusion"], float)
+    norm = cm / np.maximum(cm.sum(1, keepdims=True), 1)
+    fig, ax = plt.subplots(figsize=(5, 4))
+    ax.imshow(norm, cmap="Blues", vmin=0, vmax=1)
+    for i in range(cm.shape[0]):
+        for j in range(cm.shape[1]):
+            if cm[i, j]:
+                ax.text(j, i, f"{int(cm[i, j])}", ha="center", va="center", fontsize=7, color="white" if norm[i, j] > 0.5 else "black")
+    ax.set_xticks(range(len(classes) + 1), [*classes, "none"], rotation=45, ha="right"), ax.set_yticks(range(len(classes)), classes)
+    ax.set_xlabel("runtime's mode (frames)"), ax.set_ylabel("label")
+    ax.set_title(f"held out: {name}\nframe macro-F1 {result['macro_f1']:.3f}", fontsize=9)
+    fig.tight_layout()
+    path = out / f"{name.replace(':', '-').replace('/', '-')}.png"
+    fig.savefig(path, dpi=120), plt.close(fig)
+    return path
+
+
+def main() -> None:
+    from gaitrt_train.data import shared_clips
+    from gaitrt_train.experiment import real_split
+
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("runs", type=Path)
+    ap.add_argument("--quick", action="store_true", help="every 5th test recording")
+    ap.add_argument("--hop", type=int, default=10, help="window engine: frames between window runs")
+    args = ap.parse_args()
+    entries = entries_by_name(DATA)
+    clips = shared_clips(DATA, 120.0)
+    out = RESULTS / "people"
+    out.mkdir(parents=True, exist_ok=True)
+    results = {}
+    for metrics_path in sorted(args.runs.glob("*/*/metrics.json")):
+        m = json.loads(metrics_path.read_text())
+        if m.get("leaky") or "onnx" not in m:
+            continue
+        model = load_model(m["onnx"])
+        classes = model.info.classes
+        test = real_split(m["split"], clips, 0)[2]
+        if args.quick:
+            test = test[::5]
+        truth, pred = [], []
+        for k in test:
+            clip = clips[k]
+            keep = np.isin(clip.labels, classes) & (clip.labels != UNLABELLED)
+            modes = frame_modes(entries[clip.name], model, args.hop, len(clip.labels))
+            truth.append(clip.labels[keep]), pred.append(modes[keep])
+        r = score(np.concatenate(truth), np.concatenate(pred), classes)
+        r.update(model=m["model"], split=m["split"], recordings=len(test), window_macro_f1=m.get("f1"))
+        r["figure"] = str(figure(f"{m['split']} {m['model']}", r, classes, out))
+        results[f"{m['split']}/{m['model']}"] = r
+        f1 = "  ".join(f"{c} {v:.2f}" for c, v in r["per_class_f1"].items())
+        print(f"{m['split']:40s} {m['model']:24s} frame macro-F1 {r['macro_f1']:.3f}  ({r['frames']} frames, {len(test)} recordings)  {f1}")
+    lines = ["| held out | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " |", "|---|---|---|---|---|" + "---|" * len(classes)]
+    for r in results.values():
+        lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + " |")
+    (RESULTS / ("people-quick.md" if args.quick else "people.md")).write_text("\n".join(lines) + "\n")
+    print("\n".join(lines))
+    print(f"wrote {write('people-quick' if args.quick else 'people', {'runs': str(args.runs), 'hold': HOLD, 'hop': args.hop, 'folds': results})}")
+
+
+if __name__ == "__main__":
+    main()

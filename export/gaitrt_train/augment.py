@@ -1,0 +1,134 @@
+"""Augmentation of real recordings: other builds, other rigid-body placements, other set-ups.
+
+Applied to the raw positions before the features (so the Rust extractor sees exactly what
+a stream of that person would give), each augmented copy draws, per recording:
+
+- **body scale** `s` (`scale`, about 0.8 to 1.25): positions times `s` and time times
+  `sqrt(s)`, Hof's dynamic similarity (a taller person's same gait at the same Froude number);
+- **waist body placement** (`base_up_m`, `base_forward_m`): an offset in the base's own axes,
+  as a belt worn above the hip joints or a body in front of or behind the pelvis;
+- **foot body placement** (`foot_along`, `foot_down_m`): a point on the foot instead of the
+  ankle joint, `along` times the ankle-to-toe vector plus `down` metres below that line in
+  the foot's sagittal plane (heel about -0.25 and 0.06, mid-foot about 0.5 and 0.04). It
+  needs the toe joints (the readers' `foot="toe"`); without them the feet stay at the ankle;
+- **heading**: the whole take turned about the vertical;
+- **input rate** (`rates_hz`): the take resampled to one of these before the model clock;
+- **noise** (`noise_mm`, standard deviation per coordinate) and **occlusion gaps**
+  (`gaps_per_minute`, each `gap_s` long on one random body; under the extractor's 0.1 s
+  bridging limit they stay valid, as in a clean Motive take).
+
+The drawn values of each copy are kept with it (`Augmented.params`) for the record.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from gaitrt.frames import resample_recording
+from gaitrt.io.rotations import quat_multiply, quat_rotate
+from gaitrt.joins import up_vector, yaw_quat
+from gaitrt.recording import Recording
+
+
+@dataclass(frozen=True)
+class Augmentation:
+    copies: int = 2
+    scale: tuple[float, float] = (0.8, 1.25)
+    base_up_m: tuple[float, float] = (-0.05, 0.15)
+    base_forward_m: tuple[float, float] = (-0.05, 0.05)
+    foot_along: tuple[float, float] = (-0.3, 0.55)
+    foot_down_m: tuple[float, float] = (0.0, 0.07)
+    rates_hz: tuple[float, ...] = (30.0, 60.0, 100.0, 120.0, 240.0)
+    noise_mm: tuple[float, float] = (0.0, 2.0)
+    gaps_per_minute: float = 4.0
+    gap_s: tuple[float, float] = (0.02, 0.08)
+
+    @classmethod
+    def from_config(cls, table: dict) -> "Augmentation":
+        known = {f for f in cls.__dataclass_fields__}
+        unknown = sorted(set(table) - known)
+        if unknown:
+            raise ValueError(f"[augment] has no setting {', '.join(unknown)} (settings: {', '.join(sorted(known))})")
+        return cls(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in table.items()})
+
+
+@dataclass
+class Augmented:
+    recording: Recording
+    labels: np.ndarray
+    params: dict = field(default_factory=dict)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = np.linalg.norm(v, axis=-1, keepdims=True)
+    return np.divide(v, n, out=np.zeros_like(v), where=n > 1e-9)
+
+
+def foot_point(ankle: np.ndarray, toe: np.ndarray, up: np.ndarray, along: float, down: float) -> np.ndarray:
+    """A point on the foot: `along` times ankle-to-toe from the ankle, `down` metres below
+    that line in the foot's sagittal plane."""
+    forward = toe - ankle
+    lateral = _unit(np.cross(forward, up))
+    foot_up = _unit(np.cross(lateral, forward))
+    return ankle + along * forward - down * foot_up
+
+
+def _gaps(valid: np.ndarray, rate_hz: float, rng: np.random.Generator, per_minute: float, length_s: tuple[float, float]) -> np.ndarray:
+    valid = valid.copy()
+    n = len(valid)
+    count = rng.poisson(per_minute * n / rate_hz / 60.0)
+    for _ in range(count):
+        start = int(rng.integers(0, n))
+        frames = max(1, int(round(rng.uniform(*length_s) * rate_hz)))
+        valid[start : start + frames, int(rng.integers(0, 3))] = False
+    return valid
+
+
+def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, aug: Augmentation, toes: tuple[np.ndarray, np.ndarray] | None = None) -> Augmented:
+    """One augmented copy of a recording (positions in metres) and its labels carried along."""
+    up = up_vector(recording)
+    s = float(np.exp(rng.uniform(*np.log(aug.scale))))
+    p = {"scale": s, "base_up_m": rng.uniform(*aug.base_up_m), "base_forward_m": rng.uniform(*aug.base_forward_m)}
+    left, right = recording.left, recording.right
+    if toes is not None:
+        p["foot_along"], p["foot_down_m"] = rng.uniform(*aug.foot_along), rng.uniform(*aug.foot_down_m)
+        left = foot_point(left, toes[0], up, p["foot_along"], p["foot_down_m"])
+        right = foot_point(right, toes[1], up, p["foot_along"], p["foot_down_m"])
+    base = recording.base.copy()
+    quat = recording.base_quat
+    if quat is not None:
+        local = p["base_up_m"] * up + p["base_forward_m"] * np.asarray(recording.forward_axis, float)
+        base = base + quat_rotate(quat, local)
+    else:
+        base = base + p["base_up_m"] * up
+    p["heading_rad"] = rng.uniform(-math.pi, math.pi)
+    turn = yaw_quat(up, p["heading_rad"])
+    rotate = lambda x: quat_rotate(turn, x) * s  # noqa: E731
+    p["noise_mm"] = rng.uniform(*aug.noise_mm)
+    noise = lambda x: x + rng.normal(0.0, p["noise_mm"] / 1000.0, x.shape)  # noqa: E731
+    valid = _gaps(recording.valid, recording.rate_hz, rng, aug.gaps_per_minute, aug.gap_s)
+    hide = lambda x, k: np.where(valid[:, k : k + 1], x, np.nan)  # noqa: E731
+    out = Recording(
+        t=recording.t * math.sqrt(s),
+        base=hide(noise(rotate(base)), 0),
+        left=hide(noise(rotate(left)), 1),
+        right=hide(noise(rotate(right)), 2),
+        base_quat=quat_multiply(turn, quat) if quat is not None else None,
+        valid=valid,
+        rate_hz=recording.rate_hz / math.sqrt(s),
+        up=recording.up,
+        forward_axis=recording.forward_axis,
+        source=recording.source,
+        format=recording.format,
+        metadata={**recording.metadata, "augmented": True},
+    )
+    p["rate_hz"] = float(rng.choice(aug.rates_hz))
+    out, carried = resample_recording(out, p["rate_hz"], labels)
+    return Augmented(out, carried if carried is not None else labels, {k: float(v) for k, v in p.items()})
+
+
+def describe(aug: Augmentation) -> dict:
+    return asdict(aug)
