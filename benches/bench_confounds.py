@@ -1,14 +1,11 @@
-"""Two known weaknesses of the shipped model, measured on SIMULATED takes (exact truth, one
-factor changed at a time). Prints the mean class probabilities over the last 2.5 s and writes
-results/confounds.json.
+"""Two confounds that the models of feature version 1 had, measured on SIMULATED takes (exact
+truth, one factor changed at a time). Prints the mean class probabilities over the last 2.5 s
+and writes results/confounds.json. `bench_invariance.py` measures build, placement and rate
+on real recordings; this one stays as the narrow check.
 
-1. Body build: standing and squatting walkers whose pelvis stands 0.84 to 1.00 m high. The
-   training data's standing clips are nearly all Bandai performers (pelvis about 0.78 m above
-   the ankles) and its quasi-static clips nearly all HDM05 actors (0.8 to 1.0 m), so the
-   model partly tells standing from quasi-static work by build.
-2. History: standing after walking or jogging. Every training clip of standing starts from
-   standing, so the model never saw still feet after steps (the step metrics still hold the
-   last step).
+1. Body build: standing and squatting walkers whose pelvis stands 0.84 to 1.00 m high (the
+   version-1 models told standing from quasi-static work by the pelvis height).
+2. History: standing after walking or jogging (no version-1 training clip stood after moving).
 
     python benches/bench_confounds.py
 """

@@ -32,8 +32,8 @@ import numpy as np
 from _common import DATA, write
 import gaitrt
 from gaitrt.frames import recording_frames, resample_recording
-from gaitrt.io.rotations import quat_rotate
 from gaitrt.joins import up_vector
+from gaitrt.placement import base_offset, foot_point
 from gaitrt.labelling import read_manifest
 from gaitrt.model import load_model, bundled_model_path
 from gaitrt.runtime import Classifier
@@ -59,21 +59,12 @@ def _with(rec: gaitrt.Recording, **arrays) -> gaitrt.Recording:
 
 
 def raised(rec: gaitrt.Recording, metres: float) -> gaitrt.Recording:
-    return _with(rec, base=rec.base + quat_rotate(rec.base_quat, metres * up_vector(rec)))
+    return _with(rec, base=base_offset(rec.base, rec.base_quat, up_vector(rec), rec.forward_axis, metres))
 
 
 def feet_at(rec: gaitrt.Recording, toe: gaitrt.Recording, along: float, down: float) -> gaitrt.Recording:
     up = up_vector(rec)
-
-    def point(ankle: np.ndarray, toes: np.ndarray) -> np.ndarray:
-        forward = toes - ankle
-        lateral = np.cross(forward, up)
-        lateral /= np.linalg.norm(lateral, axis=1, keepdims=True)
-        foot_up = np.cross(lateral, forward)
-        foot_up /= np.linalg.norm(foot_up, axis=1, keepdims=True)
-        return ankle + along * forward - down * foot_up
-
-    return _with(rec, left=point(rec.left, toe.left), right=point(rec.right, toe.right))
+    return _with(rec, left=foot_point(rec.left, toe.left, up, along, down), right=foot_point(rec.right, toe.right, up, along, down))
 
 
 def scaled(rec: gaitrt.Recording, s: float) -> gaitrt.Recording:

@@ -77,6 +77,19 @@ def test_the_labeller_marks_standing_at_the_ends_of_a_walk_and_leaves_the_edges_
     assert set(lab[101:121]) == {""}  # the 0.2 s margin after standing ends
 
 
+def test_a_jump_clip_stands_at_its_still_ends_only_where_the_pelvis_is_upright():
+    from gaitrt import FEATURE_NAMES
+
+    t = np.arange(400) / 100.0
+    f = _features_with_speed(np.where((t > 1.5) & (t < 2.5), 1.0, 0.0))
+    height = np.where(t < 1.0, 0.6, 0.9)  # a crouch while still at the start, upright at the end
+    for side in ("left_rel_z", "right_rel_z"):
+        f[:, FEATURE_NAMES.index(side)] = -height
+    lab = label_frames("jump", t, f, np.ones(400, bool))
+    assert set(lab[:90]) == {""}  # crouched: not standing
+    assert set(lab[300:]) == {"stand"} and set(lab[171:230]) == {"jump"}
+
+
 def test_a_pause_inside_a_walk_is_undecided_and_invalid_frames_are_unlabelled():
     t = np.arange(500) / 100.0
     speed = np.where((t > 2.0) & (t < 3.0), 0.0, 1.2)

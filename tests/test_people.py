@@ -97,6 +97,26 @@ def test_a_join_needs_one_rate():
         join(a, b)
 
 
+# --- rigid-body placement -------------------------------------------------------------------
+
+def test_a_foot_point_on_the_heel_lies_behind_and_below_the_ankle():
+    from gaitrt.placement import foot_point
+
+    ankle, toe = np.array([[0.0, 0.1, 0.0]]), np.array([[0.0, 0.02, 0.15]])  # Y up, foot along +Z
+    heel = foot_point(ankle, toe, np.array([0.0, 1.0, 0.0]), -0.25, 0.06)[0]
+    assert heel[2] < 0 and heel[1] < ankle[0, 1]
+    mid = foot_point(ankle, toe, np.array([0.0, 1.0, 0.0]), 0.5, 0.0)[0]
+    assert np.allclose(mid, (ankle[0] + toe[0]) / 2)
+
+
+def test_a_waist_body_worn_higher_moves_along_its_own_up_axis():
+    from gaitrt.placement import base_offset
+
+    tilted = np.array([[np.sin(np.pi / 8), 0.0, 0.0, np.cos(np.pi / 8)]])  # 45 degrees about x
+    moved = base_offset(np.zeros((1, 3)), tilted, np.array([0.0, 1.0, 0.0]), (0.0, 0.0, 1.0), 0.1)
+    assert np.allclose(moved, [[0.0, 0.1 * np.cos(np.pi / 4), 0.1 * np.sin(np.pi / 4)]])
+
+
 # --- the simulator's builds ------------------------------------------------------------------
 
 def test_a_larger_simulated_walker_is_dynamically_similar():

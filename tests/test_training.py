@@ -250,14 +250,6 @@ def test_augmentation_changes_the_person_and_carries_the_labels():
     assert height(out) == pytest.approx(1.2 * (height(rec) + 0.1), abs=0.01)  # raised 10 cm, then scaled
 
 
-def test_a_foot_point_on_the_heel_lies_behind_and_below_the_ankle():
-    from gaitrt_train.augment import foot_point
-
-    ankle, toe = np.array([[0.0, 0.1, 0.0]]), np.array([[0.0, 0.02, 0.15]])  # Y up, foot along +Z
-    heel = foot_point(ankle, toe, np.array([0.0, 1.0, 0.0]), -0.25, 0.06)[0]
-    assert heel[2] < 0 and heel[1] < ankle[0, 1]
-
-
 def test_synthetic_clips_train_only_when_every_part_is_in_training():
     from gaitrt_train.experiment import _split
 
@@ -272,3 +264,17 @@ def test_synthetic_clips_train_only_when_every_part_is_in_training():
     trained = {clips[k].name for k in w.clip[tr]}
     assert "r0#aug0" in trained and "r15#aug0" not in trained and "r0+r15" not in trained
     assert {clips[k].group for k in w.clip[te]} == {"b"} and not any(clips[k].synthetic for k in w.clip[np.concatenate([va, te])])
+
+
+def test_a_standing_take_may_get_a_staggered_stance_and_a_walk_never():
+    from gaitrt.simulate import simulate
+    from gaitrt_train.augment import Augmentation, augment
+
+    aug = Augmentation(scale=(1.0, 1.0), base_up_m=(0.0, 0.0), base_forward_m=(0.0, 0.0), rates_hz=(120.0,), noise_mm=(0.0, 0.0), gaps_per_minute=0.0, stance_m=(0.3, 0.3), stance_probability=1.0)
+    for script, moved in (("stand 3s", True), ("walk 3s", False)):
+        rec, labels = simulate(script, rate_hz=120.0, heading_deg=0.0)
+        a = augment(rec, labels, np.random.default_rng(1), aug)
+        assert ("stance_m" in a.params) == moved
+        if moved:
+            gap = lambda r: np.linalg.norm((r.left - r.right)[100])  # noqa: E731
+            assert abs(gap(a.recording) - np.hypot(0.3, gap(rec))) < 0.02

@@ -11,6 +11,10 @@ a stream of that person would give), each augmented copy draws, per recording:
   ankle joint, `along` times the ankle-to-toe vector plus `down` metres below that line in
   the foot's sagittal plane (heel about -0.25 and 0.06, mid-foot about 0.5 and 0.04). It
   needs the toe joints (the readers' `foot="toe"`); without them the feet stay at the ankle;
+- **stance** (`stance_m`, with probability `stance_probability`, takes whose labelled
+  frames are all standing or quasi-static only): one foot set a constant distance ahead of
+  or behind where it stands, along the base's heading, as people stand after stopping
+  mid-stride or with one foot forward (the take's feet never move, so nothing slides);
 - **heading**: the whole take turned about the vertical;
 - **input rate** (`rates_hz`): the take resampled to one of these before the model clock;
 - **noise** (`noise_mm`, standard deviation per coordinate) and **occlusion gaps**
@@ -30,6 +34,7 @@ import numpy as np
 from gaitrt.frames import resample_recording
 from gaitrt.io.rotations import quat_multiply, quat_rotate
 from gaitrt.joins import up_vector, yaw_quat
+from gaitrt.placement import base_offset, foot_point
 from gaitrt.recording import Recording
 
 
@@ -45,6 +50,8 @@ class Augmentation:
     noise_mm: tuple[float, float] = (0.0, 2.0)
     gaps_per_minute: float = 4.0
     gap_s: tuple[float, float] = (0.02, 0.08)
+    stance_m: tuple[float, float] = (-0.4, 0.4)
+    stance_probability: float = 0.5
 
     @classmethod
     def from_config(cls, table: dict) -> "Augmentation":
@@ -62,18 +69,23 @@ class Augmented:
     params: dict = field(default_factory=dict)
 
 
-def _unit(v: np.ndarray) -> np.ndarray:
-    n = np.linalg.norm(v, axis=-1, keepdims=True)
-    return np.divide(v, n, out=np.zeros_like(v), where=n > 1e-9)
+STILL_CLASSES = {"stand", "quasi-static"}
 
 
-def foot_point(ankle: np.ndarray, toe: np.ndarray, up: np.ndarray, along: float, down: float) -> np.ndarray:
-    """A point on the foot: `along` times ankle-to-toe from the ankle, `down` metres below
-    that line in the foot's sagittal plane."""
-    forward = toe - ankle
-    lateral = _unit(np.cross(forward, up))
-    foot_up = _unit(np.cross(lateral, forward))
-    return ankle + along * forward - down * foot_up
+def _still_take(labels: np.ndarray) -> bool:
+    labelled = {str(x) for x in labels if x}
+    return bool(labelled) and labelled <= STILL_CLASSES
+
+
+def _forward(recording: Recording) -> np.ndarray:
+    """The base's horizontal forward direction at its first tracked frame (unit vector)."""
+    from gaitrt.joins import heading
+
+    ok = np.flatnonzero(recording.valid.all(axis=1))
+    yaw = heading(recording, int(ok[0])) if len(ok) else 0.0
+    if recording.up == "y":  # heading() is atan2(x, z) there
+        return np.array([math.sin(yaw), 0.0, math.cos(yaw)])
+    return np.array([math.cos(yaw), math.sin(yaw), 0.0])
 
 
 def _gaps(valid: np.ndarray, rate_hz: float, rng: np.random.Generator, per_minute: float, length_s: tuple[float, float]) -> np.ndarray:
@@ -93,17 +105,19 @@ def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, 
     s = float(np.exp(rng.uniform(*np.log(aug.scale))))
     p = {"scale": s, "base_up_m": rng.uniform(*aug.base_up_m), "base_forward_m": rng.uniform(*aug.base_forward_m)}
     left, right = recording.left, recording.right
+    if _still_take(labels) and rng.uniform() < aug.stance_probability:
+        p["stance_m"] = rng.uniform(*aug.stance_m)
+        shift = p["stance_m"] * _forward(recording)
+        if rng.uniform() < 0.5:
+            left, toes = left + shift, (toes[0] + shift, toes[1]) if toes is not None else None
+        else:
+            right, toes = right + shift, (toes[0], toes[1] + shift) if toes is not None else None
     if toes is not None:
         p["foot_along"], p["foot_down_m"] = rng.uniform(*aug.foot_along), rng.uniform(*aug.foot_down_m)
         left = foot_point(left, toes[0], up, p["foot_along"], p["foot_down_m"])
         right = foot_point(right, toes[1], up, p["foot_along"], p["foot_down_m"])
-    base = recording.base.copy()
     quat = recording.base_quat
-    if quat is not None:
-        local = p["base_up_m"] * up + p["base_forward_m"] * np.asarray(recording.forward_axis, float)
-        base = base + quat_rotate(quat, local)
-    else:
-        base = base + p["base_up_m"] * up
+    base = base_offset(recording.base, quat, up, recording.forward_axis, p["base_up_m"], p["base_forward_m"])
     p["heading_rad"] = rng.uniform(-math.pi, math.pi)
     turn = yaw_quat(up, p["heading_rad"])
     rotate = lambda x: quat_rotate(turn, x) * s  # noqa: E731

@@ -38,7 +38,11 @@ class TrainSettings:
     threads: int = 2
     warmup: int = 200  # streaming only: frames before the window
     loss_frames: int = 8  # streaming only: scored frames per window
-    max_batches: int | None = None  # cap per epoch (smoke tests)
+    max_batches: int | None = None  # cap per epoch: a fresh random share of the windows each epoch
+    # What early stopping and the learning-rate schedule watch on the validation set:
+    # "loss", or "macro_f1" (a few confidently wrong windows of a noisy class can raise the
+    # loss while every class gets better).
+    monitor: str = "loss"
     extra: dict = field(default_factory=dict)
 
 
@@ -119,7 +123,9 @@ def fit(
     weights = class_weights(train.y, n_classes)
     opt = torch.optim.Adam(model.parameters(), lr=settings.lr)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=settings.lr_factor, patience=settings.lr_patience)
-    history: dict = {"train_loss": [], "val_loss": [], "val_accuracy": [], "lr": [], "seconds": []}
+    if settings.monitor not in ("loss", "macro_f1"):
+        raise ValueError(f"[train] monitor must be 'loss' or 'macro_f1', got {settings.monitor!r}")
+    history: dict = {"train_loss": [], "val_loss": [], "val_accuracy": [], "val_macro_f1": [], "lr": [], "seconds": []}
     best = {"loss": float("inf"), "epoch": -1, "state": None}
     start_epoch = 0
     checkpoint = run_dir / "checkpoint.pt"
@@ -152,22 +158,24 @@ def fit(
             opt.step()
             total_loss += loss.item() * len(rows)
             count += len(rows)
-        val_loss, val_acc = evaluate_loss(model, val, weights, settings, stream_data[1] if streaming else None, scored)
-        sched.step(val_loss)
+        val_loss, val_acc, val_f1 = evaluate_loss(model, val, weights, settings, stream_data[1] if streaming else None, scored)
+        watched = val_loss if settings.monitor == "loss" else -val_f1  # lower is better
+        sched.step(watched)
         history["train_loss"].append(total_loss / max(count, 1))
         history["val_loss"].append(val_loss)
         history["val_accuracy"].append(val_acc)
+        history["val_macro_f1"].append(val_f1)
         history["lr"].append(opt.param_groups[0]["lr"])
         history["seconds"].append(time.perf_counter() - t0)
-        if val_loss < best["loss"]:
-            best = {"loss": val_loss, "epoch": epoch, "state": {k: v.clone() for k, v in model.state_dict().items()}}
+        if watched < best["loss"]:
+            best = {"loss": watched, "epoch": epoch, "state": {k: v.clone() for k, v in model.state_dict().items()}}
             stale = 0
         else:
             stale += 1
         torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(), "history": history, "best": best, "epoch": epoch, "torch_rng": torch.get_rng_state()}, checkpoint)
-        tqdm.write(f"epoch {epoch + 1}: train loss {history['train_loss'][-1]:.4f}  val loss {val_loss:.4f}  val acc {val_acc:.3f}  ({history['seconds'][-1]:.0f} s)")
+        tqdm.write(f"epoch {epoch + 1}: train loss {history['train_loss'][-1]:.4f}  val loss {val_loss:.4f}  val acc {val_acc:.3f}  val macro-F1 {val_f1:.3f}  ({history['seconds'][-1]:.0f} s)")
         if stale >= settings.patience:
-            tqdm.write(f"early stop: no better validation loss for {settings.patience} epochs")
+            tqdm.write(f"early stop: no better validation {settings.monitor} for {settings.patience} epochs")
             break
     if best["state"] is not None:
         model.load_state_dict(best["state"])
@@ -177,9 +185,20 @@ def fit(
 
 
 @torch.no_grad()
-def evaluate_loss(model, windows: Windows, weights, settings: TrainSettings, stream: StreamingBatches | None, scored) -> tuple[float, float]:
+def macro_f1(y: np.ndarray, pred: np.ndarray) -> float:
+    """Mean F1 over the classes present in `y`."""
+    f1 = []
+    for c in np.unique(y):
+        tp = np.sum((pred == c) & (y == c))
+        f1.append(2 * tp / max(np.sum(pred == c) + np.sum(y == c), 1))
+    return float(np.mean(f1)) if f1 else 0.0
+
+
+def evaluate_loss(model, windows: Windows, weights, settings: TrainSettings, stream: StreamingBatches | None, scored) -> tuple[float, float, float]:
+    """Validation loss, accuracy and macro-F1 of the windows."""
     model.eval()
-    total, correct, n = 0.0, 0, 0
+    total, n = 0.0, 0
+    preds = []
     for rows in _batches(len(windows), 256, None):
         if stream is None:
             x, y, mask = torch.from_numpy(windows.x[rows]), torch.from_numpy(windows.y[rows]), None
@@ -190,9 +209,10 @@ def evaluate_loss(model, windows: Windows, weights, settings: TrainSettings, str
             loss, logits = _loss(model, x, y, weights, True, scored, mask)
             total += float(loss) * len(rows)
             logits = logits[:, -1]  # the last scored frame is the window's last frame
-        correct += int((logits.argmax(1) == torch.from_numpy(windows.y[rows])).sum())
+        preds.append(logits.argmax(1).numpy())
         n += len(rows)
-    return total / max(n, 1), correct / max(n, 1)
+    pred = np.concatenate(preds) if preds else np.zeros(0, int)
+    return total / max(n, 1), float(np.mean(pred == windows.y)) if n else 0.0, macro_f1(windows.y, pred)
 
 
 @torch.no_grad()

@@ -8,9 +8,11 @@ with the performer standing, so per frame:
 2. A frame is *still* when the pelvis moves under `STILL_BASE` m/s horizontally and both
    feet under `STILL_FOOT` m/s (the extractor's filtered velocities).
 3. Locomotion and jump clips (walk, jog, jump): the still runs touching the clip's start or
-   end are `stand` (CMU's jump trials stand before and after their jumps); still runs
-   inside the clip (a pause) are left undecided; `MARGIN_S` of frames on each side of
-   every still run are undecided too (the mode is changing there).
+   end are `stand` (CMU's jump trials stand before and after their jumps) where the pelvis
+   stands within `UPRIGHT` of its greatest height above the feet in the clip (lower, a
+   crouch before or after a jump, is undecided); still runs inside the clip (a pause) are
+   left undecided; `MARGIN_S` of frames on each side of every still run are undecided too
+   (the mode is changing there).
 4. Standing clips: frames where the pelvis moves faster than `MOVING_BASE` m/s (a step
    away) are undecided. Quasi-static clips: the same.
 5. Frames whose features are not valid (start-up, gaps) are undecided.
@@ -52,10 +54,12 @@ STILL_BASE = 0.15
 STILL_FOOT = 0.25
 MOVING_BASE = 0.3
 MARGIN_S = 0.2
+UPRIGHT = 0.9
 
 _BASE_VEL = [FEATURE_NAMES.index(f"base_vel_{a}") for a in "xy"]
 _LEFT_VEL = [FEATURE_NAMES.index(f"left_vel_{a}") for a in "xyz"]
 _RIGHT_VEL = [FEATURE_NAMES.index(f"right_vel_{a}") for a in "xyz"]
+_FEET_Z = [FEATURE_NAMES.index("left_rel_z"), FEATURE_NAMES.index("right_rel_z")]
 
 
 @dataclass(frozen=True)
@@ -123,9 +127,11 @@ def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndar
         still = (base_speed < STILL_BASE) & (foot_speed < STILL_FOOT) & valid
         dt = float(np.median(np.diff(t))) if n > 1 else 1.0
         margin = int(round(MARGIN_S / dt))
+        height = -features[:, _FEET_Z].mean(axis=1)  # the pelvis above the feet (SI)
+        upright = height >= UPRIGHT * (height[valid].max() if valid.any() else 0.0)
         for start, end in _runs(still):
             touches_edge = start == 0 or end == n or not valid[:start].any() or not valid[end:].any()
-            out[start:end] = "stand" if touches_edge else UNLABELLED
+            out[start:end] = np.where(upright[start:end], "stand", UNLABELLED) if touches_edge else UNLABELLED
             out[max(0, start - margin) : start] = UNLABELLED
             out[end : end + margin] = UNLABELLED
     elif label in ("stand", "quasi-static"):
