@@ -78,13 +78,12 @@ def at_rate(rec: gaitrt.Recording, rate: float) -> tuple[gaitrt.Recording, np.nd
     return out, np.clip(np.searchsorted(out.t, rec.t + 1e-6, side="right") - 1, 0, len(out) - 1)
 
 
-def recordings(quick: bool) -> list[tuple[str, Path, dict]]:
-    """A spread of real recordings: per source and class, every k-th."""
+def recordings(per: int) -> list[tuple[str, Path, dict]]:
+    """A spread of real recordings: `per` of each source and class, evenly spaced."""
     picked: dict[tuple[str, str], list] = {}
     for e in read_manifest(DATA):
         if e.label and e.path.exists():
             picked.setdefault((e.source, e.label), []).append(e)
-    per = 1 if quick else 6
     out = []
     for (source, label), entries in sorted(picked.items()):
         for e in entries[:: max(1, len(entries) // per)][:per]:
@@ -92,11 +91,11 @@ def recordings(quick: bool) -> list[tuple[str, Path, dict]]:
     return out
 
 
-def placement_and_build(model, quick: bool) -> dict:
+def placement_and_build(model, quick: bool, per: int) -> dict:
     changes = {"base +10 cm": None, "base +15 cm": None, "feet at heel": None, "feet at mid-foot": None, "scale 0.85": None, "scale 1.15": None}
     rates = (30.0, 60.0, 240.0) if quick else (30.0, 60.0, 100.0, 120.0, 240.0, 360.0)
     totals = {k: [0, 0] for k in [*changes, *(f"{r:g} Hz" for r in rates)]}
-    for _, path, options in recordings(quick):
+    for _, path, options in recordings(per):
         rec = gaitrt.read_recording(path, **options)
         toe = gaitrt.read_recording(path, foot="toe", **options)
         ref = modes(rec, model)
@@ -155,10 +154,13 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="a few recordings and heights (seconds)")
     ap.add_argument("--model", type=Path, help="an exported model (default: the bundled streaming one)")
+    ap.add_argument("--per", type=int, help="real recordings per source and class (default 6; 1 with --quick)")
     args = ap.parse_args()
     model = load_model(args.model or bundled_model_path())
     result = {"model": str(args.model or bundled_model_path()), "hold": HOLD}
-    result["placement_build_rate"] = placement_and_build(model, args.quick)
+    per = args.per or (1 if args.quick else 6)
+    result["recordings_per_source_and_class"] = per
+    result["placement_build_rate"] = placement_and_build(model, args.quick, per)
     for k, v in result["placement_build_rate"].items():
         print(f"  {k:18s} agreement {v['agreement']:.3f} over {v['frames']} frames")
     result["build_sweep"] = build_sweep(model, args.quick)

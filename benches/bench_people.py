@@ -3,7 +3,10 @@
 recordings through the runtime, as `gaitrt classify` would (its model file, the command
 line's hysteresis), and scored per frame against the rule-based labels: per-class F1,
 macro-F1 over the classes the fold's test set holds, the confusion matrix (also as a
-figure). Writes results/people.json, results/people.md and results/people/*.png.
+figure). Also scored on the frames with a full window (200 model frames, 1.67 s) of the
+recording behind them: many HDM05 clips are shorter than a window, so most of their frames
+are a stream's cold start, which a live stream meets only once. Writes results/people.json,
+results/people.md and results/people/*.png.
 
     python benches/bench_people.py RUNS [--quick] [--hop 10]
 
@@ -102,21 +105,25 @@ def main() -> None:
         test = real_split(m["split"], clips, 0)[2]
         if args.quick:
             test = test[::5]
-        truth, pred = [], []
+        truth, pred, warm = [], [], []
         for k in test:
             clip = clips[k]
             keep = np.isin(clip.labels, classes) & (clip.labels != UNLABELLED)
             modes = frame_modes(entries[clip.name], model, args.hop, len(clip.labels))
-            truth.append(clip.labels[keep]), pred.append(modes[keep])
-        r = score(np.concatenate(truth), np.concatenate(pred), classes)
+            truth.append(clip.labels[keep]), pred.append(modes[keep]), warm.append((np.arange(len(keep)) >= model.info.window)[keep])
+        truth, pred, warm = np.concatenate(truth), np.concatenate(pred), np.concatenate(warm)
+        r = score(truth, pred, classes)
+        r["with_a_full_window"] = {k: v for k, v in score(truth[warm], pred[warm], classes).items() if k != "confusion"}
         r.update(model=m["model"], split=m["split"], recordings=len(test), window_macro_f1=m.get("f1"))
         r["figure"] = str(figure(f"{m['split']} {m['model']}", r, classes, out))
         results[f"{m['split']}/{m['model']}"] = r
         f1 = "  ".join(f"{c} {v:.2f}" for c, v in r["per_class_f1"].items())
         print(f"{m['split']:40s} {m['model']:24s} frame macro-F1 {r['macro_f1']:.3f}  ({r['frames']} frames, {len(test)} recordings)  {f1}")
-    lines = ["| held out | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " |", "|---|---|---|---|---|" + "---|" * len(classes)]
+    lines = ["| held out | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " | macro-F1 with a full window (frames) |", "|---|---|---|---|---|" + "---|" * len(classes) + "---|"]
     for r in results.values():
-        lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + " |")
+        w = r["with_a_full_window"]
+        warm = f"{w['macro_f1']:.3f} ({w['frames']})" if w["macro_f1"] is not None else "-"
+        lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + f" | {warm} |")
     (RESULTS / ("people-quick.md" if args.quick else "people.md")).write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     print(f"wrote {write('people-quick' if args.quick else 'people', {'runs': str(args.runs), 'hold': HOLD, 'hop': args.hop, 'folds': results})}")

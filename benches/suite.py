@@ -156,13 +156,29 @@ def figures(results: dict, out: Path) -> list[str]:
     return made
 
 
+def run_all_delays(quick: bool) -> dict:
+    out = {}
+    sources = (("joined real clips", joined_real(quick)), ("SIMULATED switches", simulated_switches(quick)))
+    for engine in ("streaming", "window", "classical"):
+        for source, recs in sources:
+            r = run_delays(engine, recs)
+            out[f"{engine}, {source}"] = r
+            print(f"delay {engine:9s} {source:20s}: median {r['median_ms'] if r['median_ms'] is not None else float('nan'):.0f} ms, p90 {r['p90_ms'] if r['p90_ms'] is not None else float('nan'):.0f} ms, {r['detected']}/{r['switches']} detected, {r['false_switches_per_min']:.2f} false switches/min")
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="seconds: short streams, one setting each (CI)")
     ap.add_argument("--runs", type=Path, help="a `gaitrt train` output folder with table.json")
     ap.add_argument("--classical", type=Path, help="the classical baseline's folder with classical.json")
     ap.add_argument("--paper", type=Path, help="a folder with the paper-size gaitrt-window.onnx and gaitrt-streaming.onnx, timed beside the shipped ones")
+    ap.add_argument("--delay-only", action="store_true", help="only the detection delays (results/delay.json)")
     args = ap.parse_args()
+    if args.delay_only:
+        delay = run_all_delays(args.quick)
+        print(f"wrote {write('delay-quick' if args.quick else 'delay', {'delay': delay})}")
+        return
     out = RESULTS / ("suite_quick" if args.quick else "suite")
     out.mkdir(parents=True, exist_ok=True)
     results: dict = {"machine": machine(), "published": PUBLISHED, "quick": args.quick}
@@ -192,12 +208,7 @@ def main() -> None:
     results["latency"], results["latency_samples"] = latency, samples
 
     # 2. detection delay
-    results["delay"] = {}
-    for engine in ("streaming", "window", "classical"):
-        for source, recs in (("joined real clips", joined_real(args.quick)), ("SIMULATED switches", simulated_switches(args.quick))):
-            r = run_delays(engine, recs)
-            results["delay"][f"{engine}, {source}"] = r
-            print(f"delay {engine:9s} {source:20s}: median {r['median_ms'] if r['median_ms'] is not None else float('nan'):.0f} ms, p90 {r['p90_ms'] if r['p90_ms'] is not None else float('nan'):.0f} ms, {r['detected']}/{r['switches']} detected, {r['false_switches_per_min']:.2f} false switches/min")
+    results["delay"] = run_all_delays(args.quick)
 
     # 3. accuracy (from the training and classical runs)
     if args.runs and (args.runs / "table.json").exists():

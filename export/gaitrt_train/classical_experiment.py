@@ -73,7 +73,7 @@ def _table1_row(model, x_tr, y_tr, x_te, y_te, classes, folds=10, seed=0) -> dic
 
 
 def run_classical(data_dir: Path, out: Path, rate_hz: float = 120.0, quick: bool = False, seed: int = 0) -> dict:
-    clips = shared_clips(data_dir, rate_hz, limit=60 if quick else None)
+    clips = shared_clips(data_dir, rate_hz, limit=60 if quick else None, units="si")  # strides in metres and seconds
     data = stride_dataset(clips, rate_hz)
     counts = {c: int((data["label"] == c).sum()) for c in np.unique(data["label"])}
     classes = sorted(c for c, n in counts.items() if n >= 10)

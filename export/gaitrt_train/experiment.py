@@ -180,7 +180,7 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
         lo, hi = fit_minmax(train_w)
         for kind in kinds:
             arch = Architecture(kind=kind, context=length, **{k: (tuple(v) if isinstance(v, list) else v) for k, v in model_cfg.items() if k in arch_fields})
-            run_dir = out / split.replace(":", "-") / (f"{kind}-{tag}" if tag else kind)
+            run_dir = out / split.replace(":", "-").replace("/", "-") / (f"{kind}-{tag}" if tag else kind)
             torch.manual_seed(settings.seed)
             model = build_model(windows.x.shape[1], classes, arch, lo, hi)
             if init_from:

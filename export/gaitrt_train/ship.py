@@ -28,9 +28,10 @@ SOURCES = """- Bandai-Namco-Research-Motiondataset 1 and 2 (BandaiNamcoResearchI
 def _people_table(people: dict, classes: list[str]) -> list[str]:
     lines = ["| held out (never trained on) | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " | window macro-F1 |",
              "|---|---|---|---|---|" + "---|" * len(classes) + "---|"]
-    for r in people.values():
+    for r in sorted(people.values(), key=lambda r: (r["split"] == "recording", r["split"])):
         f1 = " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes)
-        lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']:,} | **{r['macro_f1']:.3f}** | {f1} | {r['window_macro_f1']:.3f} |")
+        held = "(beside it) the recording split: people on both sides" if r["split"] == "recording" else r["split"]
+        lines.append(f"| {held} | {r['model']} | {r['recordings']} | {r['frames']:,} | **{r['macro_f1']:.3f}** | {f1} | {r['window_macro_f1']:.3f} |")
     return lines
 
 
@@ -60,11 +61,14 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "fore-aft position from a running posture baseline (Hof 1996). A tall and a short person, or a waist body on a belt and at the hip joint, "
         "give (nearly) the same inputs; no calibration step.", "",
         "## Accuracy on people the model never saw (the headline)", "",
-        "Leave-one-group-out: each HDM05 actor, the Bandai source as a whole, CMU's subjects in three folds; the model of each row never saw "
+        "Leave-one-group-out: each HDM05 actor, the Bandai source as a whole, CMU's subjects in two halves; the model of each row never saw "
         "any recording of the held-out people (nor any augmented or joined take made from them). Scored frame by frame through the runtime "
         "(`benches/bench_people.py`: window engine, hop 10, the command line's hysteresis of 12 frames) against the rule-based labels; "
         "macro-F1 over the classes each test set holds (a '-' is a class it does not hold: CMU has no quasi-static work, Bandai no jumps).", "",
         *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
+        "**The wanted 0.90 is not reached by any fold.** Most HDM05 clips are shorter than one window, so their frames are a stream's cold "
+        "start (an edge-padded window, read mostly as `stand`); held out whole, Bandai takes all the bows and most of the standing with it. "
+        "Confusion matrices per fold: `docs/figures/` in the repository.", "",
         "## Training data and licences", "", SOURCES, "",
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
         "(CMU's `mixed` trials are left out; kicks too; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`).", "",
@@ -81,6 +85,9 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "it is shown beside the leave-one-group-out figures, not instead of them. The paper's random split of overlapping windows leaks and is "
         "shown only as such.", "",
         "## Known limitations", "",
+        "- People never seen: frame macro-F1 0.42 to 0.58 per leave-one-group-out fold (above); standing is the weakest class there.",
+        "- Detection delay (streaming, `benches/suite.py --delay-only`): median 0.71 s, p90 1.18 s on joined real clips; 2 to 5 false switches per minute.",
+        "- The SIMULATED walker's upright squat is read as quasi-static on only 12 to 24% of frames; its demo script agrees on 75% of answered frames.",
         "- Jumping is scarce (0.3 minutes of labelled frames, HDM05's single hops and a few CMU jumps): its F1 is the weakest and varies most between folds.",
         "- Standing is mostly Bandai's performers gesturing; HDM05 gives a few seconds per actor, CMU a few standing starts and ends.",
         "- The leg estimate starts from the first frames: a stream that starts crouched reads its crouch as upright until the person stands once.",
