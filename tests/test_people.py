@@ -47,6 +47,17 @@ def test_cmu_amc_finds_its_skeleton_and_rate_by_the_cmu_naming():
     assert len(rec) == 224
 
 
+def test_an_amc_file_name_gives_its_rate():
+    from pathlib import Path
+
+    from gaitrt.io.asf_amc import rate_from_name
+
+    assert rate_from_name(Path("HDM_bd_squat1Reps_001_120.amc")) == 120.0
+    assert rate_from_name(Path("take_60.amc")) == 60.0  # any name ending in _<rate>, as before CMU's naming
+    assert rate_from_name(Path("10_04.amc")) == 120.0  # CMU: subject 10, trial 04, captured at 120 Hz
+    assert rate_from_name(Path("walk.amc")) is None
+
+
 def test_a_bvh_rate_can_be_overridden(tmp_path):
     rec = gaitrt.read_recording(data_path("cmu_subsets/16/16_01.bvh"), rate_hz=120.0)
     assert rec.rate_hz == 120.0 and rec.t[1] == pytest.approx(1 / 120)

@@ -27,13 +27,13 @@ The drawn values of each copy are kept with it (`Augmented.params`) for the reco
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from gaitrt.frames import resample_recording
 from gaitrt.io.rotations import quat_multiply, quat_rotate
-from gaitrt.joins import up_vector, yaw_quat
+from gaitrt.joins import first_tracked, forward_vector, up_vector, yaw_quat
 from gaitrt.placement import base_offset, foot_point
 from gaitrt.recording import Recording
 
@@ -77,17 +77,6 @@ def _still_take(labels: np.ndarray) -> bool:
     return bool(labelled) and labelled <= STILL_CLASSES
 
 
-def _forward(recording: Recording) -> np.ndarray:
-    """The base's horizontal forward direction at its first tracked frame (unit vector)."""
-    from gaitrt.joins import heading
-
-    ok = np.flatnonzero(recording.valid.all(axis=1))
-    yaw = heading(recording, int(ok[0])) if len(ok) else 0.0
-    if recording.up == "y":  # heading() is atan2(x, z) there
-        return np.array([math.sin(yaw), 0.0, math.cos(yaw)])
-    return np.array([math.cos(yaw), math.sin(yaw), 0.0])
-
-
 def _gaps(valid: np.ndarray, rate_hz: float, rng: np.random.Generator, per_minute: float, length_s: tuple[float, float]) -> np.ndarray:
     valid = valid.copy()
     n = len(valid)
@@ -107,7 +96,7 @@ def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, 
     left, right = recording.left, recording.right
     if _still_take(labels) and rng.uniform() < aug.stance_probability:
         p["stance_m"] = rng.uniform(*aug.stance_m)
-        shift = p["stance_m"] * _forward(recording)
+        shift = p["stance_m"] * forward_vector(recording, first_tracked(recording))
         if rng.uniform() < 0.5:
             left, toes = left + shift, (toes[0] + shift, toes[1]) if toes is not None else None
         else:
@@ -143,6 +132,3 @@ def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, 
     out, carried = resample_recording(out, p["rate_hz"], labels)
     return Augmented(out, carried if carried is not None else labels, {k: float(v) for k, v in p.items()})
 
-
-def describe(aug: Augmentation) -> dict:
-    return asdict(aug)

@@ -90,11 +90,6 @@ def clip_of_take(take: Take, units: str = MODEL_UNITS, synthetic: bool = False, 
     return Clip(name or take.name, take.source, take.group, features[first:], valid[first:], labels[first:], tuple(take.parts) or (take.name,), synthetic)
 
 
-def clip_of(recording: gaitrt.Recording, labels: np.ndarray, rate_hz: float, name: str, source: str, group: str, units: str = MODEL_UNITS) -> Clip:
-    on_clock, carried = resample_recording(recording, rate_hz, labels)
-    return clip_of_take(Take(name, source, group, on_clock, carried), units)
-
-
 def _cache(key: str, build):
     path = cache_dir() / f"{key}-{CACHE_LAYOUT}.pkl"
     if path.exists():
@@ -173,13 +168,8 @@ def synthetic_clips(takes: list[Take], aug: Augmentation, joins: int, seed: int,
     return _cache(f"synthetic-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{digest}", build)
 
 
-def labelled_clips(pairs: list[tuple[Path, Path]], rate_hz: float) -> list[Clip]:
-    """A user's own recordings with label files (recording, labels), one group each."""
-    return [clip_of_take(t) for t in user_takes(pairs, rate_hz)]
-
-
 def user_takes(pairs: list[tuple[Path, Path]], rate_hz: float) -> list[Take]:
-    """A user's own recordings with label files as takes (for augmentation and joins)."""
+    """A user's own recordings with label files (recording, labels) as takes, one group each."""
     takes = []
     for rec_path, label_path in pairs:
         rec = gaitrt.read_recording(rec_path)

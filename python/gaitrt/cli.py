@@ -18,6 +18,9 @@ def main() -> None:
 
 
 _reader_options = [
+    click.option("--base", help="Body or joint standing for the waist (Motive CSV, BVH, natnet://)."),
+    click.option("--left", help="Body or joint standing for the left foot."),
+    click.option("--right", help="Body or joint standing for the right foot."),
     click.option("--scale", type=float, help="BVH: metres per file unit (default: guessed from the pelvis height)."),
     click.option("--asf", type=click.Path(dir_okay=False, path_type=Path), help="AMC: the skeleton file (default: the one beside it)."),
     click.option("--rate-hz", "rate_hz", type=float, help="BVH/AMC: the frame rate, overriding the header or file name."),
@@ -26,17 +29,17 @@ _reader_options = [
 
 
 def reader_options(f):
-    """--scale, --asf, --rate-hz, --foot, passed to the recording's reader as `read_options`."""
+    """--base/--left/--right, --scale, --asf, --rate-hz, --foot: the recording's reader options."""
     for option in reversed(_reader_options):
         f = option(f)
     return f
 
 
-def _read_options(recording: Path, names: dict, **given) -> dict:
+def _read_options(recording: Path, given: dict) -> dict:
     """The reader options the user gave, checked against the file's format (CLI syntax)."""
     from .io.read import FORMAT_NAMES, READER_OPTIONS, sniff_format, unsupported_options
 
-    options = {k: (str(v) if isinstance(v, Path) else v) for k, v in {**given, **names}.items() if v is not None}
+    options = {k: (str(v) if isinstance(v, Path) else v) for k, v in given.items() if v is not None}
     if str(recording).startswith("natnet:"):
         return options
     fmt = sniff_format(recording)
@@ -51,17 +54,14 @@ def _read_options(recording: Path, names: dict, **given) -> dict:
 @click.argument("recording", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), help="Write per-frame features as CSV.")
 @click.option("--units", type=click.Choice(["si", "body"]), default="si", show_default=True, help="SI units, or the body units the models read.")
-@click.option("--base", "base_name", help="Body or joint standing for the waist.")
-@click.option("--left", "left_name", help="Body or joint standing for the left foot.")
-@click.option("--right", "right_name", help="Body or joint standing for the right foot.")
 @reader_options
-def features(recording: Path, output: Path | None, units: str, base_name: str | None, left_name: str | None, right_name: str | None, **read) -> None:
+def features(recording: Path, output: Path | None, units: str, **read) -> None:
     """Read RECORDING (Motive CSV, BVH or AMC) and compute its 34 features per frame."""
     from . import FEATURE_NAMES, read_recording, recording_features
     from .features import config_for
 
     try:
-        rec = read_recording(recording, **_read_options(recording, {"base": base_name, "left": left_name, "right": right_name}, **read))
+        rec = read_recording(recording, **_read_options(recording, read))
         f, valid = recording_features(rec, config_for(rec, units=units))
     except (ReadError, FeatureError) as e:
         click.echo(f"gaitrt: {e}", err=True)
@@ -190,14 +190,11 @@ def engine_options(f):
 @click.option("--data-port", type=int, default=1511, show_default=True, help="natnet:// only: the data port.")
 @click.option("--rate", type=float, default=120.0, show_default=True, help="natnet:// only: the stream's frame rate (sets the latency budget).")
 @click.option("--idle-s", type=float, default=5.0, show_default=True, help="natnet:// only: stop after this long without frames.")
-@click.option("--base", "base_name", help="Rigid body name of the waist (natnet:// and Motive CSV).")
-@click.option("--left", "left_name", help="Rigid body name of the left foot.")
-@click.option("--right", "right_name", help="Rigid body name of the right foot.")
 @click.option("--realtime/--fast", default=True, help="Pace by the recording's timestamps (default) or run as fast as possible.")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per mode change, then a summary object.")
 @engine_options
 @reader_options
-def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast: str, data_port: int, rate: float, idle_s: float, base_name: str | None, left_name: str | None, right_name: str | None, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
+def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast: str, data_port: int, rate: float, idle_s: float, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
     """Replay RECORDING (Motive CSV, BVH or AMC) as a live stream and print mode changes;
     or, with natnet://HOST[:PORT], classify OptiTrack's live stream."""
     from .io.source import open_source
@@ -212,7 +209,7 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
         recording = demo_path()
         if not as_json:
             click.echo(f"demo: a SIMULATED take ({recording})")
-    names = {k: v for k, v in (("base", base_name), ("left", left_name), ("right", right_name)) if v}
+    names = {k: read[k] for k in ("base", "left", "right") if read[k]}
     try:
         if str(recording).startswith("natnet:"):
             from .live.natnet_client import NatNetSource, parse_natnet_url
@@ -226,7 +223,7 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
             frames, total = live.frames(), None
             realtime = False  # live frames arrive at their own pace
         else:
-            source = open_source(recording, **_read_options(recording, names, **read))
+            source = open_source(recording, **_read_options(recording, read))
             classifier = _file_classifier(source, model, engine, threads, hold, hop)
             frames, total = source.frames(), source.expected_duration_s
         check = classifier.warmup()
@@ -252,19 +249,16 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
 @main.command()
 @click.argument("recording", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True, help="CSV of per-frame predictions.")
-@click.option("--base", "base_name", help="Body or joint standing for the waist.")
-@click.option("--left", "left_name", help="Body or joint standing for the left foot.")
-@click.option("--right", "right_name", help="Body or joint standing for the right foot.")
 @engine_options
 @reader_options
-def classify(recording: Path, output: Path, base_name: str | None, left_name: str | None, right_name: str | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
+def classify(recording: Path, output: Path, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
     """Classify every frame of RECORDING; write t, mode, validity and probabilities as CSV."""
     from .io.source import open_source
     from .runtime.replay import replay
     from .sinks import CsvSink
 
     try:
-        source = open_source(recording, **_read_options(recording, {"base": base_name, "left": left_name, "right": right_name}, **read))
+        source = open_source(recording, **_read_options(recording, read))
         classifier = _file_classifier(source, model, engine, threads, hold, hop)
         with open(output, "w", newline="") as f:
             summary = replay(source.frames(), classifier, realtime=False, sinks=[CsvSink(f, classifier.classes)])

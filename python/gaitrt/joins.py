@@ -57,29 +57,42 @@ def yaw_quat(up: np.ndarray, angle: float) -> np.ndarray:
     return np.array([up[0] * s, up[1] * s, up[2] * s, math.cos(angle / 2)])
 
 
-def heading(recording: Recording, i: int) -> float:
-    """Yaw of the base at frame i: the angle that a turn by theta about the up axis raises by
-    theta (from the base's forward axis, else perpendicular to the feet line)."""
-    up_i = 1 if recording.up == "y" else 2
+def forward_vector(recording: Recording, i: int) -> np.ndarray:
+    """The base's forward direction at frame i on the floor (unit vector; from its forward
+    axis, else perpendicular to the feet line)."""
+    up = up_vector(recording)
     if recording.base_quat is not None:
         f = quat_rotate(recording.base_quat[i], np.asarray(recording.forward_axis, float))
     else:
-        f = np.cross(recording.left[i] - recording.right[i], up_vector(recording))
-    return math.atan2(f[0], f[2]) if up_i == 1 else math.atan2(f[1], f[0])
+        f = np.cross(recording.left[i] - recording.right[i], up)
+    f = f - (f @ up) * up
+    n = float(np.linalg.norm(f))
+    return f / n if n > 1e-9 else f
+
+
+def heading(recording: Recording, i: int) -> float:
+    """Yaw of the base at frame i: the angle that a turn by theta about the up axis raises by theta."""
+    f = forward_vector(recording, i)
+    return math.atan2(f[0], f[2]) if recording.up == "y" else math.atan2(f[1], f[0])
 
 
 def _tracked(recording: Recording) -> np.ndarray:
     ok = np.flatnonzero(recording.valid.all(axis=1))
     if not len(ok):
-        raise ValueError(f"{recording.source or 'recording'}: no frame with every body tracked, nothing to join")
+        raise ValueError(f"{recording.source or 'recording'}: no frame with every body tracked")
     return ok
+
+
+def first_tracked(recording: Recording) -> int:
+    """The first frame with every body tracked."""
+    return int(_tracked(recording)[0])
 
 
 def join(a: Recording, b: Recording) -> tuple[Recording, Seam]:
     """B after A (module doc); both on the same rate and axes."""
     if a.up != b.up or abs(a.rate_hz - b.rate_hz) > 1e-9 * a.rate_hz:
         raise ValueError("joined recordings need the same up axis and rate")
-    a_end, b_start = int(_tracked(a)[-1]) + 1, int(_tracked(b)[0])
+    a_end, b_start = int(_tracked(a)[-1]) + 1, first_tracked(b)
     up = up_vector(a)
     turn = yaw_quat(up, heading(a, a_end - 1) - heading(b, b_start))
     shift = a.base[a_end - 1] - quat_rotate(turn, b.base[b_start])

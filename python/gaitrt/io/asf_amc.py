@@ -226,7 +226,7 @@ def rate_from_name(path: Path) -> float | None:
     if CMU_NAME.match(path.stem):
         return CMU_RATE_HZ
     suffix = path.stem.rsplit("_", 1)[-1]
-    return float(suffix) if suffix.isdigit() and len(path.stem.split("_")) > 2 else None
+    return float(suffix) if suffix.isdigit() else None
 
 
 def read_amc(

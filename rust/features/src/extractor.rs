@@ -91,7 +91,6 @@ pub struct Extractor {
     /// Since when both feet have been in contact (None while one is not).
     both_down_since: Option<f64>,
     max_height: WindowMax,
-    leg_limits: LegLimits,
     body: BodyScale,
     /// The last body-unit factors (held while a body is not tracked).
     factors: Option<Factors>,
@@ -119,7 +118,6 @@ impl Extractor {
             steps: [0.0; 3],
             both_down_since: None,
             max_height: WindowMax::with_capacity(512),
-            leg_limits: LegLimits { min_m: config.leg_min_m, max_m: config.leg_max_m, upright_fraction: config.upright_fraction },
             body: BodyScale::default(),
             factors: None,
             config,
@@ -268,7 +266,9 @@ impl Extractor {
         if tracked || self.factors.is_none() {
             let [b, l, r] = [BASE, LEFT, RIGHT].map(|i| self.points[i].position);
             let midpoint = frame.apply(sub([(l[0] + r[0]) * 0.5, (l[1] + r[1]) * 0.5, (l[2] + r[2]) * 0.5], b));
-            self.factors = Some(self.body.update(-midpoint[2], midpoint, &a.scale, &self.leg_limits));
+            let c = &self.config;
+            let limits = LegLimits { min_m: c.leg_min_m, max_m: c.leg_max_m, upright_fraction: c.upright_fraction };
+            self.factors = Some(self.body.update(-midpoint[2], midpoint, &a.scale, &limits));
         }
         self.factors.expect("set above")
     }
