@@ -106,6 +106,27 @@ def test_a_standing_clip_that_steps_away_is_undecided_there():
     assert set(lab[:200]) == {"stand"} and set(lab[201:]) == {""}
 
 
+def test_a_quasi_static_clip_stands_where_the_pelvis_is_still_and_upright_and_works_where_it_sinks():
+    from gaitrt import FEATURE_NAMES
+
+    t = np.arange(600) / 100.0
+    f = _features_with_speed(np.zeros(600))
+    squat = (t > 1.0) & (t < 2.0)
+    height = np.where(squat, 0.9 - 0.4 * np.sin(np.pi * (t - 1.0)), 0.9)  # sinks 0.4 m and rises
+    f[:, FEATURE_NAMES.index("base_vel_z")] = np.gradient(height, t)
+    for side in ("left_rel_z", "right_rel_z"):
+        f[:, FEATURE_NAMES.index(side)] = -height
+    turning = (t > 3.0) & (t < 4.0)  # a bow pitches the pelvis
+    f[turning, FEATURE_NAMES.index("base_angvel_y")] = 1.0
+    reach = (t > 4.5) & (t < 4.8)  # the turn of a movement: too short to be standing
+    f[:, FEATURE_NAMES.index("base_vel_x")] = np.where((t > 4.3) & (t < 4.5) | (t > 4.8) & (t < 5.0), 0.2, 0.0)
+    lab = label_frames("quasi-static", t, f, np.ones(600, bool))
+    assert set(lab[:80]) == {"stand"} and set(lab[220:280]) == {"stand"} and set(lab[520:]) == {"stand"}
+    assert set(lab[120:180]) == {"quasi-static"}  # sinking and rising: the work
+    assert set(lab[325:375]) == {"quasi-static"}  # turning (the 0.2 s margins are undecided)
+    assert "stand" not in set(lab[reach])
+
+
 def test_the_labeller_on_real_clips(bandai_walk, hdm05_jog):
     import gaitrt
 

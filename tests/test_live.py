@@ -7,6 +7,7 @@ from __future__ import annotations
 import asyncio
 import json
 import socket
+import struct
 import threading
 import time
 
@@ -19,7 +20,7 @@ from gaitrt.cli import main
 from gaitrt.features import live_config
 from gaitrt.frames import recording_frames
 from gaitrt.live.messages import BINARY, MAX_MESSAGE, MessageError, decode, encode_binary, encode_json
-from gaitrt.live.natnet import Encoder, NatNetError, RigidBody, decode_frame, split_packet
+from gaitrt.live.natnet import Encoder, NatNetError, RigidBody, decode_frame, decode_model_names, split_packet
 from gaitrt.live.natnet_client import NatNetSource
 from gaitrt.live.natnet_replay import NatNetReplay
 from gaitrt.live.server import FrameServer
@@ -63,6 +64,13 @@ def test_a_broken_natnet_packet_is_an_error_not_a_crash():
         decode_frame(payload[:30], (4, 1))
     with pytest.raises(NatNetError, match="not supported"):
         decode_frame(payload, (2, 9))
+
+
+def test_a_natnet_description_with_a_negative_size_is_an_error():
+    # Found by benches/fuzz_inputs.py: the size was skipped backwards and struct.error escaped.
+    payload = struct.pack("<iii", 1, 5, -64)  # one description, type 5, "size" -64 (4.1 layout)
+    with pytest.raises(NatNetError, match="negative size"):
+        decode_model_names(payload, (4, 1))
 
 
 def test_stream_natnet_classifies_the_live_stream(hdm05_jog):

@@ -214,3 +214,16 @@ def test_a_frame_rate_that_is_not_a_number_names_its_cell(tmp_path):
     with pytest.raises(ReadError, match="expected a number for Export Frame Rate, found '120Rotation Type'") as e:
         gaitrt.read_recording(path)
     assert (e.value.line, e.value.column) == (1, 8)
+
+
+def test_repeated_times_are_dropped_with_a_warning_that_counts_them(tmp_path, bandai_walk):
+    # Real exports repeat a frame after a dropped one; that used to fail the whole file.
+    path = gaitrt.io.write_motive_csv(bandai_walk, tmp_path / "repeat.csv")
+    lines = path.read_text().splitlines()
+    first = next(i for i, line in enumerate(lines) if line.startswith("Frame,")) + 1
+    lines.insert(first + 10, lines[first + 10])
+    path.write_text("\n".join(lines) + "\n")
+    with pytest.warns(UserWarning, match="dropped 1 frames whose time does not increase"):
+        rec = gaitrt.read_recording(path)
+    assert len(rec) == len(bandai_walk)
+    gaitrt.recording_features(rec)  # times increase: the features accept it

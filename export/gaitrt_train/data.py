@@ -32,7 +32,7 @@ from gaitrt.paths import cache_dir
 
 from .augment import Augmentation, augment
 
-CACHE_LAYOUT = 5  # bump when what a cached take or clip holds changes (or the features do, before a version ships)
+CACHE_LAYOUT = 6  # bump when what a cached take or clip holds changes (or the features do, before a version ships)
 MODEL_UNITS = "body"  # the models read body units (gaitrt.FeatureConfig(units="body"))
 
 

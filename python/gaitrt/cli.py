@@ -25,11 +25,12 @@ _reader_options = [
     click.option("--asf", type=click.Path(dir_okay=False, path_type=Path), help="AMC: the skeleton file (default: the one beside it)."),
     click.option("--rate-hz", "rate_hz", type=float, help="BVH/AMC: the frame rate, overriding the header or file name."),
     click.option("--foot", type=click.Choice(["ankle", "toe"]), help="BVH/AMC: which foot joint stands for the foot body (default ankle)."),
+    click.option("--markers", help='C3D, TRC, Motive marker CSV: the markers of each body, "base=LASI,RASI,LPSI,RPSI left=LHEE,LTOE right=RHEE,RTOE" (default: a preset by name).'),
 ]
 
 
 def reader_options(f):
-    """--base/--left/--right, --scale, --asf, --rate-hz, --foot: the recording's reader options."""
+    """--base/--left/--right, --scale, --asf, --rate-hz, --foot, --markers: the recording's reader options."""
     for option in reversed(_reader_options):
         f = option(f)
     return f
@@ -56,7 +57,7 @@ def _read_options(recording: Path, given: dict) -> dict:
 @click.option("--units", type=click.Choice(["si", "body"]), default="si", show_default=True, help="SI units, or the body units the models read.")
 @reader_options
 def features(recording: Path, output: Path | None, units: str, **read) -> None:
-    """Read RECORDING (Motive CSV, BVH or AMC) and compute its 34 features per frame."""
+    """Read RECORDING (Motive CSV, BVH, AMC, TRC or C3D) and compute its 34 features per frame."""
     from . import FEATURE_NAMES, read_recording, recording_features
     from .features import config_for
 
@@ -145,14 +146,22 @@ def simulate(script: str, output: Path, rate: float, noise_mm: float, gaps: int,
     click.echo(f"wrote {csv_path} and {label_path}: SIMULATED, {len(rec)} frames, {rec.duration_s:.1f} s at {rate:g} Hz, pelvis {body.pelvis_height:.2f} m")
 
 
-def _classifier(config, rate_hz: float | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int):
+def _model(model: Path | None, engine: str | None, threads: int):
     from .model import BUNDLED, ModelError, bundled_model_path, load_model
-    from .runtime import Classifier
 
     path = model if model is not None else bundled_model_path(BUNDLED[engine or "streaming"])
     loaded = load_model(path, threads=threads)
     if engine is not None and loaded.kind != engine:
         raise ModelError(f"{path}: a {loaded.kind} model cannot run the {engine} engine")
+    return loaded
+
+
+def _classifier(config, rate_hz: float | None, model, engine: str | None, threads: int, hold: int, hop: int):
+    """A classifier; `model` is a path (or None: the bundled one) or an already loaded model."""
+    from .model import LoadedModel
+    from .runtime import Classifier
+
+    loaded = model if isinstance(model, LoadedModel) else _model(model, engine, threads)
     return Classifier(loaded, config=config, input_rate_hz=rate_hz, hold=hold, hop=hop)
 
 
@@ -195,7 +204,7 @@ def engine_options(f):
 @engine_options
 @reader_options
 def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast: str, data_port: int, rate: float, idle_s: float, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
-    """Replay RECORDING (Motive CSV, BVH or AMC) as a live stream and print mode changes;
+    """Replay RECORDING (Motive CSV, BVH, AMC, TRC or C3D) as a live stream and print mode changes;
     or, with natnet://HOST[:PORT], classify OptiTrack's live stream."""
     from .io.source import open_source
     from .runtime.replay import replay
@@ -284,28 +293,43 @@ def _udp_event_sink(url: str):
 @click.option("--up", type=click.Choice(["y", "z"]), default="y", show_default=True, help="The senders' up axis.")
 @click.option("--rate", type=float, default=120.0, show_default=True, help="Expected frame rate (sets the latency budget).")
 @click.option("--send", "send", multiple=True, help="Also send every event to udp://HOST:PORT.")
+@click.option("--max-senders", type=click.IntRange(min=1), default=64, show_default=True, help="Streams open at once; newcomers beyond it are refused unless a stream is idle.")
+@click.option("--idle", "idle_s", type=click.FloatRange(min=0, min_open=True), default=10.0, show_default=True, help="Seconds of silence after which a sender's stream is forgotten.")
+@click.option("--max-rate", "max_rate_hz", type=click.FloatRange(min=0, min_open=True), default=1000.0, show_default=True, help="Messages per second a sender may send (bursts of one second's worth).")
+@click.option("--log-every", "log_every_s", type=click.FloatRange(min=0, min_open=True), default=60.0, show_default=True, help="Seconds between counter lines on stderr.")
 @engine_options
-def serve(host: str, udp_port: int, tcp_port: int, up: str, rate: float, send: tuple[str, ...], model: Path | None, engine: str | None, threads: int, hold: int, hop: int) -> None:
+def serve(host: str, udp_port: int, tcp_port: int, up: str, rate: float, send: tuple[str, ...], max_senders: int, idle_s: float, max_rate_hz: float, log_every_s: float, model: Path | None, engine: str | None, threads: int, hold: int, hop: int) -> None:
     """Classify frames sent over UDP or TCP (format in gaitrt/live/messages.py) and send mode
-    events back to each sender, until interrupted."""
+    events back to each sender, until interrupted. One model is loaded and shared; each
+    sender has its own stream state."""
     import asyncio
 
     from .features import live_config
+    from .live.senders import Limits
     from .live.server import FrameServer, UdpJsonSink
 
     config = live_config(up)
     try:
-        _classifier(config, rate, model, engine, threads, hold, hop)  # fail now, not at the first frame
+        loaded = _model(model, engine, threads)
+        _classifier(config, rate, loaded, engine, threads, hold, hop)  # fail now, not at the first frame
         sinks = [UdpJsonSink(url) for url in send]
     except (GaitrtError, ValueError) as e:
         _fail(e)
-    server = FrameServer(lambda: _classifier(config, rate, model, engine, threads, hold, hop), sinks)
+    limits = Limits(max_senders, idle_s, max_rate_hz)
+    server = FrameServer(lambda: _classifier(config, rate, loaded, engine, threads, hold, hop), sinks, limits)
 
     async def run() -> None:
         ports = await server.start(host, udp_port, None if tcp_port < 0 else tcp_port)
         click.echo(f"gaitrt serve: listening on {host} " + ", ".join(f"{k} {v}" for k, v in ports.items()), err=True)
+        tick = min(idle_s, log_every_s)
+        logged, since_log = None, 0.0
         while True:
-            await asyncio.sleep(3600)
+            await asyncio.sleep(tick)
+            server.senders.evict_idle()
+            since_log += tick
+            if since_log >= log_every_s and server.stats.as_dict() != logged:
+                logged, since_log = server.stats.as_dict(), 0.0
+                click.echo(f"gaitrt serve: {len(server.senders)} senders; {logged}", err=True)
 
     try:
         asyncio.run(run())

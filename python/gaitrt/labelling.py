@@ -13,9 +13,15 @@ with the performer standing, so per frame:
    crouch before or after a jump, is undecided); still runs inside the clip (a pause) are
    left undecided; `MARGIN_S` of frames on each side of every still run are undecided too
    (the mode is changing there).
-4. Standing clips: frames where the pelvis moves faster than `MOVING_BASE` m/s (a step
-   away) are undecided. Quasi-static clips: the same.
-5. Frames whose features are not valid (start-up, gaps) are undecided.
+4. Quasi-static clips (squats, bends to the floor, bows, reaching, throwing): still runs
+   where the pelvis is also upright, neither rises nor sinks faster than `STILL_RISE` m/s
+   and turns slower than `STILL_TURN` rad/s (a bow pitches it) are `stand` when they touch the clip's start or end or last `STANDING_S`: the
+   performer stands before, after or while reaching up or aiming, which a waist and two
+   feet cannot tell from Bandai's standing gestures (labelled stand). Shorter ones inside
+   the clip are undecided (the turn of a movement), and so are the margins.
+5. Standing and quasi-static clips: frames where the pelvis moves faster than `MOVING_BASE`
+   m/s (a step away) are undecided.
+6. Frames whose features are not valid (start-up, gaps) are undecided.
 
 Undecided is the empty label: it never enters training or scoring.
 
@@ -52,11 +58,16 @@ SUSPECT_RATE_HZ = 120.0
 EXTRA_MANIFESTS = ("cmu_subsets/MANIFEST.csv",)
 STILL_BASE = 0.15
 STILL_FOOT = 0.25
+STILL_RISE = 0.1
+STILL_TURN = 0.5
 MOVING_BASE = 0.3
 MARGIN_S = 0.2
 UPRIGHT = 0.9
+STANDING_S = 0.5
 
 _BASE_VEL = [FEATURE_NAMES.index(f"base_vel_{a}") for a in "xy"]
+_BASE_RISE = FEATURE_NAMES.index("base_vel_z")
+_BASE_TURN = [FEATURE_NAMES.index(f"base_angvel_{a}") for a in "xyz"]
 _LEFT_VEL = [FEATURE_NAMES.index(f"left_vel_{a}") for a in "xyz"]
 _RIGHT_VEL = [FEATURE_NAMES.index(f"right_vel_{a}") for a in "xyz"]
 _FEET_Z = [FEATURE_NAMES.index("left_rel_z"), FEATURE_NAMES.index("right_rel_z")]
@@ -123,18 +134,22 @@ def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndar
     out = np.full(n, label, dtype=object)
     base_speed = np.hypot(*features[:, _BASE_VEL].T)
     foot_speed = np.maximum(np.linalg.norm(features[:, _LEFT_VEL], axis=1), np.linalg.norm(features[:, _RIGHT_VEL], axis=1))
-    if label in EDGE_STILL:
+    if label in EDGE_STILL or label == "quasi-static":
         still = (base_speed < STILL_BASE) & (foot_speed < STILL_FOOT) & valid
         dt = float(np.median(np.diff(t))) if n > 1 else 1.0
         margin = int(round(MARGIN_S / dt))
         height = -features[:, _FEET_Z].mean(axis=1)  # the pelvis above the feet (SI)
         upright = height >= UPRIGHT * (height[valid].max() if valid.any() else 0.0)
+        if label == "quasi-static":  # squats and bows keep the pelvis over still feet
+            turn = np.linalg.norm(features[:, _BASE_TURN], axis=1)
+            still &= upright & (np.abs(features[:, _BASE_RISE]) < STILL_RISE) & (turn < STILL_TURN)
         for start, end in _runs(still):
             touches_edge = start == 0 or end == n or not valid[:start].any() or not valid[end:].any()
-            out[start:end] = np.where(upright[start:end], "stand", UNLABELLED) if touches_edge else UNLABELLED
+            standing = touches_edge or (label == "quasi-static" and (end - start) * dt >= STANDING_S)
+            out[start:end] = np.where(upright[start:end], "stand", UNLABELLED) if standing else UNLABELLED
             out[max(0, start - margin) : start] = UNLABELLED
             out[end : end + margin] = UNLABELLED
-    elif label in ("stand", "quasi-static"):
+    if label in ("stand", "quasi-static"):
         out[base_speed > MOVING_BASE] = UNLABELLED
     out[~valid] = UNLABELLED
     return out

@@ -3,8 +3,10 @@
 Ticks fall at `t0 + k / rate` from the first frame's time. A tick between two frames gets
 their linear interpolation (positions) and normalised linear interpolation (the base
 quaternion, sign-aligned); a body is valid at a tick only if it is valid in both frames.
-Across a hole longer than `max_hole_s` nothing is invented: those ticks are invalid, and the
-extractor treats them as a gap. A tick that coincides with a frame (within 1 us) is
+Across a hole longer than `max_hole_s` nothing is invented, and however long the hole (a
+dropped second, a sender's clock jumping by days) it costs the same: one invalid tick marks
+it (the extractor treats it as a gap), and the clock restarts at the frame after it, so
+one push never emits more than `max_hole_s * rate + 2` ticks. A tick that coincides with a frame (within 1 us) is
 emitted when that frame arrives, so an input at the model's rate passes through unchanged
 and with no delay; a faster input emits a tick every few frames, a slower one several.
 
@@ -49,12 +51,15 @@ class Resampler:
         if not frame.t > prev.t:
             raise ValueError(f"frame times must increase: {frame.t} after {prev.t}")
         out = []
-        hole = frame.t - prev.t > self.max_hole_s
+        if frame.t - prev.t > self.max_hole_s:
+            tau = self._tick_time(self._next_tick)
+            if tau < frame.t - COINCIDENT_S:
+                out.append(_invalid(tau, frame.base_quat is not None))
+            self._previous, self._t0, self._next_tick = frame, frame.t, 1
+            return out + [frame]
         while (tau := self._tick_time(self._next_tick)) <= frame.t + COINCIDENT_S:
             if abs(tau - frame.t) <= COINCIDENT_S:
                 out.append(frame._replace(t=tau))
-            elif hole:
-                out.append(_invalid(tau, frame.base_quat is not None))
             else:
                 out.append(_between(prev, frame, (tau - prev.t) / (frame.t - prev.t), tau))
             self._next_tick += 1

@@ -4,8 +4,11 @@ Layout: line 1 is key,value metadata (`Format Version`, `Export Frame Rate`, `Ro
 Type`, `Length Units`, ...); then a blank or comma-only line; then header rows labelled in
 column 2 (`Type`, `Name`, `ID`, and `Parent` from 1.25; format 1.21 leaves the label out);
 a row naming `Rotation` / `Position` per column; and `Frame,Time (Seconds),X,Y,Z,W,...`.
-Rigid bodies (`Rigid Body`) and skeleton bones (`Bone`) are both bodies. Quaternions are
-X, Y, Z, W; empty cells are occluded samples (NaN, valid flag false). Units are converted
+Rigid bodies (`Rigid Body`) and skeleton bones (`Bone`, named `<skeleton>:<bone>`; the
+root bone may carry the skeleton's own name, `763:763`) are both bodies. An export of
+markers alone (labeled `Marker` columns, `Rigid Body Marker` and `Bone Marker` columns) is
+read through `markers.py`: the bodies are made from the markers (`markers=` / `--markers`,
+or a preset by name). Quaternions are X, Y, Z, W; empty cells are occluded samples (NaN, valid flag false). Units are converted
 from `Length Units` to metres (Motive before 1.22 wrote no unit and used metres). Motive
 is Y-up; the base's forward axis is its local +Z unless told otherwise.
 """
@@ -23,10 +26,12 @@ import numpy as np
 from ..errors import ReadError
 from ..recording import Recording
 from . import joints
-from .numbers import parse_numbers
+from .numbers import fill_empty_cells, parse_numbers
+from .timestamps import increasing
 
 UNITS = {"meters": 1.0, "metres": 1.0, "centimeters": 0.01, "centimetres": 0.01, "millimeters": 0.001, "millimetres": 0.001}
 BODY_TYPES = {"rigid body", "bone"}
+MARKER_TYPES = {"marker", "rigid body marker", "bone marker"}
 
 
 @dataclass
@@ -44,6 +49,7 @@ class Header:
     time_column: int
     first_data_line: int  # 1-based
     metadata_columns: dict[str, int] = field(default_factory=dict)  # key -> column of its value (1-based)
+    markers: dict[str, Body] = field(default_factory=dict)  # marker columns with a position
 
 
 def _cells(line: str) -> list[str]:
@@ -74,9 +80,13 @@ def parse_header(path: Path, lines: list[str]) -> Header:
         by_label = dict(zip(("Type", "Name", "ID"), (row for _, row in labelled)))
     types, names = by_label.get("Type", []), by_label.get("Name", [])
     bodies: dict[str, Body] = {}
+    markers: dict[str, Body] = {}
     for col in range(2, len(axes)):
         get = lambda row: row[col].strip() if col < len(row) else ""  # noqa: E731
         kind, name, what, axis = get(types).lower(), get(names), get(kinds).lower(), axes[col].strip().upper()
+        if kind in MARKER_TYPES and name and what == "position" and axis in ("X", "Y", "Z"):
+            markers.setdefault(name, Body(name, kind)).position[axis] = col
+            continue
         if kind not in BODY_TYPES or not name or axis not in ("X", "Y", "Z", "W"):
             continue
         body = bodies.setdefault(name, Body(name, kind))
@@ -84,7 +94,7 @@ def parse_header(path: Path, lines: list[str]) -> Header:
             body.rotation[axis] = col
         elif what == "position":
             body.position[axis] = col
-    return Header(metadata, bodies, 1, frame_row + 2, value_columns)
+    return Header(metadata, bodies, 1, frame_row + 2, value_columns, markers)
 
 
 @dataclass
@@ -97,6 +107,66 @@ class Layout:
     chosen: dict[str, str]
     rate_hz: float  # 0 when the file does not say
     metadata: dict[str, str | None]
+
+
+def _keep_increasing(path: Path, data: np.ndarray) -> np.ndarray:
+    """The rows whose time increases; the others (repeats after a dropped frame) are
+    dropped with a warning that counts them (the live path drops them silently)."""
+    keep = increasing(data[:, 0])
+    if keep.all():
+        return data
+    warnings.warn(f"{path}: dropped {int((~keep).sum())} frames whose time does not increase", stacklevel=4)
+    return data[keep]
+
+
+def _skeleton_root(names: list[str]) -> str | None:
+    """A bone named after its skeleton (`763:763`): Motive's name for the root, the hip."""
+    return next((n for n in names if ":" in n and n.split(":", 1)[0].strip() == n.split(":", 1)[1].strip()), None)
+
+
+def _labeled_markers(h: Header) -> dict[str, Body]:
+    return {n: m for n, m in h.markers.items() if set(m.position) == {"X", "Y", "Z"} and not n.lower().startswith("unlabeled")}
+
+
+def _bodies_or_markers(path: Path, h: Header, base, left, right, markers) -> Layout | None:
+    """The rigid-body layout, or None when the file is to be read from its markers (asked
+    for, or no bodies for all three roles but labeled markers)."""
+    if markers is not None:
+        return None
+    try:
+        return resolve_layout(path, h, base, left, right)
+    except ReadError as e:
+        from .markers import MARKERS_OPTION, preset_map
+
+        labeled = _labeled_markers(h)
+        if labeled and base is None and left is None and right is None and preset_map(list(labeled)) is not None:
+            return None
+        if labeled:
+            shown = ", ".join(list(labeled)[:40])
+            raise ReadError(path, f"{e.message}; or make the bodies from markers ({MARKERS_OPTION}); labeled markers here: {shown}", e.line, e.column) from None
+        if h.markers:
+            raise ReadError(path, f"{e.message}; its markers are all unlabeled: label them in Motive (a markerset) to read it from markers", e.line, e.column) from None
+        raise
+
+
+def _marker_recording(path: Path, h: Header, lines: list[str], markers, forward_axis) -> Recording:
+    from .markers import recording_from_markers
+
+    labeled = _labeled_markers(h)
+    if not labeled:
+        raise ReadError(path, "no labeled marker columns with a position (X, Y, Z) to make the bodies from", h.first_data_line - 1)
+    unit_name = h.metadata.get("Length Units", "Meters")
+    if unit_name.lower() not in UNITS:
+        raise ReadError(path, f"unknown Length Units {unit_name!r} (expected Meters, Centimeters or Millimeters)", 1)
+    names = list(labeled)
+    columns = [h.time_column] + [labeled[n].position[a] for n in names for a in "XYZ"]
+    data = _keep_increasing(path, _read_columns(path, lines, h.first_data_line, columns))
+    t = data[:, 0]
+    scale = UNITS[unit_name.lower()]
+    points = {n: data[:, 1 + 3 * i : 4 + 3 * i] * scale for i, n in enumerate(names)}
+    rate = _metadata_rate(path, h) or (1.0 / np.median(np.diff(t)) if len(t) > 1 else 0.0)
+    rec = recording_from_markers(path, t, points, rate, mapping=markers, up="y", fmt="motive_csv", metadata={"format_version": h.metadata.get("Format Version"), "length_units": unit_name, "take": h.metadata.get("Take Name"), "total_frames": h.metadata.get("Total Exported Frames")})
+    return rec if forward_axis == (0.0, 0.0, 1.0) else Recording(**{**rec.__dict__, "forward_axis": forward_axis})
 
 
 def _metadata_rate(path: Path, h: Header) -> float:
@@ -126,7 +196,7 @@ def resolve_layout(path: Path, h: Header, base: str | None, left: str | None, ri
         raise ReadError(path, "no rigid body or bone columns with a position (X, Y, Z): export rigid bodies or a skeleton", h.first_data_line - 1)
     names = list(complete)
     chosen = {
-        "base": joints.pick(names, base, joints.BASE_NAMES),
+        "base": joints.pick(names, base, joints.BASE_NAMES) or (None if base else _skeleton_root(names)),
         "left": joints.pick(names, left, joints.LEFT_FOOT_NAMES),
         "right": joints.pick(names, right, joints.RIGHT_FOOT_NAMES),
     }
@@ -173,10 +243,12 @@ def read_motive_csv(
     base: str | None = None,
     left: str | None = None,
     right: str | None = None,
+    markers: str | dict | None = None,
     forward_axis: tuple[float, float, float] = (0.0, 0.0, 1.0),
 ) -> Recording:
     """Read the waist and foot bodies of a Motive CSV export into a Recording (metres, Y up).
-    Bodies are found by name (waist/pelvis/hip/base; left/right foot) unless named here."""
+    Bodies are found by name (waist/pelvis/hip/base; left/right foot) unless named here; a
+    markers-only export makes them from its markers (`markers=`, else a preset)."""
     path = Path(path)
     try:
         with _open_text(path) as f:
@@ -184,8 +256,10 @@ def read_motive_csv(
     except UnicodeDecodeError as e:
         raise ReadError(path, f"not UTF-8 text (byte {e.start})") from None
     h = parse_header(path, lines)
-    layout = resolve_layout(path, h, base, left, right)
-    data = _read_columns(path, lines, h.first_data_line, layout.columns)
+    layout = _bodies_or_markers(path, h, base, left, right, markers)
+    if layout is None:
+        return _marker_recording(path, h, lines, markers, forward_axis)
+    data = _keep_increasing(path, _read_columns(path, lines, h.first_data_line, layout.columns))
     return _to_recording(path, layout, data, forward_axis)
 
 
@@ -195,6 +269,7 @@ def iter_motive_csv(
     base: str | None = None,
     left: str | None = None,
     right: str | None = None,
+    markers: str | dict | None = None,
     forward_axis: tuple[float, float, float] = (0.0, 0.0, 1.0),
     chunk: int = 1,
 ) -> Iterator[Recording]:
@@ -210,7 +285,10 @@ def iter_motive_csv(
                 if line.startswith("Frame,") or len(head) >= 40:
                     break
             h = parse_header(path, head)
-            layout = resolve_layout(path, h, base, left, right)
+            layout = _bodies_or_markers(path, h, base, left, right, markers)
+            if layout is None:  # markers: read whole (the bodies need every marker's column)
+                yield read_motive_csv(path, markers=markers, forward_axis=forward_axis)
+                return
             pending: list[str] = []  # rows of this chunk, blank ones kept so line numbers hold
             rows = 0
             start = h.first_data_line
@@ -228,16 +306,6 @@ def iter_motive_csv(
             raise ReadError(path, f"not UTF-8 text (byte {e.start})") from None
 
 
-def _fill_empty_cells(text: str) -> str:
-    """Every empty cell as "nan": str.replace is far faster than a regex here. Two passes
-    over ",," suffice: the first leaves no run of three commas."""
-    text = text.replace(",,", ",nan,").replace(",,", ",nan,")
-    text = text.replace(",\n", ",nan\n").replace("\n,", "\nnan,")
-    if text.endswith(","):
-        text += "nan"
-    return "nan" + text if text.startswith(",") else text
-
-
 def _fast_columns(lines: list[str], first_line: int, columns: list[int]) -> np.ndarray | None:
     """The common case in C (numpy's loadtxt): empty cells become NaN first. Any surprise
     (a short row, a bad cell, a blank row) returns None, and the careful row-by-row reader
@@ -245,7 +313,7 @@ def _fast_columns(lines: list[str], first_line: int, columns: list[int]) -> np.n
     rows = lines[first_line - 1 :]
     if not rows:
         return None
-    text = _fill_empty_cells("\n".join(rows))
+    text = fill_empty_cells("\n".join(rows))
     try:
         with warnings.catch_warnings():
             warnings.simplefilter("error")  # an empty input is a warning in numpy; treat as a surprise

@@ -32,3 +32,15 @@ def parse_numbers(
             except ValueError:
                 raise ReadError(path, f"expected {what}, found {c!r}", line, columns[i] if columns else None) from None
         raise
+
+
+def fill_empty_cells(text: str, sep: str = ",") -> str:
+    """Every empty cell of delimited text as "nan", for numpy's loadtxt: str.replace is far
+    faster than a regex here. Two passes over a doubled separator suffice: the first leaves
+    no run of three."""
+    double, filled = sep + sep, sep + "nan" + sep
+    text = text.replace(double, filled).replace(double, filled)
+    text = text.replace(sep + "\n", sep + "nan\n").replace("\n" + sep, "\nnan" + sep)
+    if text.endswith(sep):
+        text += "nan"
+    return "nan" + text if text.startswith(sep) else text

@@ -13,6 +13,8 @@ Positions are metres in the sender's world (`gaitrt serve --up` says which axis 
 A message that breaks any of this is a `MessageError`: the server counts and drops it.
 Mode events go back as JSON lines: {"v": 1, "type": "event", "t", "mode", "previous",
 "confidence", "sent"} with `t` the source time of the frame and `sent` the server's clock.
+A stats request, {"v": 1, "type": "stats"}, is answered with {"v": 1, "type": "stats",
+"counts": {...}, "senders": n}.
 """
 
 from __future__ import annotations
@@ -35,6 +37,10 @@ class MessageError(ValueError):
     pass
 
 
+class StatsRequest:
+    """A request for the server's counters."""
+
+
 def _vector(obj: dict, key: str, n: int, nullable: bool = False) -> np.ndarray | None:
     value = obj.get(key)
     if value is None and nullable:
@@ -44,8 +50,8 @@ def _vector(obj: dict, key: str, n: int, nullable: bool = False) -> np.ndarray |
     return np.array(value, dtype=float)
 
 
-def decode(data: bytes) -> Frame:
-    """One frame message, JSON or binary, validated."""
+def decode(data: bytes) -> Frame | StatsRequest:
+    """One frame message, JSON or binary, validated (or a stats request)."""
     if len(data) > MAX_MESSAGE:
         raise MessageError(f"message of {len(data)} bytes exceeds {MAX_MESSAGE}")
     if data.startswith(MAGIC):
@@ -66,6 +72,8 @@ def decode(data: bytes) -> Frame:
             raise MessageError("a JSON message must be an object")
         if obj.get("v") != VERSION:
             raise MessageError(f"'v' must be {VERSION}")
+        if obj.get("type") == "stats":
+            return StatsRequest()
         t = obj.get("t")
         if not isinstance(t, (int, float)) or isinstance(t, bool):
             raise MessageError("'t' must be a number (seconds)")
@@ -92,3 +100,7 @@ def encode_binary(frame: Frame) -> bytes:
 
 def encode_event(event, sent: float) -> bytes:
     return (json.dumps({"v": VERSION, "type": "event", "t": event.t, "mode": event.mode, "previous": event.previous, "confidence": event.confidence, "sent": sent}) + "\n").encode()
+
+
+def encode_stats(counts: dict, senders: int) -> bytes:
+    return (json.dumps({"v": VERSION, "type": "stats", "counts": counts, "senders": senders}) + "\n").encode()

@@ -78,6 +78,8 @@ class _Reader:
         return text
 
     def skip(self, n: int) -> None:
+        if n < 0:  # a size field read as negative: stepping back would re-read the packet
+            raise NatNetError(f"negative size {n} at byte {self.offset}")
         if self.offset + n > len(self.data):
             raise NatNetError(f"packet ends at byte {len(self.data)}, cannot skip {n} at byte {self.offset}")
         self.offset += n

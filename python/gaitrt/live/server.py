@@ -1,8 +1,10 @@
 """`gaitrt serve`: classify frames that arrive over UDP or TCP, and send mode events back.
 
 Each sender is its own stream with its own classifier: a UDP source address, or a TCP
-connection. Frames are the messages of `messages.py` (JSON lines or binary; on TCP, JSON
-lines). A malformed or oversized message is counted and dropped; it never stops the server.
+connection, within the bounds of `senders.py` (how many senders, how idle, how fast). Frames
+are the messages of `messages.py` (JSON lines or binary; on TCP, JSON lines). A malformed or
+oversized message is counted and dropped; it never stops the server. A stats request
+(`{"v": 1, "type": "stats"}`) is answered with the counters.
 Events go back to the sender (a UDP datagram to its address, a line on its TCP connection)
 and to every configured sink. A TCP client that stops reading gets its events dropped
 (counted) once `MAX_PENDING` bytes wait for it, so it cannot stall the others; one that
@@ -12,15 +14,18 @@ disconnects is forgotten.
 from __future__ import annotations
 
 import asyncio
+import socket
 import time
 from collections import Counter
 from dataclasses import dataclass, field
 from typing import Callable
 
 from ..runtime import Classifier
-from .messages import MAX_MESSAGE, MessageError, decode, encode_event
+from .messages import MAX_MESSAGE, MessageError, StatsRequest, decode, encode_event, encode_stats
+from .senders import Limits, Senders
 
 MAX_PENDING = 64 * 1024
+RECEIVE_BUFFER = 4 * 1024 * 1024
 
 
 @dataclass
@@ -32,34 +37,35 @@ class ServeStats:
 
 
 class FrameServer:
-    def __init__(self, make_classifier: Callable[[], Classifier], sinks: list[Callable[[bytes], None]] | None = None):
-        self.make_classifier = make_classifier
+    def __init__(self, make_classifier: Callable[[], Classifier], sinks: list[Callable[[bytes], None]] | None = None, limits: Limits | None = None):
         self.sinks = sinks or []
         self.stats = ServeStats()
-        self.streams: dict[object, Classifier] = {}
+        self.senders = Senders(make_classifier, limits or Limits(), counts=self.stats.counts)
         self._servers: list = []
 
     def handle(self, key: object, data: bytes) -> list[bytes]:
-        """One message from sender `key`: the event lines it produced (also sent to sinks)."""
-        self.stats.counts["messages"] += 1
+        """One message from sender `key`: the lines to send back (events also go to sinks)."""
+        counts = self.stats.counts
+        counts["messages"] += 1
         try:
             frame = decode(data)
         except MessageError:
-            self.stats.counts["oversized" if len(data) > MAX_MESSAGE else "malformed"] += 1
+            counts["oversized" if len(data) > MAX_MESSAGE else "malformed"] += 1
             return []
-        classifier = self.streams.get(key)
+        if isinstance(frame, StatsRequest):
+            return [encode_stats(self.stats.as_dict(), len(self.senders))]
+        classifier = self.senders.admit(key)
         if classifier is None:
-            classifier = self.streams[key] = self.make_classifier()
-        try:
-            prediction = classifier.push_frame(frame)
-        except ValueError:  # a time that does not increase, for one
-            self.stats.counts["rejected"] += 1
             return []
-        self.stats.counts["frames"] += 1
+        prediction = classifier.push_frame(frame)
+        if prediction.dropped:  # a duplicate or out-of-order frame
+            counts["rejected"] += 1
+            return []
+        counts["frames"] += 1
         if prediction.event is None:
             return []
         line = encode_event(prediction.event, time.time())
-        self.stats.counts["events"] += 1
+        counts["events"] += 1
         for sink in self.sinks:
             sink(line)
         return [line]
@@ -69,6 +75,8 @@ class FrameServer:
         ports = {}
         if udp_port is not None:
             transport, _ = await loop.create_datagram_endpoint(lambda: _Udp(self), local_addr=(host, udp_port))
+            # Room for a burst of frames while the loop is busy (the default holds ~200 datagrams).
+            transport.get_extra_info("socket").setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER)
             self._servers.append(transport)
             ports["udp"] = transport.get_extra_info("sockname")[1]
         if tcp_port is not None:
@@ -98,7 +106,7 @@ class FrameServer:
         except (ConnectionError, OSError):
             self.stats.counts["disconnects"] += 1
         finally:
-            self.streams.pop(key, None)
+            self.senders.forget(key)
             writer.close()
 
     def close(self) -> None:
@@ -125,8 +133,6 @@ class UdpJsonSink:
     """Send each event line as one UDP datagram to a robot controller (`udp://HOST:PORT`)."""
 
     def __init__(self, url: str):
-        import socket
-
         host, port = parse_udp_url(url)
         self.address = (host, port)
         self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)

@@ -12,11 +12,20 @@ On invalid input (a body lost longer than the extractor bridges) the engine is r
 the mode is `unknown`; after recovery the first answer comes once the model has
 `min_context` valid frames (0.25 s for the shipped models), so a stream is never blind for
 a whole window. `first_prediction_s` reports how long that took from the stream's start.
+
+Whatever arrives, one push costs at most a few model steps (`frames.guard`, the
+resampler): a body with a non-finite or absurd position (or a broken base quaternion) is
+treated as occluded in that frame; a duplicate, a non-finite time or a frame up to 1 s
+older than the last is dropped; one more than 1 s older starts a new stream (a reset, and
+an event to `unknown`); a hole of any length is one invalid tick and a new clock. `counts`
+says how often each happened (`bad_values`, `dropped_frames`, `new_streams`, `holes`).
 """
 
 from __future__ import annotations
 
+import gc
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -24,10 +33,11 @@ import numpy as np
 
 from ..features import N_FEATURES, FeatureConfig, FeatureExtractor, config_for
 from ..frames import Frame, Resampler
+from ..frames.guard import DROP, NEW_STREAM, order, sanitize
 from ..model import LoadedModel, load_model
 from ..recording import Recording
 from .engines import make_engine
-from .events import ModeEvent, ModeTracker
+from .events import UNKNOWN, ModeEvent, ModeTracker
 
 
 @dataclass(frozen=True)
@@ -38,6 +48,7 @@ class Prediction:
     valid: bool
     latency_s: float
     event: ModeEvent | None = None
+    dropped: bool = False  # the frame was not used (a duplicate, out of order, no finite time)
 
 
 @dataclass
@@ -111,6 +122,8 @@ class Classifier:
         self.first_prediction_s: float | None = None
         self._probabilities: np.ndarray | None = None
         self._valid = False
+        self._last_t: float | None = None
+        self.counts: Counter[str] = Counter()
 
     @classmethod
     def for_recording(cls, recording: Recording, model: LoadedModel | str | None = None, **options) -> "Classifier":
@@ -127,15 +140,34 @@ class Classifier:
         self.tracker.reset()
         self.resampler.reset()
         self.extractor.reset()
-        self._start_t = self.first_prediction_s = self._probabilities = None
+        self._start_t = self.first_prediction_s = self._probabilities = self._last_t = None
         self._valid = False
 
     def push(self, t: float, base, left, right, base_quat=None, valid=None) -> Prediction:
         start = time.perf_counter_ns()
         frame = Frame(float(t), np.asarray(base, float), np.asarray(left, float), np.asarray(right, float), None if base_quat is None else np.asarray(base_quat, float), np.ones(3, bool) if valid is None else np.asarray(valid, bool))
+        return self._push(frame, start)
+
+    def _push(self, frame: Frame, start: int) -> Prediction:
+        frame, marked = sanitize(frame)
+        self.counts["bad_values"] += marked
+        verdict = order(frame.t, self._last_t)
+        if verdict == DROP:
+            self.counts["dropped_frames"] += 1
+            elapsed = time.perf_counter_ns() - start
+            self.latency.add(elapsed)
+            return Prediction(frame.t, self.tracker.mode, self._probabilities, self._valid, elapsed / 1e9, None, dropped=True)
+        event = None
+        if verdict == NEW_STREAM:
+            self.counts["new_streams"] += 1
+            previous = self.tracker.mode
+            self.reset()
+            event = ModeEvent(frame.t, UNKNOWN, previous, 0.0) if previous != UNKNOWN else None
+        elif self._last_t is not None and frame.t - self._last_t > self.resampler.max_hole_s:
+            self.counts["holes"] += 1
+        self._last_t = frame.t
         if self._start_t is None:
             self._start_t = frame.t
-        event = None
         for tick in self.resampler.push(frame):
             features, ok = self.extractor.push(tick.t, tick.base, tick.left, tick.right, base_quat=tick.base_quat, valid=tuple(bool(v) for v in tick.valid))
             if ok:
@@ -153,11 +185,17 @@ class Classifier:
         return Prediction(frame.t, self.tracker.mode, self._probabilities, self._valid, elapsed / 1e9, event)
 
     def push_frame(self, frame: Frame) -> Prediction:
-        return self.push(frame.t, frame.base, frame.left, frame.right, frame.base_quat, frame.valid)
+        return self._push(frame, time.perf_counter_ns())
 
-    def warmup(self, frames: int = 200) -> dict:
+    def warmup(self, frames: int = 200, freeze_gc: bool = True) -> dict:
         """Time the engine on `frames` synthetic model frames (then reset) and say whether it
-        fits the budget: `{"p99_ms", "budget_ms", "fits"}`. Call before a live stream."""
+        fits the budget: `{"p99_ms", "budget_ms", "fits"}`. Call before a live stream.
+
+        With `freeze_gc` (the default) it then collects garbage once and freezes what is
+        alive (`gc.freeze()`: the model, a loaded recording, the interpreter's own objects),
+        so the collector's occasional full passes, the multi-millisecond spikes of a clean
+        stream, no longer walk them. This is process-wide; pass False to leave the collector
+        as it is."""
         times = []
         row = np.zeros(N_FEATURES, np.float32)
         for _ in range(frames):
@@ -165,6 +203,9 @@ class Classifier:
             self.engine.push(row)
             times.append(time.perf_counter_ns() - t0)
         self.engine.reset()
+        if freeze_gc:
+            gc.collect()
+            gc.freeze()
         p99 = float(np.percentile(times, 99)) / 1e6
         budget = self.latency.budget_s
         return {"p50_ms": float(np.median(times)) / 1e6, "p99_ms": p99, "budget_ms": None if budget is None else budget * 1e3, "fits": budget is None or p99 < budget * 1e3}

@@ -1,5 +1,10 @@
 """Replay a frame source through a classifier, paced by its timestamps or as fast as
-possible, handing each prediction to the sinks; and the summary of a run."""
+possible, handing each prediction to the sinks; and the summary of a run.
+
+Pacing follows the frames' clock from the last frame that started it: a frame that goes back
+in time or lies more than `MAX_WAIT_S` ahead of the previous one restarts the pacing
+instead of waiting (one absurd timestamp in a file does not stall a replay), and only
+steps of at most `MAX_WAIT_S` count towards the time in each mode."""
 
 from __future__ import annotations
 
@@ -10,38 +15,40 @@ from typing import Callable, Iterable
 from ..frames import Frame
 from .classifier import Classifier, Prediction
 
+MAX_WAIT_S = 1.0
+
 
 def replay(frames: Iterable[Frame], classifier: Classifier, *, realtime: bool, sinks: list[Callable[[Prediction], None]]) -> dict:
     """Push every frame; with `realtime`, wait until the wall clock reaches each frame's
-    time (relative to the first) before pushing it. Returns the run's summary."""
+    time (relative to the frame that started the pacing) before pushing it. Returns the run's summary."""
     time_in_mode: Counter[str] = Counter()
-    wall0 = first_t = last_t = None
+    wall0 = clock0 = last_t = None
     frames_seen = 0
     previous: Prediction | None = None
     for frame in frames:
+        step = None if last_t is None else frame.t - last_t
         if realtime:
-            if wall0 is None:
-                wall0 = time.perf_counter()
-            wait = (frame.t - (first_t if first_t is not None else frame.t)) - (time.perf_counter() - wall0)
+            if wall0 is None or step is None or not 0 <= step <= MAX_WAIT_S:
+                wall0, clock0 = time.perf_counter(), frame.t
+            wait = (frame.t - clock0) - (time.perf_counter() - wall0)
             if wait > 0:
                 time.sleep(wait)
-        if first_t is None:
-            first_t = frame.t
         p = classifier.push_frame(frame)
-        if previous is not None:
-            time_in_mode[previous.mode] += p.t - previous.t
+        if previous is not None and step is not None and 0 < step <= MAX_WAIT_S:
+            time_in_mode[previous.mode] += step
         previous = p
-        last_t = p.t
+        last_t = frame.t
         frames_seen += 1
         for sink in sinks:
             sink(p)
     return {
         "frames": frames_seen,
-        "duration_s": 0.0 if first_t is None or last_t is None else last_t - first_t,
+        "duration_s": float(sum(time_in_mode.values())),
         "time_per_mode_s": dict(time_in_mode),
         "first_prediction_s": classifier.first_prediction_s,
         "engine": classifier.engine_name,
         "model": str(classifier.model.path),
         "model_rate_hz": classifier.info.rate_hz,
         "latency": classifier.latency.summary(),
+        "input": {key: classifier.counts[key] for key in ("bad_values", "dropped_frames", "new_streams", "holes")},
     }

@@ -1,0 +1,179 @@
+"""Coverage-guided fuzzing (atheris, libFuzzer) of everything that reads outside input: the
+recording readers (Motive CSV, BVH, AMC with its ASF) followed by the features, the label
+files, `gaitrt serve`'s messages and NatNet frame and model packets. A reader may only fail
+with its own error (ReadError, FeatureError, MessageError, NatNetError); anything else is a
+crash, and the run says so and fails. Prints a table and writes results/fuzz.json
+(results/fuzz-quick.json with --quick).
+
+    python benches/fuzz_inputs.py [--quick] [--runs N] [--max-seconds S] [TARGET ...]
+
+Seeds: the first lines of one real file per format from ../shared/data, written to a
+corpus folder under /tmp (never into the project), and frames this script encodes itself.
+Each target runs in a process of its own (`--child TARGET`), since libFuzzer exits when done.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from _common import DATA, write
+
+TARGETS = ("csv", "bvh", "amc", "labels", "message", "natnet")
+SEED_FILES = {
+    "csv": "motive_csv/cmuphyscomp_hmv-s16/sample_optitrack_take.csv",
+    "bvh": "bandai_namco_motiondataset/dataset-2/data/dataset-2_walk_normal_001.bvh",
+    "amc": "hdm05_subset/HDM_bd_jogLeftCircle4StepsRstart_001_120.amc",
+}
+SEED_LINES = 60
+
+
+def _seeds(target: str, folder: Path) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    if target in SEED_FILES:
+        lines = (DATA / SEED_FILES[target]).read_bytes().splitlines(keepends=True)
+        if target == "bvh":  # the whole hierarchy and a few frames
+            end = next(k for k, line in enumerate(lines) if line.strip().startswith(b"Frame Time")) + 5
+            (folder / "seed").write_bytes(b"".join(lines[:end]))
+        else:
+            (folder / "seed").write_bytes(b"".join(lines[:SEED_LINES]))
+    elif target == "labels":
+        (folder / "ranges").write_bytes(b"start_s,end_s,label\n0.0,0.5,stand\n0.5,2.0,walk\n")
+        (folder / "frames").write_bytes(b"t,label\n0.0,stand\n0.1,walk\n")
+    elif target == "message":
+        import numpy as np
+
+        from gaitrt.frames import Frame
+        from gaitrt.live.messages import encode_binary, encode_json
+
+        frame = Frame(0.5, np.array([0.0, 1.0, 0.0]), np.array([0.1, 0.05, 0.0]), np.array([-0.1, 0.05, 0.0]), np.array([0.0, 0.0, 0.0, 1.0]), np.ones(3, bool))
+        (folder / "json").write_bytes(encode_json(frame))
+        (folder / "binary").write_bytes(encode_binary(frame))
+    elif target == "natnet":
+        from gaitrt.live.natnet import Encoder, RigidBody
+
+        for version in ((3, 0), (4, 0), (4, 1)):
+            enc = Encoder(version, {1: "Waist", 2: "LeftFoot", 3: "RightFoot"})
+            bodies = [RigidBody(k, (0.1 * k, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0), True) for k in (1, 2, 3)]
+            (folder / f"frame-{version[0]}{version[1]}").write_bytes(bytes([version[0], version[1]]) + enc.frame(7, 0.5, bodies))
+            (folder / f"model-{version[0]}{version[1]}").write_bytes(bytes([version[0], version[1]]) + enc.model())
+
+
+def _target(name: str, scratch: Path):
+    """The function atheris calls with each input."""
+    from gaitrt import read_recording, recording_features
+    from gaitrt.errors import FeatureError, ReadError
+
+    if name in ("csv", "bvh", "amc"):
+        path = scratch / f"input.{name}"
+        if name == "amc":
+            from gaitrt.io.asf_amc import read_amc
+
+            asf = scratch / "skeleton.asf"
+            asf.write_bytes((DATA / "hdm05_subset" / "HDM_bd.asf").read_bytes())
+
+        def read(data: bytes) -> None:
+            path.write_bytes(data)
+            try:
+                rec = read_amc(path, asf=asf, rate_hz=120.0) if name == "amc" else read_recording(path, format={"csv": "motive_csv", "bvh": "bvh"}[name])
+                if len(rec):
+                    recording_features(rec)
+            except (ReadError, FeatureError):
+                pass
+
+        return read
+    if name == "labels":
+        import numpy as np
+
+        from gaitrt.labels import read_labels
+
+        path, t = scratch / "input.labels.csv", np.arange(50) / 25.0
+
+        def labels(data: bytes) -> None:
+            path.write_bytes(data)
+            try:
+                read_labels(path, t)
+            except ReadError:
+                pass
+
+        return labels
+    if name == "message":
+        from gaitrt.live.messages import MessageError, decode
+
+        def message(data: bytes) -> None:
+            try:
+                decode(data)
+            except MessageError:
+                pass
+
+        return message
+    from gaitrt.live.natnet import NatNetError, decode_frame, decode_model_names
+
+    def natnet(data: bytes) -> None:
+        if len(data) < 2:
+            return
+        version = (data[0] % 5, data[1] % 3)
+        for decode in (decode_frame, decode_model_names):
+            try:
+                decode(data[2:], version)
+            except NatNetError:
+                pass
+
+    return natnet
+
+
+def child(name: str, runs: int, corpus: Path, max_seconds: int) -> None:
+    import atheris
+
+    with tempfile.TemporaryDirectory(dir="/dev/shm" if os.path.isdir("/dev/shm") else None) as scratch:
+        with atheris.instrument_imports(include=["gaitrt"]):
+            fn = _target(name, Path(scratch))
+        atheris.Setup([sys.argv[0], f"-atheris_runs={runs}", "-max_len=4096", "-rss_limit_mb=4096", f"-artifact_prefix={corpus.parent}/", f"-max_total_time={max_seconds}", str(corpus)], fn)
+        atheris.Fuzz()
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("targets", nargs="*", help=f"any of {', '.join(TARGETS)} (default: all)")
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--runs", type=int, default=1_000_000)
+    parser.add_argument("--max-seconds", type=int, default=0, help="stop each target after this long (0: no limit)")
+    parser.add_argument("--child")
+    parser.add_argument("--corpus", type=Path)
+    args = parser.parse_args()
+    if args.child:
+        child(args.child, args.runs, args.corpus, args.max_seconds)
+        return
+    unknown = set(args.targets) - set(TARGETS)
+    if unknown:
+        parser.error(f"unknown targets {sorted(unknown)}; choose from {', '.join(TARGETS)}")
+    runs = 2_000 if args.quick else args.runs
+    results, failed = {}, []
+    root = Path(tempfile.mkdtemp(prefix="gaitrt-fuzz-"))
+    for name in args.targets or TARGETS:
+        corpus = root / name
+        _seeds(name, corpus)
+        start = time.perf_counter()
+        proc = subprocess.run([sys.executable, __file__, "--child", name, "--runs", str(runs), "--corpus", str(corpus), "--max-seconds", str(args.max_seconds)], capture_output=True, text=True)
+        seconds = time.perf_counter() - start
+        done = re.search(r"Done (\d+) (?:runs )?in", proc.stderr)
+        crashed = proc.returncode != 0
+        results[name] = {"runs": int(done.group(1)) if done else None, "seconds": seconds, "crashed": crashed, "corpus_files": len(list(corpus.iterdir()))}
+        print(f"{name:8s} {results[name]['runs'] or 0:>10,} runs in {seconds:7.1f} s  {'CRASH' if crashed else 'no crash'}")
+        if crashed:
+            failed.append(name)
+            print("\n".join(proc.stderr.splitlines()[-40:]), file=sys.stderr)
+    path = write("fuzz-quick" if args.quick else "fuzz", {"runs_per_target": runs, "targets": results})
+    print(f"wrote {path}")
+    if failed:
+        sys.exit(f"crashes in: {', '.join(failed)}")
+
+
+if __name__ == "__main__":
+    main()
