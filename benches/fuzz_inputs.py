@@ -1,5 +1,5 @@
 """Coverage-guided fuzzing (atheris, libFuzzer) of everything that reads outside input: the
-recording readers (Motive CSV, BVH, AMC with its ASF) followed by the features, the label
+recording readers (Motive CSV, BVH, AMC with its ASF, TRC, C3D) followed by the features, the label
 files, `gaitrt serve`'s messages and NatNet frame and model packets. A reader may only fail
 with its own error (ReadError, FeatureError, MessageError, NatNetError); anything else is a
 crash, and the run says so and fails. Prints a table and writes results/fuzz.json
@@ -8,7 +8,8 @@ crash, and the run says so and fails. Prints a table and writes results/fuzz.jso
     python benches/fuzz_inputs.py [--quick] [--runs N] [--max-seconds S] [TARGET ...]
 
 Seeds: the first lines of one real file per format from ../shared/data, written to a
-corpus folder under /tmp (never into the project), and frames this script encodes itself.
+corpus folder under /tmp (never into the project); TRC and C3D files of a SIMULATED take
+(`gaitrt.simulate.markers`), and frames this script encodes itself.
 Each target runs in a process of its own (`--child TARGET`), since libFuzzer exits when done.
 """
 
@@ -25,13 +26,14 @@ from pathlib import Path
 
 from _common import DATA, write
 
-TARGETS = ("csv", "bvh", "amc", "labels", "message", "natnet")
+TARGETS = ("csv", "bvh", "amc", "trc", "c3d", "labels", "message", "natnet")
 SEED_FILES = {
     "csv": "motive_csv/cmuphyscomp_hmv-s16/sample_optitrack_take.csv",
     "bvh": "bandai_namco_motiondataset/dataset-2/data/dataset-2_walk_normal_001.bvh",
     "amc": "hdm05_subset/HDM_bd_jogLeftCircle4StepsRstart_001_120.amc",
 }
 SEED_LINES = 60
+QUICK_RUNS = {"c3d": 50}  # each C3D input is read in a child process (gaitrt/io/c3d.py): about 0.15 s
 
 
 def _seeds(target: str, folder: Path) -> None:
@@ -43,6 +45,16 @@ def _seeds(target: str, folder: Path) -> None:
             (folder / "seed").write_bytes(b"".join(lines[:end]))
         else:
             (folder / "seed").write_bytes(b"".join(lines[:SEED_LINES]))
+    elif target in ("trc", "c3d"):
+        from gaitrt.simulate import simulate
+        from gaitrt.simulate.markers import plug_in_gait_markers, write_c3d, write_trc
+
+        rec, _ = simulate("walk 0.2s", rate_hz=50.0)  # small: libFuzzer cuts inputs to -max_len
+        markers = plug_in_gait_markers(rec)
+        if target == "trc":
+            write_trc(folder / "seed", markers, rec.t, rec.rate_hz)
+        else:
+            write_c3d(folder / "seed", markers, rec.rate_hz)
     elif target == "labels":
         (folder / "ranges").write_bytes(b"start_s,end_s,label\n0.0,0.5,stand\n0.5,2.0,walk\n")
         (folder / "frames").write_bytes(b"t,label\n0.0,stand\n0.1,walk\n")
@@ -70,7 +82,7 @@ def _target(name: str, scratch: Path):
     from gaitrt import read_recording, recording_features
     from gaitrt.errors import FeatureError, ReadError
 
-    if name in ("csv", "bvh", "amc"):
+    if name in ("csv", "bvh", "amc", "trc", "c3d"):
         path = scratch / f"input.{name}"
         if name == "amc":
             from gaitrt.io.asf_amc import read_amc
@@ -81,7 +93,7 @@ def _target(name: str, scratch: Path):
         def read(data: bytes) -> None:
             path.write_bytes(data)
             try:
-                rec = read_amc(path, asf=asf, rate_hz=120.0) if name == "amc" else read_recording(path, format={"csv": "motive_csv", "bvh": "bvh"}[name])
+                rec = read_amc(path, asf=asf, rate_hz=120.0) if name == "amc" else read_recording(path, format={"csv": "motive_csv", "bvh": "bvh", "trc": "trc", "c3d": "c3d"}[name])
                 if len(rec):
                     recording_features(rec)
             except (ReadError, FeatureError):
@@ -134,7 +146,7 @@ def child(name: str, runs: int, corpus: Path, max_seconds: int) -> None:
     with tempfile.TemporaryDirectory(dir="/dev/shm" if os.path.isdir("/dev/shm") else None) as scratch:
         with atheris.instrument_imports(include=["gaitrt"]):
             fn = _target(name, Path(scratch))
-        atheris.Setup([sys.argv[0], f"-atheris_runs={runs}", "-max_len=4096", "-rss_limit_mb=4096", f"-artifact_prefix={corpus.parent}/", f"-max_total_time={max_seconds}", str(corpus)], fn)
+        atheris.Setup([sys.argv[0], f"-atheris_runs={runs}", "-max_len=16384", "-rss_limit_mb=4096", f"-artifact_prefix={corpus.parent}/", f"-max_total_time={max_seconds}", str(corpus)], fn)
         atheris.Fuzz()
 
 
@@ -160,7 +172,8 @@ def main() -> None:
         corpus = root / name
         _seeds(name, corpus)
         start = time.perf_counter()
-        proc = subprocess.run([sys.executable, __file__, "--child", name, "--runs", str(runs), "--corpus", str(corpus), "--max-seconds", str(args.max_seconds)], capture_output=True, text=True)
+        n = min(runs, QUICK_RUNS.get(name, runs)) if args.quick else runs
+        proc = subprocess.run([sys.executable, __file__, "--child", name, "--runs", str(n), "--corpus", str(corpus), "--max-seconds", str(args.max_seconds)], capture_output=True, text=True)
         seconds = time.perf_counter() - start
         done = re.search(r"Done (\d+) (?:runs )?in", proc.stderr)
         crashed = proc.returncode != 0

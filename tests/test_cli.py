@@ -38,3 +38,16 @@ def test_a_non_numeric_bvh_cell_names_its_line_and_column(tmp_path):
     bvh.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0 0\n  CHANNELS 3 Xposition Yposition Zposition\n  End Site\n  {\n    OFFSET 0 1 0\n  }\n}\nMOTION\nFrames: 2\nFrame Time: 0.01\n0 90 0\n0 9x 0\n")
     with pytest.raises(gaitrt.ReadError, match=r"cell.bvh:15:3: expected a number in frame 1, found '9x'"):
         gaitrt.read_recording(bvh, scale=0.01, left="Hips", right="Hips")
+
+
+def test_hints_are_in_the_syntax_of_the_interface_that_shows_them(tmp_path):
+    from gaitrt.errors import ReadError
+
+    e = ReadError(tmp_path / "x.amc", "cannot tell which skeleton", options=("asf",))
+    assert str(e).endswith("(give read_recording(path, asf=...))") and e.render("cli").endswith("(give --asf FILE)")
+    e = ReadError("f.csv", "no body", 7, options=("base", "left", "right", "|", "markers"))
+    assert e.render("cli") == 'f.csv:7: no body (give --base NAME --left NAME --right NAME, or --markers "base=A,B,... left=C,... right=E,...")'
+    bvh = tmp_path / "tiny.bvh"  # a pelvis 5 units high: no unit guess applies
+    bvh.write_text("HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition\n JOINT LeftFoot\n {\n  OFFSET 1 -5 0\n  CHANNELS 0\n  End Site\n  {\n   OFFSET 0 0 1\n  }\n }\n JOINT RightFoot\n {\n  OFFSET -1 -5 0\n  CHANNELS 0\n  End Site\n  {\n   OFFSET 0 0 1\n  }\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.01\n0 5 0\n0 5 0\n")
+    r = CliRunner().invoke(main, ["features", str(bvh)])
+    assert r.exit_code == 2 and "(give --scale METRES_PER_UNIT)" in r.output and "read_recording" not in r.output

@@ -20,6 +20,7 @@ from gaitrt.cli import main
 from gaitrt.features import live_config
 from gaitrt.frames import recording_frames
 from gaitrt.live.messages import BINARY, MAX_MESSAGE, MessageError, decode, encode_binary, encode_json
+from conftest import data_path
 from gaitrt.live.natnet import Encoder, NatNetError, RigidBody, decode_frame, decode_model_names, split_packet
 from gaitrt.live.natnet_client import NatNetSource
 from gaitrt.live.natnet_replay import NatNetReplay
@@ -64,6 +65,17 @@ def test_a_broken_natnet_packet_is_an_error_not_a_crash():
         decode_frame(payload[:30], (4, 1))
     with pytest.raises(NatNetError, match="not supported"):
         decode_frame(payload, (2, 9))
+
+
+def test_a_real_motive_model_definition_reply_gives_its_rigid_body_names():
+    # Motive 2.1 (NatNet 3.0) sends markerset descriptions before the rigid body, with no
+    # sizes: they used to stop the decoder ("description type 0 ... no size").
+    packet = (data_path("natnet") / "python_natnet" / "modeldef_packet_v3.bin").read_bytes()
+    _, payload = split_packet(packet)
+    assert decode_model_names(payload, (3, 0)) == {2: "RaceQuad"}
+    for version in ((3, 0), (4, 0), (4, 1)):  # the replay server's, markersets first as Motive's
+        _, payload = split_packet(Encoder(version, {1: "Waist", 2: "LeftFoot"}).model())
+        assert decode_model_names(payload, version) == {1: "Waist", 2: "LeftFoot"}
 
 
 def test_a_natnet_description_with_a_negative_size_is_an_error():

@@ -87,7 +87,8 @@ def test_an_explicit_mapping_wins_and_unknown_sets_list_their_markers(tmp_path, 
     path = write_c3d(tmp_path / "odd.c3d", renamed, take.rate_hz)
     with pytest.raises(ReadError) as e:
         gaitrt.read_recording(path)
-    assert "no marker set recognised" in str(e.value) and "M0, M1" in str(e.value) and "--markers" in str(e.value)
+    assert "no marker set recognised" in str(e.value) and "M0, M1" in str(e.value)
+    assert 'read_recording(path, markers="base=' in str(e.value) and '(give --markers "base=' in e.value.render("cli")
     rec = gaitrt.read_recording(path, markers="base=M0,M1,M2,M3 left=M4,M5 right=M6,M7")
     assert rec.base_quat is None  # names that say nothing of front and back: no heading
     assert np.max(np.abs(rec.base - take.base)) < 1e-3
@@ -143,3 +144,17 @@ def test_a_skeleton_root_named_after_its_skeleton_is_the_base(tmp_path, bandai_w
 def test_increasing_drops_repeats_and_one_absurd_time_only():
     t = np.array([0.0, 0.1, 0.1, 0.2, 1e12, 0.3, 0.25, 0.4])
     assert increasing(t).tolist() == [True, True, False, True, False, True, False, True]
+
+
+def test_a_truncated_or_crashing_c3d_is_a_read_error_not_a_crash(tmp_path, take, monkeypatch):
+    import gaitrt.io.c3d as c3d
+
+    path = write_c3d(tmp_path / "walk.c3d", plug_in_gait_markers(take), take.rate_hz)
+    cut = tmp_path / "cut.c3d"
+    cut.write_bytes(path.read_bytes()[:-3000])  # ezc3d 1.7 segfaults on this
+    with pytest.raises(ReadError, match="truncated"):
+        gaitrt.read_recording(cut)
+    # Whatever ezc3d does in its child process (here: a segfault), the caller gets a ReadError.
+    monkeypatch.setattr(c3d, "CHILD", [c3d.sys.executable, "-c", "import ctypes; ctypes.string_at(0)"])
+    with pytest.raises(ReadError, match=r"not a readable C3D file \(ezc3d: signal 11\)"):
+        gaitrt.read_recording(path)

@@ -65,10 +65,10 @@ def features(recording: Path, output: Path | None, units: str, **read) -> None:
         rec = read_recording(recording, **_read_options(recording, read))
         f, valid = recording_features(rec, config_for(rec, units=units))
     except (ReadError, FeatureError) as e:
-        click.echo(f"gaitrt: {e}", err=True)
+        click.echo(f"gaitrt: {_message(e)}", err=True)
         sys.exit(2)
     except GaitrtError as e:
-        click.echo(f"gaitrt: {e}", err=True)
+        click.echo(f"gaitrt: {_message(e)}", err=True)
         sys.exit(1)
     click.echo(f"{recording}: {len(rec)} frames, {rec.duration_s:.2f} s at {rec.rate_hz:g} Hz ({rec.format}); {int(valid.sum())} valid")
     if valid.any():
@@ -104,7 +104,7 @@ def label(data_dir: Path, output: Path) -> None:
             try:
                 rec, _, _, lab = label_manifest_entry(entry)
             except (ReadError, FeatureError) as e:
-                click.echo(f"gaitrt: skipped: {e}", err=True)
+                click.echo(f"gaitrt: skipped: {_message(e)}", err=True)
                 continue
             target = output / entry.path.relative_to(data_dir).with_suffix(".labels.csv")
             target.parent.mkdir(parents=True, exist_ok=True)
@@ -140,7 +140,7 @@ def simulate(script: str, output: Path, rate: float, noise_mm: float, gaps: int,
     try:
         rec, labels = run(script, rate_hz=rate, realism=Realism(noise_mm=noise_mm, gaps=gaps, drop_fraction=drop, seed=seed), heading_deg=heading, body=body)
     except ValueError as e:
-        click.echo(f"gaitrt: {e}", err=True)
+        click.echo(f"gaitrt: {_message(e)}", err=True)
         sys.exit(2)
     csv_path, label_path = write_simulated(rec, labels, output)
     click.echo(f"wrote {csv_path} and {label_path}: SIMULATED, {len(rec)} frames, {rec.duration_s:.1f} s at {rate:g} Hz, pelvis {body.pelvis_height:.2f} m")
@@ -171,8 +171,13 @@ def _file_classifier(source, *options):
     return _classifier(config_for(source.head), source.head.rate_hz or None, *options)
 
 
+def _message(e: Exception) -> str:
+    """An error as one line, its hints in command-line syntax."""
+    return e.render("cli") if isinstance(e, ReadError) else str(e)
+
+
 def _fail(e: Exception) -> None:
-    click.echo(f"gaitrt: {e}", err=True)
+    click.echo(f"gaitrt: {_message(e)}", err=True)
     sys.exit(2)
 
 

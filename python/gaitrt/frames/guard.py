@@ -29,21 +29,23 @@ ACCEPT, DROP, NEW_STREAM = "accept", "drop", "new stream"
 
 
 def _usable(position: np.ndarray) -> bool:
-    return bool(np.all(np.isfinite(position)) and np.max(np.abs(position)) <= MAX_COORD_M)
+    x, y, z = position.tolist()  # plain floats: numpy calls on 3 values cost 10x more
+    m = MAX_COORD_M
+    return -m <= x <= m and -m <= y <= m and -m <= z <= m  # False for NaN too
 
 
 def sanitize(frame: Frame) -> tuple[Frame, int]:
     """The frame with unusable bodies marked not tracked, and how many were marked."""
-    usable = [_usable(frame.base), _usable(frame.left), _usable(frame.right)]
+    valid = frame.valid.tolist()
+    usable = [not valid[0] or _usable(frame.base), not valid[1] or _usable(frame.left), not valid[2] or _usable(frame.right)]
     quat = frame.base_quat
-    if quat is not None and frame.valid[0]:
-        norm = math.sqrt(float(np.dot(quat, quat))) if np.all(np.isfinite(quat)) else math.nan
-        if not QUAT_NORM_RANGE[0] <= norm <= QUAT_NORM_RANGE[1]:
-            usable[0] = False
-    marked = int(sum(bool(v) and not u for v, u in zip(frame.valid, usable)))
-    if not marked:
+    if quat is not None and valid[0] and usable[0]:
+        qx, qy, qz, qw = quat.tolist()
+        lo, hi = QUAT_NORM_RANGE
+        usable[0] = lo * lo <= qx * qx + qy * qy + qz * qz + qw * qw <= hi * hi  # False for NaN
+    if all(usable):
         return frame, 0
-    return frame._replace(valid=frame.valid & np.array(usable)), marked
+    return frame._replace(valid=frame.valid & np.array(usable)), usable.count(False)
 
 
 def order(t: float, last_t: float | None) -> str:

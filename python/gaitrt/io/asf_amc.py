@@ -216,8 +216,8 @@ def find_asf(amc: Path) -> Path:
         return found[0]
     raise ReadError(
         amc,
-        f"cannot tell which skeleton (.asf) belongs to this motion ({len(found)} in its folder); name it "
-        "(Python: read_recording(path, asf=...); command line: --asf FILE)",
+        f"cannot tell which skeleton (.asf) belongs to this motion ({len(found)} in its folder)",
+        options=("asf",),
     )
 
 
@@ -250,7 +250,7 @@ def read_amc(
     if rate_hz is None:
         rate_hz = rate_from_name(path)
         if rate_hz is None:
-            raise ReadError(path, "the frame rate is not in the file name (…_120.amc); give it (Python: read_recording(path, rate_hz=...); command line: --rate-hz)")
+            raise ReadError(path, "the frame rate is not in the file name (…_120.amc)", options=("rate_hz",))
     names = list(skeleton.bones)
     if foot == "ankle":
         lname = joints.pick(names, left, joints.LEFT_FOOT_NAMES)

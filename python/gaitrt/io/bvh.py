@@ -291,6 +291,6 @@ def _guess_scale(path: Path, pelvis_height: float) -> float:
         return ACCLAIM_UNIT
     raise ReadError(
         path,
-        f"cannot tell the units from a pelvis height of {pelvis_height:g} in the first frame; give the metres per file unit "
-        "(Python: read_recording(path, scale=...); command line: --scale)",
+        f"cannot tell the units from a pelvis height of {pelvis_height:g} in the first frame",
+        options=("scale",),
     )

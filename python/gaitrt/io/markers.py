@@ -43,7 +43,6 @@ HEEL = ("hee", "heel", "calc", "cal", "calcn")
 TOE = ("toe", "toes", "p1mt", "p2mt", "p5mt", "mt1", "mt2", "mt5", "1mt", "2mt", "5mt", "met1", "met2", "met5", "fm1", "fm2", "fm5", "mh1", "mh2", "mh5", "5thmet", "1stmet", "ttoe")
 ANKLE = ("ank", "ankle", "lmal", "mmal", "lmalleolus", "mmalleolus", "latankle", "medankle")
 ROLES = ("base", "left", "right")
-MARKERS_OPTION = 'command line --markers "base=A,B,... left=C,D,... right=E,F,...", Python read_recording(path, markers="...")'
 
 
 @dataclass(frozen=True)
@@ -135,14 +134,14 @@ def resolve_marker_map(path: Path, names: list[str], mapping: str | dict | None)
     if mapping is None:
         found = preset_map(names)
         if found is None:
-            raise ReadError(path, f"no marker set recognised for the waist and both feet (pelvis ASIS/PSIS or sacrum; heel, toe or ankle on each foot); name them ({MARKERS_OPTION}); markers here: {shown or 'none'}")
+            raise ReadError(path, f"no marker set recognised for the waist and both feet (pelvis ASIS/PSIS or sacrum; heel, toe or ankle on each foot); markers here: {shown or 'none'}", options=("markers",))
         return found
     try:
         pairs = parse_marker_mapping(mapping)
     except ValueError as e:
         raise ReadError(path, f"the marker mapping: {e}") from None
     by_key = {_key(n): n for n in names}
-    resolved = {}
+    resolved: dict[str, list[str]] = {}
     for role in ROLES:
         resolved[role] = []
         for wanted in pairs[role]:
@@ -233,8 +232,9 @@ def recording_from_markers(
     if quat is not None:
         valid[:, 0] &= np.isfinite(quat).all(axis=1)
         quat = np.where(np.isfinite(quat), quat, np.array([0.0, 0.0, 0.0, 1.0]))
-    if not valid.any(axis=0).all():
-        missing = [r for r, ok in zip(ROLES, valid.any(axis=0)) if not ok]
+    seen = np.asarray(valid.any(axis=0)).tolist()
+    if not all(seen):
+        missing = [r for r, ok in zip(ROLES, seen) if not ok]
         raise ReadError(path, f"the markers of the {', '.join(missing)} are never all seen at once; markers used: base {','.join(chosen.base)}, left {','.join(chosen.left)}, right {','.join(chosen.right)}")
     for a in (base, left, right):
         a[~np.isfinite(a).all(axis=1)] = np.nan

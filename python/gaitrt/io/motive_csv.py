@@ -136,16 +136,16 @@ def _bodies_or_markers(path: Path, h: Header, base, left, right, markers) -> Lay
     try:
         return resolve_layout(path, h, base, left, right)
     except ReadError as e:
-        from .markers import MARKERS_OPTION, preset_map
+        from .markers import preset_map
 
         labeled = _labeled_markers(h)
         if labeled and base is None and left is None and right is None and preset_map(list(labeled)) is not None:
             return None
         if labeled:
             shown = ", ".join(list(labeled)[:40])
-            raise ReadError(path, f"{e.message}; or make the bodies from markers ({MARKERS_OPTION}); labeled markers here: {shown}", e.line, e.column) from None
+            raise ReadError(path, f"{e.message}; or make the bodies from the labeled markers: {shown}", e.line, e.column, options=(*e.options, "|", "markers")) from None
         if h.markers:
-            raise ReadError(path, f"{e.message}; its markers are all unlabeled: label them in Motive (a markerset) to read it from markers", e.line, e.column) from None
+            raise ReadError(path, f"{e.message}; its markers are all unlabeled: label them in Motive (a markerset) to read it from markers", e.line, e.column, e.options) from None
         raise
 
 
@@ -202,7 +202,7 @@ def resolve_layout(path: Path, h: Header, base: str | None, left: str | None, ri
     }
     missing = [role for role, name in chosen.items() if name is None]
     if missing:
-        raise ReadError(path, f"no body for the {', '.join(missing)} (name them: command line --base/--left/--right NAME, Python read_recording(path, base=..., left=..., right=...)); bodies here: {', '.join(names)}")
+        raise ReadError(path, f"no body for the {', '.join(missing)}; bodies here: {', '.join(names)}", options=("base", "left", "right"))
     base_body = complete[chosen["base"]]  # type: ignore[index]
     has_quat = set(base_body.rotation) == {"X", "Y", "Z", "W"}
     columns = [h.time_column]

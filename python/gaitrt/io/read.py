@@ -4,18 +4,21 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import ReadError
+from ..errors import OPTION_SYNTAX, ReadError
 from ..recording import Recording
 
 FORMATS = ("bvh", "amc", "motive_csv", "trc", "c3d")
 
 # The options each reader takes, with the command line's name for each.
 READER_OPTIONS = {
-    "bvh": {"base": "--base", "left": "--left", "right": "--right", "foot": "--foot", "scale": "--scale", "rate_hz": "--rate-hz"},
-    "amc": {"asf": "--asf", "left": "--left", "right": "--right", "foot": "--foot", "rate_hz": "--rate-hz"},
-    "motive_csv": {"base": "--base", "left": "--left", "right": "--right", "markers": "--markers"},
-    "trc": {"markers": "--markers"},
-    "c3d": {"markers": "--markers"},
+    fmt: {key: OPTION_SYNTAX[key][0].split()[0] for key in keys}
+    for fmt, keys in {
+        "bvh": ("base", "left", "right", "foot", "scale", "rate_hz"),
+        "amc": ("asf", "left", "right", "foot", "rate_hz"),
+        "motive_csv": ("base", "left", "right", "markers"),
+        "trc": ("markers",),
+        "c3d": ("markers",),
+    }.items()
 }
 FORMAT_NAMES = {"bvh": "a BVH file", "amc": "an AMC file", "motive_csv": "a Motive CSV", "trc": "a TRC file", "c3d": "a C3D file"}
 

@@ -130,8 +130,52 @@ def decode_frame(payload: bytes, version: tuple[int, int]) -> FrameOfData:
     return FrameOfData(frame, timestamp, bodies)
 
 
+def _rigid_body_description(r: _Reader, version: tuple[int, int]) -> tuple[int, str]:
+    """(id, name) of a rigid body description: name, id, parent, offset, then from 3.0 the
+    markers' positions and required labels, and from 4.0 their names."""
+    name = r.name()
+    rid, _parent = r.take("<ii")
+    r.take("<3f")
+    if version >= (3, 0):
+        n = r.count()
+        r.skip(12 * n + 4 * n)
+        if version >= (4, 0):
+            for _ in range(n):
+                r.name()
+    return rid, name
+
+
+def _skip_description(r: _Reader, kind: int, version: tuple[int, int]) -> None:
+    """Step over a description gaitrt does not use; before 4.1 nothing gives its size, so
+    each type's layout is followed (the NatNet SDK's depacketization sample)."""
+    if kind == 0:  # markerset: name, marker names
+        r.name()
+        for _ in range(r.count()):
+            r.name()
+    elif kind == 3:  # force plate: id, serial, size, origin, 12x12 calibration, 4 corners, types, channel names
+        r.take("<i")
+        r.name()
+        r.skip(4 * (2 + 3 + 144 + 12) + 4 + 4)
+        for _ in range(r.count()):
+            r.name()
+    elif kind == 4:  # device: id, name, serial, type, channel data type, channel names
+        r.take("<i")
+        r.name()
+        r.name()
+        r.take("<ii")
+        for _ in range(r.count()):
+            r.name()
+    elif kind == 5:  # camera: name, position, orientation
+        r.name()
+        r.skip(4 * 7)
+    else:
+        raise NatNetError(f"unknown description type {kind} in NatNet {version[0]}.{version[1]} at byte {r.offset - 4}")
+
+
 def decode_model_names(payload: bytes, version: tuple[int, int]) -> dict[int, str]:
-    """Rigid body id -> name, from a NAT_MODELDEF payload."""
+    """Rigid body id -> name, from a NAT_MODELDEF payload. Every description type is parsed
+    or stepped over: markersets (which Motive always sends), rigid bodies, skeletons (their
+    bones are rigid bodies too), force plates, devices, cameras; from 4.1 by its size."""
     r = _Reader(memoryview(payload))
     names: dict[int, str] = {}
     for _ in range(r.count()):
@@ -141,17 +185,17 @@ def decode_model_names(payload: bytes, version: tuple[int, int]) -> dict[int, st
             if kind != 1:
                 r.skip(size)
                 continue
-        elif kind != 1:
-            raise NatNetError(f"description type {kind} before NatNet 4.1 has no size to skip it by")
-        name = r.name()
-        rid, _parent = r.take("<ii")
-        r.take("<3f")
-        n = r.count()
-        r.skip(12 * n + 4 * n)
-        if version >= (4, 0):
-            for _ in range(n):
-                r.name()
-        names[rid] = name
+        if kind == 1:
+            rid, name = _rigid_body_description(r, version)
+            names[rid] = name
+        elif kind == 2 and not _has_sizes(version):
+            r.name()
+            r.take("<i")
+            for _ in range(r.count()):
+                rid, name = _rigid_body_description(r, version)
+                names.setdefault(rid, name)
+        else:
+            _skip_description(r, kind, version)
     return names
 
 
@@ -198,7 +242,13 @@ class Encoder:
         return packet(NAT_FRAMEOFDATA, payload)
 
     def model(self) -> bytes:
+        """Model definitions as Motive sends them: a markerset description for each rigid
+        body and one named `all` (Motive always sends those), then the rigid bodies."""
         parts = []
+        sized = _has_sizes(self.version)
+        for name in [*self.names.values(), "all"]:
+            desc = name.encode() + b"\0" + struct.pack("<i", 1) + b"m1\0"
+            parts.append(struct.pack("<i", 0) + (struct.pack("<i", len(desc)) if sized else b"") + desc)
         for rid, name in self.names.items():
             desc = name.encode() + b"\0" + struct.pack("<ii3fi", rid, -1, 0.0, 0.0, 0.0, 1) + struct.pack("<3f", 0.0, 0.0, 0.0) + struct.pack("<i", 0)
             if self.version >= (4, 0):

@@ -52,7 +52,7 @@ def write_c3d(path: str | Path, markers: dict[str, np.ndarray], rate_hz: float, 
     return path
 
 
-def write_trc(path: str | Path, markers: dict[str, np.ndarray], t: np.ndarray, rate_hz: float, unseen: set[tuple[str, int]] = frozenset()) -> Path:
+def write_trc(path: str | Path, markers: dict[str, np.ndarray], t: np.ndarray, rate_hz: float, unseen: frozenset[tuple[str, int]] | set[tuple[str, int]] = frozenset()) -> Path:
     """An OpenSim TRC of the markers in mm, in the markers' own axes; `(name, frame)` pairs
     in `unseen` are blank cells."""
     path = Path(path)
