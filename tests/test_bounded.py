@@ -63,20 +63,6 @@ def test_unusable_bodies_are_marked_not_tracked():
     assert marked == 0 and frame.valid.all()
 
 
-class _Counting:
-    """The extractor, counting its pushes (one per model step)."""
-
-    def __init__(self, inner):
-        self.inner, self.pushes = inner, 0
-
-    def push(self, *args, **kwargs):
-        self.pushes += 1
-        return self.inner.push(*args, **kwargs)
-
-    def __getattr__(self, name):
-        return getattr(self.inner, name)
-
-
 @lru_cache(maxsize=1)
 def _model():
     return load_model(bundled_model_path("gaitrt-streaming.onnx"))
@@ -99,15 +85,13 @@ class AdversarialStream(RuleBasedStateMachine):
     def __init__(self):
         super().__init__()
         self.c = Classifier(_model(), config=live_config("y"), input_rate_hz=RATE)
-        self.counting = self.c.extractor = _Counting(self.c.extractor)
         self.t = 0.0
         self.k = 0
 
     def _push(self, t, base=None, left=None, right=None, valid=(True, True, True)):
         f = _clean_frames()[self.k % len(_clean_frames())]
-        before = self.counting.pushes
-        self.c.push(t, f.base if base is None else base, f.left if left is None else left, f.right if right is None else right, base_quat=f.base_quat, valid=valid)
-        assert self.counting.pushes - before <= MAX_TICKS
+        p = self.c.push(t, f.base if base is None else base, f.left if left is None else left, f.right if right is None else right, base_quat=f.base_quat, valid=valid)
+        assert p.steps <= MAX_TICKS
 
     @rule(frames=st.integers(1, 40))
     def clean(self, frames):

@@ -199,3 +199,27 @@ def test_serve_survives_a_tcp_client_that_disconnects(served, hdm05_jog):
     events = [json.loads(line) for line in received.splitlines()]
     assert events and events[0]["mode"] != "unknown"
     assert server.stats.as_dict()["tcp_clients"] == 2
+
+
+def test_a_natnet_stream_that_delivers_nothing_fails_and_says_why():
+    rec = gaitrt.read_recording(data_path("hdm05_subset/HDM_bd_jogLeftCircle4StepsRstart_001_120.amc"))
+    server = NatNetReplay(rec, version=(4, 1))  # answers the handshake, but no frame is sent
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    r = CliRunner().invoke(main, ["stream", f"natnet://127.0.0.1:{server.port}", "--multicast", "none", "--data-port", str(port), "--idle-s", "0.5", "--json"])
+    server.close()
+    assert r.exit_code == 1
+    assert "0 frames classified" in r.output and "nothing arrived" in r.output
+    assert json.loads(r.stdout.splitlines()[-1])["natnet"]["undecoded_packets"] == 0
+
+
+def test_the_replay_server_keeps_answering_after_garbage(hdm05_jog):
+    server = NatNetReplay(hdm05_jog, version=(4, 1))
+    with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
+        for junk in (b"\x01", b"\x00\x00", b"\xff" * 3):  # one 2-byte datagram used to kill its command thread
+            s.sendto(junk, ("127.0.0.1", server.port))
+        client = NatNetSource("127.0.0.1", server.port, data_port=0, multicast=None, idle_s=0.2)
+    assert client.bodies == {"base": "Waist", "left": "LeftFoot", "right": "RightFoot"} and server.malformed == 3
+    client.close()
+    server.close()

@@ -224,6 +224,7 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
         if not as_json:
             click.echo(f"demo: a SIMULATED take ({recording})")
     names = {k: read[k] for k in ("base", "left", "right") if read[k]}
+    live = None  # the NatNet source, for its counts
     try:
         if str(recording).startswith("natnet:"):
             from .live.natnet_client import NatNetSource, parse_natnet_url
@@ -248,10 +249,20 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
         summary = replay(frames, classifier, realtime=realtime, sinks=sinks)
     except (ReadError, FeatureError, GaitrtError, ValueError) as e:
         _fail(e)
+    if live is not None:
+        summary["natnet"] = {"version": ".".join(map(str, live.version)), "bodies": live.bodies, "undecoded_packets": live.dropped}
     if as_json:
         sink.summary(summary)  # type: ignore[union-attr]
+    else:
+        sink.close()  # type: ignore[union-attr]
+    if live is not None and (summary["frames"] == 0 or live.dropped):
+        said = f"{summary['frames']} frames classified, {live.dropped} packets that did not decode"
+        hint = " (nothing arrived: check the data port, --multicast GROUP or none, and that Motive streams rigid bodies)" if summary["frames"] == 0 else ""
+        click.echo(f"gaitrt: {'error' if summary['frames'] == 0 else 'warning'}: {recording}: {said}{hint}", err=True)
+        if summary["frames"] == 0:
+            sys.exit(1)
+    if as_json:
         return
-    sink.close()  # type: ignore[union-attr]
     lat = summary["latency"]
     click.echo(f"{summary['frames']} frames, {summary['duration_s']:.1f} s; engine {summary['engine']} ({Path(summary['model']).name}); first prediction after {summary['first_prediction_s'] or float('nan'):.2f} s")
     for mode, seconds in sorted(summary["time_per_mode_s"].items(), key=lambda kv: -kv[1]):

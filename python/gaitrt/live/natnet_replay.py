@@ -12,7 +12,7 @@ import time
 import numpy as np
 
 from ..recording import Recording
-from .natnet import NAT_CONNECT, NAT_REQUEST_MODELDEF, Encoder, RigidBody, split_packet
+from .natnet import NAT_CONNECT, NAT_REQUEST_MODELDEF, Encoder, NatNetError, RigidBody, split_packet
 
 NAMES = {1: "Waist", 2: "LeftFoot", 3: "RightFoot"}
 
@@ -26,6 +26,7 @@ class NatNetReplay:
         self.port = self.command.getsockname()[1]
         self.out = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._stop = threading.Event()
+        self.malformed = 0
         self._answer = threading.Thread(target=self._serve_commands, daemon=True)
         self._answer.start()
         self.sent = 0
@@ -38,7 +39,11 @@ class NatNetReplay:
                 continue
             except OSError:
                 return
-            message, _ = split_packet(data)
+            try:
+                message, _ = split_packet(data)
+            except NatNetError:  # a short or garbled datagram must not stop the answering
+                self.malformed += 1
+                continue
             if message == NAT_CONNECT:
                 self.command.sendto(self.encoder.server_info(), addr)
             elif message == NAT_REQUEST_MODELDEF:
@@ -71,7 +76,12 @@ class NatNetReplay:
                     time.sleep(wait)
             elif spacing_s:
                 time.sleep(spacing_s)
-            self.out.sendto(data, address)
+            try:
+                self.out.sendto(data, address)
+            except OSError:
+                if self._stop.is_set():  # closed while sending: the run is over
+                    return
+                raise
             self.sent += 1
 
     def close(self) -> None:

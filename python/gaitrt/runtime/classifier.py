@@ -49,6 +49,7 @@ class Prediction:
     latency_s: float
     event: ModeEvent | None = None
     dropped: bool = False  # the frame was not used (a duplicate, out of order, no finite time)
+    steps: int = 0  # model-rate frames this push produced (0 to max_hole_s * rate + 2)
 
 
 @dataclass
@@ -168,7 +169,8 @@ class Classifier:
         self._last_t = frame.t
         if self._start_t is None:
             self._start_t = frame.t
-        for tick in self.resampler.push(frame):
+        ticks = self.resampler.push(frame)
+        for tick in ticks:
             features, ok = self.extractor.push(tick.t, tick.base, tick.left, tick.right, base_quat=tick.base_quat, valid=tuple(bool(v) for v in tick.valid))
             if ok:
                 self._probabilities = self.engine.push(features)
@@ -182,7 +184,7 @@ class Classifier:
             self.first_prediction_s = frame.t - self._start_t
         elapsed = time.perf_counter_ns() - start
         self.latency.add(elapsed)
-        return Prediction(frame.t, self.tracker.mode, self._probabilities, self._valid, elapsed / 1e9, event)
+        return Prediction(frame.t, self.tracker.mode, self._probabilities, self._valid, elapsed / 1e9, event, steps=len(ticks))
 
     def push_frame(self, frame: Frame) -> Prediction:
         return self._push(frame, time.perf_counter_ns())
