@@ -41,18 +41,6 @@ def rss_mb() -> float:
         return int(f.read().split()[1]) * resource.getpagesize() / 2**20
 
 
-class _Counting:
-    def __init__(self, inner):
-        self.inner, self.pushes = inner, 0
-
-    def push(self, *args, **kwargs):
-        self.pushes += 1
-        return self.inner.push(*args, **kwargs)
-
-    def __getattr__(self, name):
-        return getattr(self.inner, name)
-
-
 def adversarial_frames(clean, n: int, rng: np.random.Generator):
     """n frames: the clean take looped on a running clock, one in ten replaced by an attack."""
     period = clean[1].t - clean[0].t
@@ -83,15 +71,13 @@ def adversarial_frames(clean, n: int, rng: np.random.Generator):
 def bench_pushes(model, clean, n: int, seed: int = 0) -> dict:
     c = Classifier(model, config=live_config("y"), input_rate_hz=120.0)
     c.warmup()
-    counting = c.extractor = _Counting(c.extractor)
     times = np.empty(n)
     steps = 0
     for k, f in enumerate(adversarial_frames(clean, n, np.random.default_rng(seed))):
-        before = counting.pushes
         t0 = time.perf_counter_ns()
-        c.push_frame(f)
+        p = c.push_frame(f)
         times[k] = time.perf_counter_ns() - t0
-        steps = max(steps, counting.pushes - before)
+        steps = max(steps, p.steps)
     ms = times / 1e6
     p50, p99, p999 = np.percentile(ms, [50, 99, 99.9])
     return {"pushes": n, "p50_ms": float(p50), "p99_ms": float(p99), "p999_ms": float(p999), "max_ms": float(ms.max()), "max_model_steps_per_push": int(steps), "counts": dict(c.counts)}

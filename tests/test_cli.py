@@ -51,3 +51,11 @@ def test_hints_are_in_the_syntax_of_the_interface_that_shows_them(tmp_path):
     bvh.write_text("HIERARCHY\nROOT Hips\n{\n OFFSET 0 0 0\n CHANNELS 3 Xposition Yposition Zposition\n JOINT LeftFoot\n {\n  OFFSET 1 -5 0\n  CHANNELS 0\n  End Site\n  {\n   OFFSET 0 0 1\n  }\n }\n JOINT RightFoot\n {\n  OFFSET -1 -5 0\n  CHANNELS 0\n  End Site\n  {\n   OFFSET 0 0 1\n  }\n }\n}\nMOTION\nFrames: 2\nFrame Time: 0.01\n0 5 0\n0 5 0\n")
     r = CliRunner().invoke(main, ["features", str(bvh)])
     assert r.exit_code == 2 and "(give --scale METRES_PER_UNIT)" in r.output and "read_recording" not in r.output
+
+
+def test_an_output_into_a_missing_folder_is_a_usage_error_before_any_work(tmp_path):
+    wav = data_path(BANDAI_WALK)
+    for args in (["classify", str(wav), "-o", str(tmp_path / "no" / "out.csv")], ["features", str(wav), "-o", str(tmp_path / "no" / "f.csv")],
+                 ["simulate", "stand 1s", "-o", str(tmp_path / "no" / "take.csv")]):
+        r = CliRunner().invoke(main, args)
+        assert r.exit_code == 2 and "does not exist" in r.output and "Traceback" not in r.output, args

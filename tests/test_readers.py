@@ -288,3 +288,14 @@ def test_mutated_motive_files_give_a_recording_or_the_documented_error(tmp_path,
     for body, k in (("base", 0), ("left", 1), ("right", 2)):
         a = getattr(rec, body)
         assert np.all(np.isfinite(a[rec.valid[:, k]]))  # what is called valid is a number
+
+
+def test_mixamo_joint_names_are_recognised(tmp_path):
+    # Mixamo exports name joints "mixamorig:Hips", "mixamorig:LeftFoot": the namespace is ignored.
+    text = BVH.replace("ROOT Hips", "ROOT mixamorig:Hips")
+    for joint in ("LeftUpLeg", "LeftLeg", "LeftFoot", "RightUpLeg", "RightLeg", "RightFoot"):
+        text = text.replace(f"JOINT {joint}\n", f"JOINT mixamorig:{joint}\n")
+    path = tmp_path / "mixamo.bvh"
+    path.write_text(text + "\n".join([bvh_frame()] * 3) + "\n")
+    rec = gaitrt.read_recording(path)
+    assert rec.metadata["joints"] == {"base": "mixamorig:Hips", "left": "mixamorig:LeftFoot", "right": "mixamorig:RightFoot"}

@@ -17,6 +17,14 @@ def main() -> None:
     """Real-time gait mode recognition from waist and foot motion capture."""
 
 
+def _output_file(ctx: click.Context, param: click.Parameter, value: Path | None) -> Path | None:
+    """An output file whose folder exists: checked before any work, so a typo does not cost
+    a whole classification (and a traceback at the end)."""
+    if value is not None and not value.parent.is_dir():
+        raise click.BadParameter(f"the folder {str(value.parent)!r} does not exist", ctx=ctx, param=param)
+    return value
+
+
 _reader_options = [
     click.option("--base", help="Body or joint standing for the waist (Motive CSV, BVH, natnet://)."),
     click.option("--left", help="Body or joint standing for the left foot."),
@@ -53,7 +61,7 @@ def _read_options(recording: Path, given: dict) -> dict:
 
 @main.command()
 @click.argument("recording", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), help="Write per-frame features as CSV.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), callback=_output_file, help="Write per-frame features as CSV.")
 @click.option("--units", type=click.Choice(["si", "body"]), default="si", show_default=True, help="SI units, or the body units the models read.")
 @reader_options
 def features(recording: Path, output: Path | None, units: str, **read) -> None:
@@ -118,7 +126,7 @@ def label(data_dir: Path, output: Path) -> None:
 
 @main.command()
 @click.argument("script")
-@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True, help="Motive CSV to write; labels go beside it (.labels.csv).")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True, callback=_output_file, help="Motive CSV to write; labels go beside it (.labels.csv).")
 @click.option("--rate", type=float, default=120.0, show_default=True, help="Frame rate, Hz.")
 @click.option("--noise-mm", type=float, default=0.0, show_default=True, help="Gaussian position noise per axis, mm.")
 @click.option("--gaps", type=int, default=0, show_default=True, help="Number of occlusion gaps.")
@@ -273,7 +281,7 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
 
 @main.command()
 @click.argument("recording", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True, help="CSV of per-frame predictions.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True, callback=_output_file, help="CSV of per-frame predictions.")
 @engine_options
 @reader_options
 def classify(recording: Path, output: Path, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:

@@ -17,7 +17,8 @@ from pathlib import Path
 import numpy as np
 
 import gaitrt
-from _common import write
+from _common import DATA, write
+from gaitrt.labelling import read_manifest
 from gaitrt.simulate import Realism, simulate
 from gaitrt.simulate.markers import plug_in_gait_markers, write_c3d, write_trc
 
@@ -52,7 +53,17 @@ def main() -> None:
             row = {"format": fmt, "frames": len(rec), "markers": len(markers), "mb": size, "read_s": seconds_taken, "read_mb_s": size / seconds_taken, "frames_per_s": len(rec) / seconds_taken}
             results.append(row)
             print(f"{fmt}: {size:7.1f} MB, {len(rec)} frames x {len(markers)} markers: read_recording {row['read_mb_s']:.0f} MB/s ({seconds_taken:.2f} s, {row['frames_per_s']:,.0f} frames/s)")
-    path = write("marker_files-quick" if args.quick else "marker_files", {"runs": results, "data": "SIMULATED walker take, Plug-in Gait markers + 30 unused"})
+    for fmt in ("bvh", "amc"):
+        paths = [e.path for e in read_manifest(DATA) if e.path.suffix == f".{fmt}"]
+        paths = paths[:: max(1, len(paths) // 20)] if args.quick else paths
+        size = sum(p.stat().st_size for p in paths) / 1e6
+        start = time.perf_counter()
+        frames = sum(len(gaitrt.read_recording(p)) for p in paths)
+        taken = time.perf_counter() - start
+        row = {"format": fmt, "files": len(paths), "frames": frames, "mb": size, "read_s": taken, "read_mb_s": size / taken, "frames_per_s": frames / taken}
+        results.append(row)
+        print(f"{fmt}: {size:7.1f} MB in {len(paths)} real files, {frames:,} frames: read_recording {row['read_mb_s']:.1f} MB/s ({taken:.1f} s, {row['frames_per_s']:,.0f} frames/s)")
+    path = write("formats-quick" if args.quick else "formats", {"runs": results, "data": "TRC, C3D: SIMULATED walker take, Plug-in Gait markers + 30 unused; BVH, AMC: the shared recordings"})
     print(f"wrote {path}")
 
 
