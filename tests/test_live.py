@@ -92,7 +92,7 @@ def test_stream_natnet_classifies_the_live_stream(hdm05_jog):
         port = probe.getsockname()[1]
     sender = threading.Thread(target=lambda: (time.sleep(1.0), server.stream_to(("127.0.0.1", port), realtime=False, spacing_s=0.001)))
     sender.start()
-    r = CliRunner().invoke(main, ["stream", f"natnet://127.0.0.1:{server.port}", "--multicast", "none", "--data-port", str(port), "--idle-s", "1", "--json"])
+    r = CliRunner().invoke(main, ["stream", f"natnet://127.0.0.1:{server.port}", "--multicast", "none", "--data-port", str(port), "--interface", "127.0.0.1", "--idle-s", "1", "--json"])
     sender.join()
     server.close()
     assert r.exit_code == 0, r.output

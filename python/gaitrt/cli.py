@@ -210,13 +210,14 @@ def engine_options(f):
 @click.option("--send", "send", multiple=True, help="Also send each mode event as JSON to udp://HOST:PORT (a robot controller).")
 @click.option("--multicast", default="239.255.42.99", show_default=True, help="natnet:// only: multicast group, or 'none' for unicast.")
 @click.option("--data-port", type=int, default=1511, show_default=True, help="natnet:// only: the data port.")
+@click.option("--interface", default="0.0.0.0", show_default=True, help="natnet:// only: the local address to listen and join the multicast group on (a lab PC with several networks).")
 @click.option("--rate", type=float, default=120.0, show_default=True, help="natnet:// only: the stream's frame rate (sets the latency budget).")
 @click.option("--idle-s", type=float, default=5.0, show_default=True, help="natnet:// only: stop after this long without frames.")
 @click.option("--realtime/--fast", default=True, help="Pace by the recording's timestamps (default) or run as fast as possible.")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per mode change, then a summary object.")
 @engine_options
 @reader_options
-def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast: str, data_port: int, rate: float, idle_s: float, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
+def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast: str, data_port: int, interface: str, rate: float, idle_s: float, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
     """Replay RECORDING (Motive CSV, BVH, AMC, TRC or C3D) as a live stream and print mode changes;
     or, with natnet://HOST[:PORT], classify OptiTrack's live stream."""
     from .io.source import open_source
@@ -239,7 +240,7 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
 
             # click hands RECORDING over as a Path, which folds "natnet://" into "natnet:/".
             host, port = parse_natnet_url("natnet://" + str(recording).split(":", 1)[1].lstrip("/"))
-            live = NatNetSource(host, port, data_port=data_port, multicast=None if multicast == "none" else multicast, idle_s=idle_s, **names)
+            live = NatNetSource(host, port, data_port=data_port, multicast=None if multicast == "none" else multicast, local=interface, idle_s=idle_s, **names)
             from .features import live_config
 
             classifier = _classifier(live_config("y"), rate, model, engine, threads, hold, hop)
