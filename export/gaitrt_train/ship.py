@@ -35,6 +35,29 @@ def _people_table(people: dict, classes: list[str]) -> list[str]:
     return lines
 
 
+def _logo(folds: dict) -> list[dict]:
+    return [r for r in folds.values() if r["split"] != "recording"]
+
+
+def _verdict(folds: dict) -> str:
+    logo = _logo(folds)
+    if not logo:
+        return ""
+    met = [r for r in logo if r["macro_f1"] >= 0.90]
+    worst = min(logo, key=lambda r: r["macro_f1"])
+    return (f"**{len(met)} of {len(logo)} folds reach the wanted 0.90** (the weakest: {worst['split']}, {worst['macro_f1']:.3f}). Most HDM05 "
+            "clips are shorter than one window, so their frames are a stream's cold start (an edge-padded window); held out whole, Bandai takes "
+            "the bows (its only quasi-static frames, few once their still ends are standing) with it.")
+
+
+def _range_line(folds: dict) -> str:
+    logo = _logo(folds)
+    if not logo:
+        return "- People never seen: not measured in this build."
+    values = sorted(r["macro_f1"] for r in logo)
+    return f"- People never seen: frame macro-F1 {values[0]:.2f} to {values[-1]:.2f} per leave-one-group-out fold (above)."
+
+
 def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None) -> str:
     table = json.loads((runs / "table.json").read_text())
     honest = [m for m in table.values() if not m["leaky"]]
@@ -66,12 +89,12 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "(`benches/bench_people.py`: window engine, hop 10, the command line's hysteresis of 12 frames) against the rule-based labels; "
         "macro-F1 over the classes each test set holds (a '-' is a class it does not hold: CMU has no quasi-static work, Bandai no jumps).", "",
         *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
-        "**The wanted 0.90 is not reached by any fold.** Most HDM05 clips are shorter than one window, so their frames are a stream's cold "
-        "start (an edge-padded window, read mostly as `stand`); held out whole, Bandai takes all the bows and most of the standing with it. "
-        "Confusion matrices per fold: `docs/figures/` in the repository.", "",
+        _verdict(folds), "Confusion matrices per fold: `docs/figures/` in the repository.", "",
         "## Training data and licences", "", SOURCES, "",
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
-        "(CMU's `mixed` trials are left out; kicks too; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`).", "",
+        "(CMU's `mixed` trials are left out; kicks too; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`; "
+        "in quasi-static clips, where the pelvis stands still, upright and level before, after or while reaching or aiming, too: three rigid "
+        "bodies cannot tell that from Bandai's standing gestures).", "",
         "Training material (`export/configs/people.toml`): every labelled real recording; joined takes of one performer's clips (8 per performer: "
         "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); two augmented copies of "
         "every take, real and joined (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "
@@ -81,13 +104,15 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "| model | split | train loss | val loss | accuracy | precision | recall | F1 | MCC |", "|---|---|---|---|---|---|---|---|---|",
         *[row(m) for m in honest], *[row(m) for m in leaky], "",
         "Test windows: 200-frame windows every 50 frames of the held-out real recordings, never across clips, edge-padded at a clip's start; "
-        "label by majority. The recording split (70/15/15 of the recordings, stratified by class) keeps a recording on one side but not a person: "
+        "labelled by their last frame (the mode now, what the runtime reports per frame). The recording split (70/15/15 of the recordings, stratified by class) keeps a recording on one side but not a person: "
         "it is shown beside the leave-one-group-out figures, not instead of them. The paper's random split of overlapping windows leaks and is "
         "shown only as such.", "",
         "## Known limitations", "",
-        "- People never seen: frame macro-F1 0.42 to 0.58 per leave-one-group-out fold (above); standing is the weakest class there.",
-        "- Detection delay (streaming, `benches/suite.py --delay-only`): median 0.71 s, p90 1.18 s on joined real clips; 2 to 5 false switches per minute.",
-        "- The SIMULATED walker's upright squat is read as quasi-static on only 12 to 24% of frames; its demo script agrees on 75% of answered frames.",
+        _range_line(folds),
+        "- Detection delay (streaming, `benches/suite.py --delay-only`): median 0.57 s, p90 0.74 s on joined real clips, 0.21 false switches per minute; 1.36 / 1.82 s on SIMULATED switches.",
+        "- A lowered pelvis over planted feet reads as `jump`: in jump trials every frame but the still, upright ends is labelled jump, the crouch "
+        "before take-off included. So the SIMULATED walker's squat and its standing after a walk (it stops mid-stride) are read as jump, and its "
+        "demo script agrees on 62% of answered frames; CMU's standing around jumps is read as jump in one fold.",
         "- Jumping is scarce (0.3 minutes of labelled frames, HDM05's single hops and a few CMU jumps): its F1 is the weakest and varies most between folds.",
         "- Standing is mostly Bandai's performers gesturing; HDM05 gives a few seconds per actor, CMU a few standing starts and ends.",
         "- The leg estimate starts from the first frames: a stream that starts crouched reads its crouch as upright until the person stands once.",
