@@ -87,7 +87,7 @@ def bench_flood(model, clean, seconds: float, flood_per_frame: int) -> dict:
     config = live_config("y")
     make = lambda: Classifier(model, config=config, input_rate_hz=240.0)  # noqa: E731
     frames = [f._replace(t=k / 240.0) for k, f in enumerate(clean[k % len(clean)] for k in range(int(seconds * 240)))]
-    alone = FrameServer(make)
+    alone = FrameServer(make, limits=Limits(max_rate_hz=1e12))  # the reference: every frame, however fast this loop sends them
     want = [line for f in frames for line in alone.handle("clean", encode_json(f))]
     server = FrameServer(make, limits=Limits())
     rss0 = rss_mb()
