@@ -1,6 +1,8 @@
 """Soak run, loopback only and bounded in time: a NatNet replay server sends 240 frames per
 second (a SIMULATED walker take, repeated) to the NatNet client, which feeds the runtime;
-mode events go out as UDP JSON to a local receiver. Reports frames sent and received,
+mode events go out as UDP JSON to a local receiver. The replay server runs in a process of
+its own, as Motive is another machine: as a thread it shared the interpreter lock with the
+classifier and its pacing loop delayed the frames being measured. Reports frames sent and received,
 dropped frames, per-frame latency p50/p99/max, budget misses, and the process's memory at
 the start and the end. Writes results/soak.json.
 
@@ -12,6 +14,9 @@ from __future__ import annotations
 import argparse
 import resource
 import socket
+import subprocess
+import sys
+import tempfile
 import threading
 import time
 from pathlib import Path
@@ -22,11 +27,28 @@ from _common import write
 from gaitrt.features import live_config
 from gaitrt.live.messages import encode_event
 from gaitrt.live.natnet_client import NatNetSource
-from gaitrt.live.natnet_replay import NatNetReplay
+from gaitrt.io import write_motive_csv
 from gaitrt.live.server import UdpJsonSink
 from gaitrt.model import bundled_model_path
 from gaitrt.runtime import Classifier
 from gaitrt.simulate import Realism, simulate
+
+
+SENDER = """
+import signal, sys
+from gaitrt.io import read_recording
+from gaitrt.live.natnet_replay import NatNetReplay
+server = NatNetReplay(read_recording(sys.argv[1]), version=(4, 1))
+def stop(*_):
+    print(server.sent, flush=True)
+    server.close()
+    sys.exit(0)
+signal.signal(signal.SIGTERM, stop)
+print(server.port, flush=True)
+data_port = int(sys.stdin.readline())
+server.stream_to(("127.0.0.1", data_port), realtime=True, repeat=int(sys.argv[2]))
+stop()
+"""
 
 
 def rss_mb() -> float:
@@ -44,8 +66,10 @@ def main() -> None:
     seconds = 20.0 if args.quick else args.minutes * 60
     take, _ = simulate("stand 3s, walk 15s, jog 10s, walk 10s, stand 4s, squat 6s, walk 12s", rate_hz=240.0, realism=Realism(noise_mm=1.0, gaps=6, seed=9), heading_deg=None)
     repeat = int(np.ceil(seconds / (take.duration_s + 1 / 240)))
-    server = NatNetReplay(take, version=(4, 1))
-    client = NatNetSource("127.0.0.1", server.port, data_port=0, multicast=None, idle_s=2.0)
+    tmp = tempfile.TemporaryDirectory()
+    take_file = write_motive_csv(take, Path(tmp.name) / "soak.csv")
+    sender = subprocess.Popen([sys.executable, "-c", SENDER, str(take_file), str(repeat)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    client = NatNetSource("127.0.0.1", int(sender.stdout.readline()), data_port=0, multicast=None, idle_s=2.0)
     receiver = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     receiver.bind(("127.0.0.1", 0))
     receiver.settimeout(0.5)
@@ -56,7 +80,7 @@ def main() -> None:
             try:
                 data = receiver.recv(4096)
             except socket.timeout:
-                if not sender.is_alive():
+                if sender.poll() is not None:
                     return
                 continue
             received_events.append(time.time())
@@ -65,11 +89,11 @@ def main() -> None:
     sink = UdpJsonSink(f"udp://127.0.0.1:{receiver.getsockname()[1]}")
     classifier = Classifier(bundled_model_path(), config=live_config("y"), input_rate_hz=240.0, hold=12)
     classifier.warmup()
-    sender = threading.Thread(target=server.stream_to, args=(("127.0.0.1", client.data_port),), kwargs={"realtime": True, "repeat": repeat})
     listener = threading.Thread(target=receive)
     memory = [(0.0, rss_mb())]
     start = time.perf_counter()
-    sender.start()
+    sender.stdin.write(f"{client.data_port}\n")  # go
+    sender.stdin.flush()
     listener.start()
     frames = events = 0
     last_t = -1.0
@@ -88,17 +112,19 @@ def main() -> None:
             memory.append((time.perf_counter() - start, rss_mb()))
         if time.perf_counter() - start > seconds:
             break
-    server.close()
-    sender.join(5)
+    sender.terminate()
+    sent = int(sender.stdout.readline() or 0)
+    sender.wait(5)
+    tmp.cleanup()
     listener.join(5)
     memory.append((time.perf_counter() - start, rss_mb()))
     lat = classifier.latency.summary()
     result = {
-        "seconds": time.perf_counter() - start, "rate_hz": 240.0, "frames_sent": server.sent, "frames_classified": frames, "out_of_order": late,
-        "dropped": max(0, server.sent - frames - late - client.dropped), "unparsed_packets": client.dropped, "events_sent": events, "events_received": len(received_events),
+        "seconds": time.perf_counter() - start, "rate_hz": 240.0, "frames_sent": sent, "frames_classified": frames, "out_of_order": late,
+        "dropped": max(0, sent - frames - late - client.dropped), "unparsed_packets": client.dropped, "events_sent": events, "events_received": len(received_events),
         "latency": lat, "memory_mb": memory, "stream": "SIMULATED walker take at 240 Hz, repeated",
     }
-    print(f"{result['seconds']:.0f} s: sent {server.sent} frames, classified {frames}, dropped {result['dropped']}; events {events} sent, {len(received_events)} received")
+    print(f"{result['seconds']:.0f} s: sent {sent} frames, classified {frames}, dropped {result['dropped']}; events {events} sent, {len(received_events)} received")
     print(f"latency per frame p50 {lat['p50_ms']:.3f} ms, p99 {lat['p99_ms']:.3f} ms, max {lat['max_ms']:.3f} ms; budget {lat['budget_ms']:.2f} ms, misses {lat['misses']}")
     print(f"memory: {memory[0][1]:.0f} MB at start, {memory[-1][1]:.0f} MB at the end")
     print(f"wrote {write('soak_quick' if args.quick else 'soak', result)}")
