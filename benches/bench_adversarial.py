@@ -18,12 +18,11 @@ results/adversarial.json (results/adversarial-quick.json with --quick).
 from __future__ import annotations
 
 import argparse
-import resource
 import time
 
 import numpy as np
 
-from _common import DATA, write
+from _common import DATA, rss_mb, write
 from gaitrt import read_recording
 from gaitrt.features import live_config
 from gaitrt.frames import recording_frames
@@ -34,11 +33,6 @@ from gaitrt.model import bundled_model_path, load_model
 from gaitrt.runtime import Classifier
 
 RECORDING = "cmu_subsets/12/12_02.bvh"  # a CMU walk at 120 Hz, the model rate
-
-
-def rss_mb() -> float:
-    with open("/proc/self/statm") as f:
-        return int(f.read().split()[1]) * resource.getpagesize() / 2**20
 
 
 def adversarial_frames(clean, n: int, rng: np.random.Generator):

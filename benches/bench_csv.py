@@ -13,13 +13,12 @@ from __future__ import annotations
 
 import argparse
 import tempfile
-import time
 from pathlib import Path
 
 import numpy as np
 
 import gaitrt
-from _common import write
+from _common import best_time, write
 from gaitrt.io import iter_motive_csv, write_motive_csv
 from gaitrt.simulate import Realism, simulate
 
@@ -51,15 +50,6 @@ def with_markers(path: Path, out: Path, markers: int = 8) -> Path:
     return out
 
 
-def timed(fn, repeats: int) -> float:
-    best = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        best = min(best, time.perf_counter() - t0)
-    return best
-
-
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true")
@@ -72,8 +62,8 @@ def main() -> None:
         marked = with_markers(plain, Path(tmp) / "markers.csv")
         for name, path in (("rigid bodies only", plain), ("rigid bodies + 24 marker columns", marked)):
             size = path.stat().st_size / 1e6
-            whole = timed(lambda: gaitrt.read_recording(path), 1 if args.quick else 3)
-            streamed = timed(lambda: sum(len(r) for r in iter_motive_csv(path, chunk=4096)), 1 if args.quick else 2)
+            whole = best_time(lambda: gaitrt.read_recording(path), 1 if args.quick else 3)
+            streamed = best_time(lambda: sum(len(r) for r in iter_motive_csv(path, chunk=4096)), 1 if args.quick else 2)
             row = {"layout": name, "frames": len(rec), "mb": size, "read_mb_s": size / whole, "stream_mb_s": size / streamed, "read_s": whole}
             results.append(row)
             print(f"{name:34s} {size:7.1f} MB, {len(rec)} frames: read_recording {row['read_mb_s']:.0f} MB/s ({whole:.2f} s), streaming reader {row['stream_mb_s']:.0f} MB/s")

@@ -17,21 +17,12 @@ from pathlib import Path
 import numpy as np
 
 import gaitrt
-from _common import DATA, write
+from _common import DATA, best_time, write
 from gaitrt.labelling import read_manifest
 from gaitrt.simulate import Realism, simulate
 from gaitrt.simulate.markers import plug_in_gait_markers, write_c3d, write_trc
 
 EXTRA_MARKERS = 30
-
-
-def best_of(fn, runs: int) -> float:
-    times = []
-    for _ in range(runs):
-        start = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - start)
-    return min(times)
 
 
 def main() -> None:
@@ -49,7 +40,7 @@ def main() -> None:
         files = {"trc": write_trc(Path(tmp) / "take.trc", markers, rec.t, rate), "c3d": write_c3d(Path(tmp) / "take.c3d", markers, rate)}
         for fmt, path in files.items():
             size = path.stat().st_size / 1e6
-            seconds_taken = best_of(lambda: gaitrt.read_recording(path), 1 if args.quick else 3)
+            seconds_taken = best_time(lambda: gaitrt.read_recording(path), 1 if args.quick else 3)
             row = {"format": fmt, "frames": len(rec), "markers": len(markers), "mb": size, "read_s": seconds_taken, "read_mb_s": size / seconds_taken, "frames_per_s": len(rec) / seconds_taken}
             results.append(row)
             print(f"{fmt}: {size:7.1f} MB, {len(rec)} frames x {len(markers)} markers: read_recording {row['read_mb_s']:.0f} MB/s ({seconds_taken:.2f} s, {row['frames_per_s']:,.0f} frames/s)")

@@ -12,7 +12,6 @@ the start and the end. Writes results/soak.json.
 from __future__ import annotations
 
 import argparse
-import resource
 import socket
 import subprocess
 import sys
@@ -23,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import write
+from _common import rss_mb, write
 from gaitrt.features import live_config
 from gaitrt.live.messages import encode_event
 from gaitrt.live.natnet_client import NatNetSource
@@ -49,13 +48,6 @@ data_port = int(sys.stdin.readline())
 server.stream_to(("127.0.0.1", data_port), realtime=True, repeat=int(sys.argv[2]))
 stop()
 """
-
-
-def rss_mb() -> float:
-    for line in Path("/proc/self/status").read_text().splitlines():
-        if line.startswith("VmRSS:"):
-            return int(line.split()[1]) / 1024
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
 def main() -> None:

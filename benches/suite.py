@@ -75,9 +75,8 @@ def delays(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[in
     return out, false
 
 
-def run_delays(engine: str, recs: list[tuple[gaitrt.Recording, np.ndarray]]) -> dict:
-    path = bundled_model_path(ENGINES[engine])
-    model = load_model(path)
+def run_delays(engine: str, recs: list[tuple[gaitrt.Recording, np.ndarray]], path: Path | None = None) -> dict:
+    model = load_model(path or bundled_model_path(ENGINES[engine]))
     all_delays, false, minutes, missed = [], 0, 0.0, 0
     for rec, truth in recs:
         c = Classifier.for_recording(rec, model, hold=12)
@@ -156,12 +155,14 @@ def figures(results: dict, out: Path) -> list[str]:
     return made
 
 
-def run_all_delays(quick: bool) -> dict:
+def run_all_delays(quick: bool, model: Path | None = None) -> dict:
+    """The bundled engines' delays, or with `model` that file's alone (a leave-one-source-out
+    fold's model that never saw Bandai, which the joined real clips are made of)."""
     out = {}
     sources = (("joined real clips", joined_real(quick)), ("SIMULATED switches", simulated_switches(quick)))
-    for engine in ("streaming", "window", "classical"):
+    for engine in ((load_model(model).kind,) if model else ("streaming", "window", "classical")):
         for source, recs in sources:
-            r = run_delays(engine, recs)
+            r = run_delays(engine, recs, model)
             out[f"{engine}, {source}"] = r
             print(f"delay {engine:9s} {source:20s}: median {r['median_ms'] if r['median_ms'] is not None else float('nan'):.0f} ms, p90 {r['p90_ms'] if r['p90_ms'] is not None else float('nan'):.0f} ms, {r['detected']}/{r['switches']} detected, {r['false_switches_per_min']:.2f} false switches/min")
     return out
@@ -174,10 +175,12 @@ def main() -> None:
     ap.add_argument("--classical", type=Path, help="the classical baseline's folder with classical.json")
     ap.add_argument("--paper", type=Path, help="a folder with the paper-size gaitrt-window.onnx and gaitrt-streaming.onnx, timed beside the shipped ones")
     ap.add_argument("--delay-only", action="store_true", help="only the detection delays (results/delay.json)")
+    ap.add_argument("--delay-model", type=Path, help="with --delay-only: this model's delays instead of the bundled ones' (results/delay-model.json)")
     args = ap.parse_args()
     if args.delay_only:
-        delay = run_all_delays(args.quick)
-        print(f"wrote {write('delay-quick' if args.quick else 'delay', {'delay': delay})}")
+        delay = run_all_delays(args.quick, args.delay_model)
+        name = "delay-model" if args.delay_model else "delay"
+        print(f"wrote {write(name + ('-quick' if args.quick else ''), {'model': str(args.delay_model or 'bundled'), 'delay': delay})}")
         return
     out = RESULTS / ("suite_quick" if args.quick else "suite")
     out.mkdir(parents=True, exist_ok=True)

@@ -109,7 +109,9 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "shown only as such.", "",
         "## Known limitations", "",
         _range_line(folds),
-        "- Detection delay (streaming, `benches/suite.py --delay-only`): median 0.57 s, p90 0.74 s on joined real clips, 0.21 false switches per minute; 1.36 / 1.82 s on SIMULATED switches.",
+        "- Detection delay (`benches/suite.py --delay-only`) on joined real Bandai clips: with the Bandai-held-out fold's window model (people never seen) "
+        "median 0.78 s, p90 1.38 s, 7.5 false switches per minute; the shipped streaming model, which trained on most of those recordings, 0.57 / 0.74 s "
+        "and 0.21 per minute; on SIMULATED switches 1.36 / 1.82 s.",
         "- A lowered pelvis over planted feet reads as `jump`: in jump trials every frame but the still, upright ends is labelled jump, the crouch "
         "before take-off included. So the SIMULATED walker's squat and its standing after a walk (it stops mid-stride) are read as jump, and its "
         "demo script agrees on 62% of answered frames; CMU's standing around jumps is read as jump in one fold.",

@@ -164,13 +164,10 @@ def _model(model: Path | None, engine: str | None, threads: int):
     return loaded
 
 
-def _classifier(config, rate_hz: float | None, model, engine: str | None, threads: int, hold: int, hop: int):
-    """A classifier; `model` is a path (or None: the bundled one) or an already loaded model."""
-    from .model import LoadedModel
+def _classifier(config, rate_hz: float | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int):
     from .runtime import Classifier
 
-    loaded = model if isinstance(model, LoadedModel) else _model(model, engine, threads)
-    return Classifier(loaded, config=config, input_rate_hz=rate_hz, hold=hold, hop=hop)
+    return Classifier(_model(model, engine, threads), config=config, input_rate_hz=rate_hz, hold=hold, hop=hop)
 
 
 def _file_classifier(source, *options):
@@ -332,16 +329,17 @@ def serve(host: str, udp_port: int, tcp_port: int, up: str, rate: float, send: t
     from .features import live_config
     from .live.senders import Limits
     from .live.server import FrameServer, UdpJsonSink
+    from .runtime import Classifier
 
     config = live_config(up)
     try:
         loaded = _model(model, engine, threads)
-        _classifier(config, rate, loaded, engine, threads, hold, hop)  # fail now, not at the first frame
+        make = lambda: Classifier(loaded, config=config, input_rate_hz=rate, hold=hold, hop=hop)  # noqa: E731
+        make()  # fail now (a bad --hold, say), not at the first frame
         sinks = [UdpJsonSink(url) for url in send]
     except (GaitrtError, ValueError) as e:
         _fail(e)
-    limits = Limits(max_senders, idle_s, max_rate_hz)
-    server = FrameServer(lambda: _classifier(config, rate, loaded, engine, threads, hold, hop), sinks, limits)
+    server = FrameServer(make, sinks, Limits(max_senders, idle_s, max_rate_hz))
 
     async def run() -> None:
         ports = await server.start(host, udp_port, None if tcp_port < 0 else tcp_port)

@@ -27,7 +27,7 @@ from ..errors import ReadError
 from ..recording import Recording
 from . import joints
 from .numbers import fill_empty_cells, parse_numbers
-from .timestamps import increasing
+from .timestamps import keep_increasing
 
 UNITS = {"meters": 1.0, "metres": 1.0, "centimeters": 0.01, "centimetres": 0.01, "millimeters": 0.001, "millimetres": 0.001}
 BODY_TYPES = {"rigid body", "bone"}
@@ -109,14 +109,16 @@ class Layout:
     metadata: dict[str, str | None]
 
 
-def _keep_increasing(path: Path, data: np.ndarray) -> np.ndarray:
-    """The rows whose time increases; the others (repeats after a dropped frame) are
-    dropped with a warning that counts them (the live path drops them silently)."""
-    keep = increasing(data[:, 0])
-    if keep.all():
-        return data
-    warnings.warn(f"{path}: dropped {int((~keep).sum())} frames whose time does not increase", stacklevel=4)
-    return data[keep]
+def _length_unit(path: Path, h: Header) -> tuple[str, float]:
+    """`Length Units` and metres per unit."""
+    unit_name = h.metadata.get("Length Units", "Meters")
+    if unit_name.lower() not in UNITS:
+        raise ReadError(path, f"unknown Length Units {unit_name!r} (expected Meters, Centimeters or Millimeters)", 1)
+    return unit_name, UNITS[unit_name.lower()]
+
+
+def _take_metadata(h: Header, unit_name: str) -> dict[str, str | None]:
+    return {"format_version": h.metadata.get("Format Version"), "length_units": unit_name, "take": h.metadata.get("Take Name"), "total_frames": h.metadata.get("Total Exported Frames")}
 
 
 def _skeleton_root(names: list[str]) -> str | None:
@@ -149,24 +151,23 @@ def _bodies_or_markers(path: Path, h: Header, base, left, right, markers) -> Lay
         raise
 
 
-def _marker_recording(path: Path, h: Header, lines: list[str], markers, forward_axis) -> Recording:
+def _marker_recording(path: Path, h: Header, lines: list[str], markers) -> Recording:
+    """The bodies made from the labeled markers. Their base quaternion is built so that the
+    local +Z is forward (`markers.py`), so a `forward_axis` given for rigid bodies does not
+    apply."""
     from .markers import recording_from_markers
 
     labeled = _labeled_markers(h)
     if not labeled:
         raise ReadError(path, "no labeled marker columns with a position (X, Y, Z) to make the bodies from", h.first_data_line - 1)
-    unit_name = h.metadata.get("Length Units", "Meters")
-    if unit_name.lower() not in UNITS:
-        raise ReadError(path, f"unknown Length Units {unit_name!r} (expected Meters, Centimeters or Millimeters)", 1)
+    unit_name, scale = _length_unit(path, h)
     names = list(labeled)
     columns = [h.time_column] + [labeled[n].position[a] for n in names for a in "XYZ"]
-    data = _keep_increasing(path, _read_columns(path, lines, h.first_data_line, columns))
+    data = keep_increasing(path, _read_columns(path, lines, h.first_data_line, columns), time_column=0)
     t = data[:, 0]
-    scale = UNITS[unit_name.lower()]
     points = {n: data[:, 1 + 3 * i : 4 + 3 * i] * scale for i, n in enumerate(names)}
     rate = _metadata_rate(path, h) or (1.0 / np.median(np.diff(t)) if len(t) > 1 else 0.0)
-    rec = recording_from_markers(path, t, points, rate, mapping=markers, up="y", fmt="motive_csv", metadata={"format_version": h.metadata.get("Format Version"), "length_units": unit_name, "take": h.metadata.get("Take Name"), "total_frames": h.metadata.get("Total Exported Frames")})
-    return rec if forward_axis == (0.0, 0.0, 1.0) else Recording(**{**rec.__dict__, "forward_axis": forward_axis})
+    return recording_from_markers(path, t, points, rate, mapping=markers, up="y", fmt="motive_csv", metadata=_take_metadata(h, unit_name))
 
 
 def _metadata_rate(path: Path, h: Header) -> float:
@@ -188,9 +189,7 @@ def resolve_layout(path: Path, h: Header, base: str | None, left: str | None, ri
     rotation_type = h.metadata.get("Rotation Type", "Quaternion")
     if rotation_type.lower() != "quaternion":
         raise ReadError(path, f"Rotation Type is {rotation_type!r}; export with Rotation Type 'Quaternion'", 1)
-    unit_name = h.metadata.get("Length Units", "Meters")
-    if unit_name.lower() not in UNITS:
-        raise ReadError(path, f"unknown Length Units {unit_name!r} (expected Meters, Centimeters or Millimeters)", 1)
+    unit_name, scale = _length_unit(path, h)
     complete = {n: b for n, b in h.bodies.items() if set(b.position) == {"X", "Y", "Z"}}
     if not complete:
         raise ReadError(path, "no rigid body or bone columns with a position (X, Y, Z): export rigid bodies or a skeleton", h.first_data_line - 1)
@@ -211,8 +210,7 @@ def resolve_layout(path: Path, h: Header, base: str | None, left: str | None, ri
     if has_quat:
         columns += [base_body.rotation[a] for a in "XYZW"]
     rate = _metadata_rate(path, h)
-    metadata = {"format_version": h.metadata.get("Format Version"), "length_units": unit_name, "take": h.metadata.get("Take Name"), "total_frames": h.metadata.get("Total Exported Frames")}
-    return Layout(columns, has_quat, UNITS[unit_name.lower()], chosen, rate, metadata)  # type: ignore[arg-type]
+    return Layout(columns, has_quat, scale, chosen, rate, _take_metadata(h, unit_name))  # type: ignore[arg-type]
 
 
 def _to_recording(path: Path, layout: Layout, data: np.ndarray, forward_axis: tuple[float, float, float]) -> Recording:
@@ -258,8 +256,8 @@ def read_motive_csv(
     h = parse_header(path, lines)
     layout = _bodies_or_markers(path, h, base, left, right, markers)
     if layout is None:
-        return _marker_recording(path, h, lines, markers, forward_axis)
-    data = _keep_increasing(path, _read_columns(path, lines, h.first_data_line, layout.columns))
+        return _marker_recording(path, h, lines, markers)
+    data = keep_increasing(path, _read_columns(path, lines, h.first_data_line, layout.columns), time_column=0)
     return _to_recording(path, layout, data, forward_axis)
 
 
@@ -287,7 +285,7 @@ def iter_motive_csv(
             h = parse_header(path, head)
             layout = _bodies_or_markers(path, h, base, left, right, markers)
             if layout is None:  # markers: read whole (the bodies need every marker's column)
-                yield read_motive_csv(path, markers=markers, forward_axis=forward_axis)
+                yield read_motive_csv(path, markers=markers)
                 return
             pending: list[str] = []  # rows of this chunk, blank ones kept so line numbers hold
             rows = 0

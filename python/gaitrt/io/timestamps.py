@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import warnings
+from pathlib import Path
+
 import numpy as np
 
 
@@ -25,3 +28,14 @@ def increasing(t: np.ndarray) -> np.ndarray:
         else:
             keep[k] = False
     return keep
+
+
+def keep_increasing(path: Path, rows: np.ndarray, time_column: int) -> np.ndarray:
+    """The rows of a file whose time (in `time_column`) increases; the others (repeats after
+    a dropped frame) are dropped with a warning that counts them (the live path drops them
+    silently)."""
+    keep = increasing(rows[:, time_column])
+    if keep.all():
+        return rows
+    warnings.warn(f"{path}: dropped {int((~keep).sum())} frames whose time does not increase", stacklevel=3)
+    return rows[keep]

@@ -26,7 +26,7 @@ from ..errors import ReadError
 from ..recording import Recording
 from .markers import recording_from_markers
 from .numbers import fill_empty_cells, parse_numbers
-from .timestamps import increasing
+from .timestamps import keep_increasing
 
 UNITS = {"mm": 1e-3, "millimeters": 1e-3, "cm": 1e-2, "m": 1.0, "meters": 1.0}
 
@@ -63,10 +63,8 @@ def read_trc(path: str | Path, *, markers: str | dict | None = None) -> Recordin
     bad = np.flatnonzero(~np.isfinite(t))
     if len(bad):
         raise ReadError(path, "the Time cell is empty", rows[bad[0]], 2)
-    keep = increasing(t)
-    if not keep.all():
-        warnings.warn(f"{path}: dropped {int((~keep).sum())} frames whose time does not increase", stacklevel=2)
-        data, t = data[keep], t[keep]
+    data = keep_increasing(path, data, time_column=1)
+    t = data[:, 1]
     scale = UNITS[unit]
     points = {name: data[:, 2 + 3 * i : 5 + 3 * i] * scale for i, name in enumerate(names)}
     return recording_from_markers(path, t, points, rate, mapping=markers, fmt="trc", metadata={"units": unit, "markers_in_file": len(names)})

@@ -151,7 +151,8 @@ class Classifier:
 
     def _push(self, frame: Frame, start: int) -> Prediction:
         frame, marked = sanitize(frame)
-        self.counts["bad_values"] += marked
+        if marked:
+            self.counts["bad_values"] += marked
         verdict = order(frame.t, self._last_t)
         if verdict == DROP:
             self.counts["dropped_frames"] += 1
