@@ -26,9 +26,9 @@ from _common import DATA, rss_mb, write
 from gaitrt import read_recording
 from gaitrt.features import live_config
 from gaitrt.frames import recording_frames
-from gaitrt.live.messages import encode_json
-from gaitrt.live.senders import Limits
-from gaitrt.live.server import FrameServer
+from gaitrt.serve.messages import encode_json
+from gaitrt.serve.senders import Limits
+from gaitrt.serve.server import FrameServer
 from gaitrt.model import bundled_model_path, load_model
 from gaitrt.runtime import Classifier
 

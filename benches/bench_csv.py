@@ -19,7 +19,7 @@ import numpy as np
 
 import gaitrt
 from _common import best_time, write
-from gaitrt.io import iter_motive_csv, write_motive_csv
+from gaitrt.sources import iter_motive_csv, write_motive_csv
 from gaitrt.simulate import Realism, simulate
 
 
@@ -67,7 +67,7 @@ def main() -> None:
             row = {"layout": name, "frames": len(rec), "mb": size, "read_mb_s": size / whole, "stream_mb_s": size / streamed, "read_s": whole}
             results.append(row)
             print(f"{name:34s} {size:7.1f} MB, {len(rec)} frames: read_recording {row['read_mb_s']:.0f} MB/s ({whole:.2f} s), streaming reader {row['stream_mb_s']:.0f} MB/s")
-    print(f"wrote {write('csv_quick' if args.quick else 'csv', {'runs': results, 'data': 'SIMULATED walker take written by gaitrt.io.write_motive_csv'})}")
+    print(f"wrote {write('csv_quick' if args.quick else 'csv', {'runs': results, 'data': 'SIMULATED walker take written by gaitrt.sources.write_motive_csv'})}")
 
 
 if __name__ == "__main__":

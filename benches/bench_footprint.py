@@ -38,7 +38,7 @@ print(t_import, time.perf_counter() - t0, k)
 
 STREAM = """
 import resource
-from gaitrt.io.source import open_source
+from gaitrt.sources.source import open_source
 from gaitrt.runtime import Classifier
 from gaitrt.runtime.replay import replay
 from gaitrt.simulate import demo_path

@@ -38,8 +38,9 @@ from gaitrt.labelling import read_manifest
 from gaitrt.model import load_model, bundled_model_path
 from gaitrt.runtime import Classifier
 from gaitrt.simulate import DEMO_SCRIPT, Body, Realism, simulate
+from gaitrt.runtime.events import DEFAULT_HOLD
 
-HOLD = 12
+HOLD = DEFAULT_HOLD  # the command line's hysteresis
 SIM_CLASS = {"squat": "quasi-static"}
 
 

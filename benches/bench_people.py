@@ -27,9 +27,11 @@ from gaitrt.frames import recording_frames, resample_recording
 from gaitrt.labelling import entries_by_name, read_entry
 from gaitrt.labels import UNLABELLED
 from gaitrt.model import load_model
+from gaitrt.runtime.engines import DEFAULT_HOP
 from gaitrt.runtime import Classifier
+from gaitrt.runtime.events import DEFAULT_HOLD
 
-HOLD = 12
+HOLD = DEFAULT_HOLD  # the command line's hysteresis
 
 
 def frame_modes(entry, model, hop: int, n_labels: int) -> np.ndarray:
@@ -89,7 +91,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", type=Path)
     ap.add_argument("--quick", action="store_true", help="every 5th test recording")
-    ap.add_argument("--hop", type=int, default=10, help="window engine: frames between window runs")
+    ap.add_argument("--hop", type=int, default=DEFAULT_HOP, help="window engine: frames between window runs")
     args = ap.parse_args()
     entries = entries_by_name(DATA)
     clips = shared_clips(DATA, 120.0)

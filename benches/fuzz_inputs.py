@@ -33,7 +33,7 @@ SEED_FILES = {
     "amc": "hdm05_subset/HDM_bd_jogLeftCircle4StepsRstart_001_120.amc",
 }
 SEED_LINES = 60
-QUICK_RUNS = {"c3d": 50}  # each C3D input is read in a child process (gaitrt/io/c3d.py): about 0.15 s
+QUICK_RUNS = {"c3d": 50}  # each C3D input is read in a child process (gaitrt/sources/c3d.py): about 0.15 s
 
 
 def _seeds(target: str, folder: Path) -> None:
@@ -62,13 +62,13 @@ def _seeds(target: str, folder: Path) -> None:
         import numpy as np
 
         from gaitrt.frames import Frame
-        from gaitrt.live.messages import encode_binary, encode_json
+        from gaitrt.serve.messages import encode_binary, encode_json
 
         frame = Frame(0.5, np.array([0.0, 1.0, 0.0]), np.array([0.1, 0.05, 0.0]), np.array([-0.1, 0.05, 0.0]), np.array([0.0, 0.0, 0.0, 1.0]), np.ones(3, bool))
         (folder / "json").write_bytes(encode_json(frame))
         (folder / "binary").write_bytes(encode_binary(frame))
     elif target == "natnet":
-        from gaitrt.live.natnet import Encoder, RigidBody
+        from gaitrt.sources.natnet import Encoder, RigidBody
 
         for version in ((3, 0), (4, 0), (4, 1)):
             enc = Encoder(version, {1: "Waist", 2: "LeftFoot", 3: "RightFoot"})
@@ -85,7 +85,7 @@ def _target(name: str, scratch: Path):
     if name in ("csv", "bvh", "amc", "trc", "c3d"):
         path = scratch / f"input.{name}"
         if name == "amc":
-            from gaitrt.io.asf_amc import read_amc
+            from gaitrt.sources.asf_amc import read_amc
 
             asf = scratch / "skeleton.asf"
             asf.write_bytes((DATA / "hdm05_subset" / "HDM_bd.asf").read_bytes())
@@ -116,7 +116,7 @@ def _target(name: str, scratch: Path):
 
         return labels
     if name == "message":
-        from gaitrt.live.messages import MessageError, decode
+        from gaitrt.serve.messages import MessageError, decode
 
         def message(data: bytes) -> None:
             try:
@@ -125,7 +125,7 @@ def _target(name: str, scratch: Path):
                 pass
 
         return message
-    from gaitrt.live.natnet import NatNetError, decode_frame, decode_model_names
+    from gaitrt.sources.natnet import NatNetError, decode_frame, decode_model_names
 
     def natnet(data: bytes) -> None:
         if len(data) < 2:

@@ -24,10 +24,9 @@ import numpy as np
 
 from _common import rss_mb, write
 from gaitrt.features import live_config
-from gaitrt.live.messages import encode_event
-from gaitrt.live.natnet_client import NatNetSource
-from gaitrt.io import write_motive_csv
-from gaitrt.live.server import UdpJsonSink
+from gaitrt.sources.natnet_client import NatNetSource
+from gaitrt.sources import write_motive_csv
+from gaitrt.sinks import UdpSink
 from gaitrt.model import bundled_model_path
 from gaitrt.runtime import Classifier
 from gaitrt.simulate import Realism, simulate
@@ -35,8 +34,8 @@ from gaitrt.simulate import Realism, simulate
 
 SENDER = """
 import signal, sys
-from gaitrt.io import read_recording
-from gaitrt.live.natnet_replay import NatNetReplay
+from gaitrt.sources import read_recording
+from gaitrt.sources.natnet_replay import NatNetReplay
 server = NatNetReplay(read_recording(sys.argv[1]), version=(4, 1))
 def stop(*_):
     print(server.sent, flush=True)
@@ -78,8 +77,8 @@ def main() -> None:
             received_events.append(time.time())
             del data
 
-    sink = UdpJsonSink(f"udp://127.0.0.1:{receiver.getsockname()[1]}")
-    classifier = Classifier(bundled_model_path(), config=live_config("y"), input_rate_hz=240.0, hold=12)
+    sink = UdpSink(f"udp://127.0.0.1:{receiver.getsockname()[1]}")
+    classifier = Classifier(bundled_model_path(), config=live_config("y"), input_rate_hz=240.0)
     classifier.warmup()
     listener = threading.Thread(target=receive)
     memory = [(0.0, rss_mb())]
@@ -98,7 +97,7 @@ def main() -> None:
         p = classifier.push_frame(frame)
         frames += 1
         if p.event is not None:
-            sink(encode_event(p.event, time.time()))
+            sink(p)
             events += 1
         if frames % (240 * 60) == 0:
             memory.append((time.perf_counter() - start, rss_mb()))

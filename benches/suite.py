@@ -79,7 +79,7 @@ def run_delays(engine: str, recs: list[tuple[gaitrt.Recording, np.ndarray]], pat
     model = load_model(path or bundled_model_path(ENGINES[engine]))
     all_delays, false, minutes, missed = [], 0, 0.0, 0
     for rec, truth in recs:
-        c = Classifier.for_recording(rec, model, hold=12)
+        c = Classifier.for_recording(rec, model)  # the default hysteresis, as the command line
         modes = [c.push_frame(f).mode for f in recording_frames(rec)]
         switches = [k for k in range(1, len(truth)) if truth[k] != truth[k - 1] and truth[k] in c.classes]
         d, f = delays(modes, rec.t, truth, switches)

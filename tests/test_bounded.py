@@ -20,10 +20,10 @@ from gaitrt.cli import main
 from gaitrt.features import live_config
 from gaitrt.frames import Frame, Resampler, recording_frames
 from gaitrt.frames.guard import ACCEPT, DROP, NEW_STREAM, order, sanitize
-from gaitrt.io import write_motive_csv
-from gaitrt.live.messages import encode_json
-from gaitrt.live.senders import Limits, Senders
-from gaitrt.live.server import FrameServer
+from gaitrt.sources import write_motive_csv
+from gaitrt.serve.messages import encode_json
+from gaitrt.serve.senders import Limits, Senders
+from gaitrt.serve.server import FrameServer
 from gaitrt.model import bundled_model_path, load_model
 from gaitrt.runtime import Classifier
 from conftest import HDM05_JOG, data_path

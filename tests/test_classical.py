@@ -49,10 +49,8 @@ def test_standing_gives_no_strides_and_a_dropped_strike_is_not_a_stride():
     assert [(s.start, s.end) for s in strides] == [(10, 130), (130, 250)]  # 250..490 spans a missed strike
 
 
-sklearn = pytest.importorskip("sklearn")
-
-
 def test_the_genetic_algorithm_finds_the_informative_pair():
+    pytest.importorskip("sklearn")  # the training extra's classical models; the stride tests above need none of it
     from gaitrt_train.classical import genetic_selection, model_zoo
 
     rng = np.random.default_rng(0)
@@ -67,6 +65,7 @@ def test_the_genetic_algorithm_finds_the_informative_pair():
 
 
 def test_every_model_fits_and_predicts():
+    pytest.importorskip("sklearn")  # the training extra's classical models; the stride tests above need none of it
     from gaitrt_train.classical import model_zoo
 
     rng = np.random.default_rng(1)
@@ -80,6 +79,7 @@ def test_every_model_fits_and_predicts():
 
 
 def test_the_shipped_knn_equals_scikit_learn():
+    pytest.importorskip("sklearn")  # the training extra's classical models; the stride tests above need none of it
     from gaitrt_train.classical import model_zoo
 
     rng = np.random.default_rng(2)
@@ -110,3 +110,26 @@ def test_the_classical_engine_decides_at_each_stride(tmp_path):
     assert [m for _, m in events] == ["walk", "jog"]
     assert 6.0 < events[1][0] < 8.0  # the first jogging stride completes about a stride after the switch
     assert len(c.engine.decision_ms) >= len(strides) - 1
+
+
+def test_the_bundled_classical_model_runs_from_the_api_and_the_command_line(tmp_path):
+    import csv
+
+    from click.testing import CliRunner
+
+    from gaitrt.cli import main
+    from gaitrt.runtime import Classifier
+
+    rec, _ = simulate("stand 1s, walk 8s", rate_hz=120.0)
+    c = Classifier.for_recording(rec, engine="classical")
+    assert c.engine_name == "classical" and c.model.path.name == "gaitrt-classical.npz"
+    modes = [c.push_frame(fr).mode for fr in recording_frames(rec)]
+    assert set(modes) - {"unknown"} <= set(c.classes) and modes[-1] != "unknown"  # it decides once strides complete
+    take = tmp_path / "take.csv"
+    assert CliRunner().invoke(main, ["simulate", "walk 8s", "-o", str(take)]).exit_code == 0
+    out = tmp_path / "modes.csv"
+    r = CliRunner().invoke(main, ["classify", str(take), "--engine", "classical", "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    with open(out) as f:
+        rows = list(csv.DictReader(f))
+    assert rows[-1]["mode"] in c.classes and "latency_ms" in rows[0]

@@ -237,14 +237,31 @@ def test_time_going_backwards_is_an_error_naming_the_frame(bandai_walk):
         (dict(t=np.zeros((5, 1))), r"t: expected shape \(N,\)"),
         (dict(base_quat=np.zeros((5, 3))), r"base_quat: expected shape \(N, 4\)"),
         (dict(valid=np.ones((5, 2), bool)), r"valid: expected shape \(N, 3\)"),
-        (dict(right=[["a", "b", "c"]] * 5), r"right: expected a real-valued array"),
     ],
 )
-def test_wrong_shapes_and_dtypes_say_what_was_expected(change, message):
+def test_wrong_shapes_say_what_was_expected(change, message):
     args = dict(t=np.arange(5) * 0.01, base=np.zeros((5, 3)), left=np.zeros((5, 3)), right=np.zeros((5, 3)))
     args.update(change)
-    with pytest.raises(ValueError, match=message):
+    with pytest.raises(FeatureError, match=message):
         extract(**args)
+
+
+def test_wrong_types_are_type_errors():
+    z = np.zeros((5, 3))
+    with pytest.raises(TypeError, match=r"right: expected a real-valued array"):
+        extract(np.arange(5) * 0.01, z, z, [["a", "b", "c"]] * 5)
+    with pytest.raises(TypeError, match="t: expected a time"):
+        FeatureExtractor().push("soon", [0, 0, 0], [0, 0, 0], [0, 0, 0])
+    with pytest.raises(TypeError, match="features is a float64 array"):
+        extract(np.arange(5) * 0.01, z, z, z, out=(np.zeros((5, 34)), np.zeros(5, bool)))
+
+
+def test_feature_errors_belong_to_the_package_error_tree():
+    import gaitrt
+
+    assert issubclass(FeatureError, gaitrt.GaitrtError) and issubclass(FeatureError, ValueError)
+    with pytest.raises(gaitrt.GaitrtError):
+        FeatureConfig(up="x")
 
 
 def test_arrays_in_any_memory_layout_give_the_same_features(hdm05_jog):
@@ -268,19 +285,19 @@ def test_out_arrays_are_filled_in_place_with_the_same_features(hdm05_jog):
 
 
 @pytest.mark.parametrize(
-    "make, message",
+    "make, error, message",
     [
-        (lambda n: (np.zeros((n, 34)), np.zeros(n, bool)), "features is a float64 array of shape"),
-        (lambda n: (np.zeros((n - 1, 34), np.float32), np.zeros(n, bool)), "got shapes"),
-        (lambda n: (np.zeros((34, n), np.float32).T, np.zeros(n, bool)), "not C-contiguous"),
-        (lambda n: np.zeros((n, 34), np.float32), "expected \\(features, valid\\)"),
-        (lambda n: (np.zeros((n, 34), np.float32), np.zeros(n, np.int8)), "valid is a int8 array"),
-        (lambda n: (np.zeros((n, 34), np.float32), np.zeros(2 * n, bool)[::2]), "not C-contiguous"),
+        (lambda n: (np.zeros((n, 34)), np.zeros(n, bool)), TypeError, "features is a float64 array of shape"),
+        (lambda n: (np.zeros((n - 1, 34), np.float32), np.zeros(n, bool)), FeatureError, "got shapes"),
+        (lambda n: (np.zeros((34, n), np.float32).T, np.zeros(n, bool)), FeatureError, "not C-contiguous"),
+        (lambda n: np.zeros((n, 34), np.float32), TypeError, "expected \\(features, valid\\)"),
+        (lambda n: (np.zeros((n, 34), np.float32), np.zeros(n, np.int8)), TypeError, "valid is a int8 array"),
+        (lambda n: (np.zeros((n, 34), np.float32), np.zeros(2 * n, bool)[::2]), FeatureError, "not C-contiguous"),
     ],
 )
-def test_bad_out_arrays_say_what_was_expected(make, message):
+def test_bad_out_arrays_say_what_was_expected(make, error, message):
     t, z = np.arange(5) * 0.01, np.zeros((5, 3))
-    with pytest.raises(FeatureError, match=message):
+    with pytest.raises(error, match=message):
         extract(t, z, z, z, out=make(5))
 
 
@@ -303,7 +320,6 @@ def test_other_dtypes_and_lists_are_accepted():
     "args, message",
     [
         ((0.0, [0, 0], [0, 0, 0], [0, 0, 0]), "base: expected 3 numbers"),
-        (("soon", [0, 0, 0], [0, 0, 0], [0, 0, 0]), "t: expected a time"),
         ((0.0, [0, 0, 0], [0, 0, 0], [0, 0, 0], [0, 0, 1]), "base_quat: expected 4 numbers"),
     ],
 )

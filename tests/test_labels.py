@@ -85,9 +85,28 @@ def test_a_jump_clip_stands_at_its_still_ends_only_where_the_pelvis_is_upright()
     height = np.where(t < 1.0, 0.6, 0.9)  # a crouch while still at the start, upright at the end
     for side in ("left_rel_z", "right_rel_z"):
         f[:, FEATURE_NAMES.index(side)] = -height
+    f[(t > 1.8) & (t < 2.2), FEATURE_NAMES.index("support_phase")] = 2.0  # the flight
     lab = label_frames("jump", t, f, np.ones(400, bool))
     assert set(lab[:90]) == {""}  # crouched: not standing
     assert set(lab[300:]) == {"stand"} and set(lab[171:230]) == {"jump"}
+
+
+def test_only_the_jump_itself_is_jump_not_the_crouch_before_it_nor_the_walk_up():
+    from gaitrt import FEATURE_NAMES
+
+    t = np.arange(500) / 100.0
+    f = _features_with_speed(np.where((t > 0.5) & (t < 2.0), 1.0, 0.0))  # a walk-up, then a crouch
+    for side in ("left_rel_z", "right_rel_z"):
+        f[:, FEATURE_NAMES.index(side)] = -np.where((t > 2.0) & (t < 2.8), 0.6, 0.9)
+    flight = (t >= 3.0) & (t < 3.4)
+    f[flight, FEATURE_NAMES.index("support_phase")] = 2.0
+    f[(t > 3.15) & (t < 3.25), FEATURE_NAMES.index("left_vel_x")] = 0.0  # the apex: still, in the air
+    f[(t > 3.15) & (t < 3.25), FEATURE_NAMES.index("base_vel_x")] = 0.0
+    f[(t > 4.2) & (t < 4.25), FEATURE_NAMES.index("support_phase")] = 2.0  # 0.05 s: a flicker, not a flight
+    lab = label_frames("jump", t, f, np.ones(500, bool))
+    assert set(lab[60:190]) == {""} and set(lab[210:270]) == {""}  # the walk-up and the crouch
+    assert set(lab[280:370]) == {"jump"}  # take-off (0.2 s before the flight) to landing + 0.3 s
+    assert set(lab[375:]) <= {"", "stand"} and "stand" in set(lab[440:])
 
 
 def test_a_pause_inside_a_walk_is_undecided_and_invalid_frames_are_unlabelled():

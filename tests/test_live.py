@@ -19,12 +19,12 @@ import gaitrt
 from gaitrt.cli import main
 from gaitrt.features import live_config
 from gaitrt.frames import recording_frames
-from gaitrt.live.messages import BINARY, MAX_MESSAGE, MessageError, decode, encode_binary, encode_json
+from gaitrt.serve.messages import BINARY, MAX_MESSAGE, MessageError, decode, encode_binary, encode_json
 from conftest import data_path
-from gaitrt.live.natnet import Encoder, NatNetError, RigidBody, decode_frame, decode_model_names, split_packet
-from gaitrt.live.natnet_client import NatNetSource
-from gaitrt.live.natnet_replay import NatNetReplay
-from gaitrt.live.server import FrameServer
+from gaitrt.sources.natnet import Encoder, NatNetError, RigidBody, decode_frame, decode_model_names, split_packet
+from gaitrt.sources.natnet_client import NatNetSource
+from gaitrt.sources.natnet_replay import NatNetReplay
+from gaitrt.serve.server import FrameServer
 from gaitrt.model import bundled_model_path
 from gaitrt.runtime import Classifier
 
@@ -90,7 +90,9 @@ def test_stream_natnet_classifies_the_live_stream(hdm05_jog):
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as probe:  # a free data port
         probe.bind(("127.0.0.1", 0))
         port = probe.getsockname()[1]
-    sender = threading.Thread(target=lambda: (time.sleep(1.0), server.stream_to(("127.0.0.1", port), realtime=False, spacing_s=0.001)))
+    # The client binds its data port before it asks for the model definitions: once they
+    # are answered, every frame sent is received (no guessing how long start-up takes).
+    sender = threading.Thread(target=lambda: server.described.wait(60) and server.stream_to(("127.0.0.1", port), realtime=False, spacing_s=0.001))
     sender.start()
     r = CliRunner().invoke(main, ["stream", f"natnet://127.0.0.1:{server.port}", "--multicast", "none", "--data-port", str(port), "--interface", "127.0.0.1", "--idle-s", "1", "--json"])
     sender.join()

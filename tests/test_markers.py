@@ -11,10 +11,10 @@ from click.testing import CliRunner
 import gaitrt
 from gaitrt.cli import main
 from gaitrt.errors import ReadError
-from gaitrt.io import write_motive_csv
-from gaitrt.io.markers import landmark, preset_map
+from gaitrt.sources import write_motive_csv
+from gaitrt.sources.markers import landmark, preset_map
 from gaitrt.joins import forward_vector
-from gaitrt.io.timestamps import increasing
+from gaitrt.sources.timestamps import increasing
 from gaitrt.simulate import simulate
 from gaitrt.simulate.markers import plug_in_gait_markers, write_c3d, write_trc
 
@@ -147,7 +147,7 @@ def test_increasing_drops_repeats_and_one_absurd_time_only():
 
 
 def test_a_truncated_or_crashing_c3d_is_a_read_error_not_a_crash(tmp_path, take, monkeypatch):
-    import gaitrt.io.c3d as c3d
+    import gaitrt.sources.c3d as c3d
 
     path = write_c3d(tmp_path / "walk.c3d", plug_in_gait_markers(take), take.rate_hz)
     cut = tmp_path / "cut.c3d"

@@ -12,10 +12,15 @@ from gaitrt import ReadError
 SAMPLE = "motive_csv/cmuphyscomp_hmv-s16/sample_optitrack_take.csv"
 
 
-def test_the_genuine_1_21_take_reads_with_its_one_body_named():
+def test_the_genuine_1_21_take_reads_with_its_one_body_named(monkeypatch):
+    from gaitrt.sources import joints
+
     path = data_path(SAMPLE)
     with pytest.raises(ReadError, match="bodies here: Rigid Body 1"):
         gaitrt.read_recording(path)
+    with pytest.raises(ReadError, match="the base and the left are the same body, 'Rigid Body 1'"):
+        gaitrt.read_recording(path, base="Rigid Body 1", left="Rigid Body 1", right="Rigid Body 1")
+    monkeypatch.setattr(joints, "shared_body", lambda chosen: None)  # this take has one body: read its numbers anyway
     rec = gaitrt.read_recording(path, base="Rigid Body 1", left="Rigid Body 1", right="Rigid Body 1")
     assert len(rec) == 250 and rec.rate_hz == 120.0 and rec.format == "motive_csv"
     assert np.allclose(rec.base[0], [0.060002, 0.019150, 0.076611])
@@ -114,8 +119,8 @@ def test_an_empty_file_is_an_error(tmp_path):
 
 # --- the writer and the streaming reader -------------------------------------------------
 
-from gaitrt.io.motive_csv import iter_motive_csv  # noqa: E402
-from gaitrt.io.motive_csv_writer import write_motive_csv  # noqa: E402
+from gaitrt.sources.motive_csv import iter_motive_csv  # noqa: E402
+from gaitrt.sources.motive_csv_writer import write_motive_csv  # noqa: E402
 
 
 def _same(a, b, atol):
@@ -191,7 +196,7 @@ def test_the_streaming_reader_names_the_bad_line(tmp_path):
 def test_the_fast_parser_and_the_careful_one_agree(tmp_path, monkeypatch, hdm05_jog):
     """Empty cells (runs of them, at a row's end) and trailing commas: the loadtxt path and
     the row-by-row path give the same numbers."""
-    import gaitrt.io.motive_csv as motive
+    import gaitrt.sources.motive_csv as motive
 
     valid = hdm05_jog.valid.copy()
     valid[5:9, 0] = valid[7:12, 2] = False
@@ -218,7 +223,7 @@ def test_a_frame_rate_that_is_not_a_number_names_its_cell(tmp_path):
 
 def test_repeated_times_are_dropped_with_a_warning_that_counts_them(tmp_path, bandai_walk):
     # Real exports repeat a frame after a dropped one; that used to fail the whole file.
-    path = gaitrt.io.write_motive_csv(bandai_walk, tmp_path / "repeat.csv")
+    path = gaitrt.sources.write_motive_csv(bandai_walk, tmp_path / "repeat.csv")
     lines = path.read_text().splitlines()
     first = next(i for i, line in enumerate(lines) if line.startswith("Frame,")) + 1
     lines.insert(first + 10, lines[first + 10])

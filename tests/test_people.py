@@ -50,7 +50,7 @@ def test_cmu_amc_finds_its_skeleton_and_rate_by_the_cmu_naming():
 def test_an_amc_file_name_gives_its_rate():
     from pathlib import Path
 
-    from gaitrt.io.asf_amc import rate_from_name
+    from gaitrt.sources.asf_amc import rate_from_name
 
     assert rate_from_name(Path("HDM_bd_squat1Reps_001_120.amc")) == 120.0
     assert rate_from_name(Path("take_60.amc")) == 60.0  # any name ending in _<rate>, as before CMU's naming

@@ -13,7 +13,7 @@ from click.testing import CliRunner
 import gaitrt
 from gaitrt.cli import main
 from gaitrt.frames import recording_frames, resample_recording
-from gaitrt.io import write_motive_csv
+from gaitrt.sources import write_motive_csv
 from gaitrt.model import ModelError, bundled_model_path, load_model
 from gaitrt.runtime import Classifier, ModeTracker
 from gaitrt.simulate import simulate
@@ -136,7 +136,7 @@ def test_stream_fast_and_classify_agree_on_a_real_recording_through_motive_csv(t
     times = np.array([float(line.split(",")[0]) for line in rows[1:]])
     mode, k = "unknown", 0
     for t in times:
-        while k < len(events) and events[k]["t"] <= t + 1e-9:
+        while k < len(events) and events[k]["t"] <= t + 5e-5:  # JSON times are rounded to 0.1 ms
             mode = events[k]["mode"]
             k += 1
         replayed.append(mode)

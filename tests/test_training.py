@@ -231,7 +231,8 @@ def test_evaluate_scores_the_bundled_models_on_held_out_clips():
         r = CliRunner().invoke(main, ["evaluate", str(bundled_model_path(name)), "--data", str(DATA), "--split", "actor:dg"])
         assert r.exit_code == 0, r.output
         metrics = json.loads(r.stdout)  # the progress bar goes to stderr
-        assert metrics["n"] > 20 and 0.0 <= metrics["accuracy"] <= 1.0 and metrics["split"] == "actor:dg"
+        assert metrics["n"] > 20 and metrics["split"] == "actor:dg"
+        assert metrics["accuracy"] > 0.5  # five classes: a broken evaluation (misaligned labels, wrong units) scores near chance, 0.2
 
 
 # --- augmentation and the leave-one-group-out splits -------------------------------------
@@ -278,3 +279,39 @@ def test_a_standing_take_may_get_a_staggered_stance_and_a_walk_never():
         if moved:
             gap = lambda r: np.linalg.norm((r.left - r.right)[100])  # noqa: E731
             assert abs(gap(a.recording) - np.hypot(0.3, gap(rec))) < 0.02
+
+
+def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):
+    from gaitrt_train.config import load_experiment_config
+
+    (tmp_path / "base.toml").write_text('[data]\nwindow = 100\n[train]\nepochs = 3\n')
+    (tmp_path / "typo.toml").write_text('extends = "base.toml"\n[train]\nepoch = 5\n')
+    with pytest.raises(gaitrt.ConfigError, match=r"\[train\] has no setting 'epoch' \(did you mean 'epochs'\?"):
+        load_experiment_config(tmp_path / "typo.toml")
+    (tmp_path / "table.toml").write_text('[trian]\nepochs = 5\n')
+    with pytest.raises(gaitrt.ConfigError, match="no setting 'trian'"):
+        load_experiment_config(tmp_path / "table.toml")
+    (tmp_path / "aug.toml").write_text('[augment]\ncopies = 1\nscael = [0.9, 1.1]\n')
+    with pytest.raises(gaitrt.ConfigError, match=r"\[augment\] has no setting 'scael' \(did you mean 'scale'"):
+        load_experiment_config(tmp_path / "aug.toml")
+    (tmp_path / "good.toml").write_text('extends = "base.toml"\n[train]\nlr = 1\n[model]\nkinds = ["tcn"]\nchannels = [8, 16]\n')
+    cfg = load_experiment_config(tmp_path / "good.toml")
+    assert cfg.data.window == 100 and cfg.train.epochs == 3 and cfg.train.lr == 1.0 and isinstance(cfg.train.lr, float)
+    assert cfg.model.architecture == {"channels": (8, 16)} and cfg.augment is None
+
+
+def test_every_shipped_experiment_config_loads():
+    from gaitrt_train.config import load_experiment_config
+
+    for path in sorted((EXPORT / "configs").glob("*.toml")):
+        load_experiment_config(path)
+
+
+def test_gaitrt_train_with_a_bad_config_is_one_line_and_exit_2(tmp_path):
+    from click.testing import CliRunner
+
+    from gaitrt.cli import main
+
+    (tmp_path / "typo.toml").write_text('[train]\nepoch = 5\n')
+    result = CliRunner().invoke(main, ["train", "--config", str(tmp_path / "typo.toml"), "-o", str(tmp_path / "runs")])
+    assert result.exit_code == 2 and "no setting 'epoch'" in result.output and "Traceback" not in result.output

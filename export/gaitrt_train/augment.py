@@ -32,7 +32,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from gaitrt.frames import resample_recording
-from gaitrt.io.rotations import quat_multiply, quat_rotate
+from gaitrt.sources.rotations import quat_multiply, quat_rotate
 from gaitrt.joins import first_tracked, forward_vector, up_vector, yaw_quat
 from gaitrt.placement import base_offset, foot_point
 from gaitrt.recording import Recording
@@ -52,14 +52,6 @@ class Augmentation:
     gap_s: tuple[float, float] = (0.02, 0.08)
     stance_m: tuple[float, float] = (-0.4, 0.4)
     stance_probability: float = 0.5
-
-    @classmethod
-    def from_config(cls, table: dict) -> "Augmentation":
-        known = {f for f in cls.__dataclass_fields__}
-        unknown = sorted(set(table) - known)
-        if unknown:
-            raise ValueError(f"[augment] has no setting {', '.join(unknown)} (settings: {', '.join(sorted(known))})")
-        return cls(**{k: (tuple(v) if isinstance(v, list) else v) for k, v in table.items()})
 
 
 @dataclass

@@ -6,12 +6,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from gaitrt.paths import data_dir
+
 from .classical_experiment import run_classical
 
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--data", type=Path, default=Path("../shared/data"))
+    ap.add_argument("--data", type=Path, default=data_dir(), help="folder with MANIFEST.csv (default: $GAITRT_DATA, else ../shared/data)")
     ap.add_argument("-o", "--out", type=Path, default=Path("runs/classical"))
     ap.add_argument("--quick", action="store_true", help="a subset and a short GA (seconds)")
     args = ap.parse_args()

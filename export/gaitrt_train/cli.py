@@ -1,5 +1,5 @@
-"""`gaitrt train` and `gaitrt evaluate` (added to the gaitrt command when gaitrt-train is
-installed)."""
+"""`gaitrt train` and `gaitrt evaluate`: commands of the gaitrt CLI that this package adds
+(entry points in the `gaitrt.commands` group, loaded only when they run)."""
 
 from __future__ import annotations
 
@@ -7,6 +7,7 @@ import sys
 from pathlib import Path
 
 import click
+from gaitrt.paths import data_dir
 
 
 @click.command()
@@ -15,41 +16,31 @@ import click
 @click.option("--resume", is_flag=True, help="Continue each run from its last checkpoint.")
 def train(config: Path, out: Path, resume: bool) -> None:
     """Train and score the models of an experiment config; export each to ONNX."""
-    from gaitrt.errors import GaitrtError
-
     from .experiment import run_experiment
 
-    try:
-        run_experiment(config, out, resume=resume)
-    except (ValueError, GaitrtError) as e:
-        click.echo(f"gaitrt: {e}", err=True)
-        sys.exit(2)
+    run_experiment(config, out, resume=resume)  # a bad config is a ConfigError: one line from the gaitrt command
     click.echo(f"wrote {out / 'table.md'}")
 
 
 @click.command()
 @click.argument("model", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("--data", "data_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("../shared/data"), show_default=True)
+@click.option("--data", "data_dir", type=click.Path(file_okay=False, path_type=Path), default=data_dir, show_default="$GAITRT_DATA, else ../shared/data", help="Folder with MANIFEST.csv.")
 @click.option("--split", default="recording", show_default=True, help="Which clips to score: the test part of a split ('recording', 'group:<performer>', 'source:<source>', 'folds:<source>:<k>/<n>'), or 'all'.")
 @click.option("--seed", type=int, default=0, show_default=True)
 def evaluate(model: Path, data_dir: Path, split: str, seed: int) -> None:
     """Score an exported MODEL (window or streaming ONNX) on the shared recordings."""
     import json
 
-    from gaitrt.errors import GaitrtError
-
     from .evaluate import evaluate_model
 
-    try:
-        metrics = evaluate_model(model, data_dir, split, seed)
-    except (ValueError, GaitrtError) as e:
-        click.echo(f"gaitrt: {e}", err=True)
-        sys.exit(2)
+    metrics = evaluate_model(model, data_dir, split, seed)
     click.echo(json.dumps({k: v for k, v in metrics.items() if k != "confusion"}, indent=1))
 
 
-def main() -> None:  # python -m gaitrt_train.cli --config FILE
-    train()
+def main() -> None:  # python -m gaitrt_train.cli --config FILE: `gaitrt train`, with its error handling
+    from gaitrt.cli import main as gaitrt
+
+    gaitrt(["train", *sys.argv[1:]])
 
 
 if __name__ == "__main__":

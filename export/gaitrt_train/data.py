@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
 import pickle
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -25,6 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 import gaitrt
+from gaitrt.features import model_feature_config
 from gaitrt.frames import resample_recording
 from gaitrt.labelling import ManifestEntry, label_frames, read_entry, read_manifest
 from gaitrt.labels import UNLABELLED, read_labels
@@ -32,8 +34,12 @@ from gaitrt.paths import cache_dir
 
 from .augment import Augmentation, augment
 
-CACHE_LAYOUT = 6  # bump when what a cached take or clip holds changes (or the features do, before a version ships)
+CACHE_LAYOUT = 7  # bump when what a cached take or clip holds changes (or the features do, before a version ships)
 MODEL_UNITS = "body"  # the models read body units (gaitrt.FeatureConfig(units="body"))
+# The extractor settings every training clip is computed with (the defaults; each recording's
+# own axes; the heading from the base's orientation, which every training source has),
+# recorded in each exported model and checked by the runtime.
+TRAINING_FEATURE_CONFIG = model_feature_config(gaitrt.FeatureConfig(units=MODEL_UNITS))
 
 
 @dataclass
@@ -97,7 +103,7 @@ def _cache(key: str, build):
             return pickle.load(f)
     value = build()
     path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp")
+    tmp = path.with_suffix(f".{os.getpid()}.tmp")  # two trainings side by side may build the same entry
     with open(tmp, "wb") as f:
         pickle.dump(value, f)
     tmp.replace(path)

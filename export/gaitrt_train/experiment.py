@@ -28,15 +28,16 @@ from __future__ import annotations
 
 import json
 import time
-import tomllib
-from dataclasses import asdict, fields
+from dataclasses import asdict
 from pathlib import Path
 
 import numpy as np
 
 import gaitrt
 
-from .augment import Augmentation
+from gaitrt.errors import ConfigError
+
+from .config import ExperimentConfig, load_experiment_config
 from .data import Clip, shared_clips, shared_takes, synthetic_clips, user_takes, clip_of_take
 from .metrics import scores
 from .models import Architecture
@@ -52,44 +53,23 @@ LICENCES = {
 }
 
 
-def load_config(path: Path) -> dict:
-    """A TOML config; `extends = "other.toml"` (beside it) starts from that one's tables,
-    which this file's tables then update key by key."""
-    try:
-        cfg = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as e:
-        raise ValueError(f"{path}: {e}") from None
-    parent = cfg.pop("extends", None)
-    if parent is None:
-        return cfg
-    merged = load_config(path.parent / parent)
-    for table, values in cfg.items():
-        merged[table] = {**merged.get(table, {}), **values} if isinstance(values, dict) else values
-    return merged
-
-
-def _clips(cfg: dict, base: Path) -> tuple[list[Clip], list[Clip]]:
+def _clips(cfg: ExperimentConfig) -> tuple[list[Clip], list[Clip]]:
     """The real clips, and the synthetic ones when the config has an [augment] table."""
-    data = cfg.get("data", {})
-    rate = float(data.get("rate_hz", 120.0))
-    source = data.get("source", "shared")
-    if source == "shared":
-        data_dir = (base / data.get("dir", "../shared/data")).resolve()
-        limit = data.get("limit") or None
-        real = shared_clips(data_dir, rate, limit=limit)
-        takes = shared_takes(data_dir, rate, limit=limit) if "augment" in cfg else []
+    data = cfg.data
+    if data.source == "shared":
+        data_dir = (cfg.base / data.dir).resolve()
+        real = shared_clips(data_dir, data.rate_hz, limit=data.limit)
+        takes = shared_takes(data_dir, data.rate_hz, limit=data.limit) if cfg.augment is not None else []
     else:
-        folder = (base / source).resolve()
+        folder = (cfg.base / data.source).resolve()
         pairs = [(p, p.with_suffix(".labels.csv")) for p in sorted(folder.iterdir()) if p.suffix in (".csv", ".bvh", ".amc") and not p.name.endswith(".labels.csv") and p.with_suffix(".labels.csv").exists()]
         if not pairs:
-            raise ValueError(f"{folder}: no recordings with a .labels.csv beside them")
-        takes = user_takes(pairs, rate)
+            raise ConfigError(f"{folder}: no recordings with a .labels.csv beside them")
+        takes = user_takes(pairs, data.rate_hz)
         real = [clip_of_take(t) for t in takes]
-    if "augment" not in cfg:
+    if cfg.augment is None:
         return real, []
-    table = dict(cfg["augment"])
-    joins, seed = int(table.pop("joins", 0)), int(table.pop("seed", 0))
-    return real, synthetic_clips(takes, Augmentation.from_config(table), joins, seed, rate)
+    return real, synthetic_clips(takes, cfg.augment.augmentation, cfg.augment.joins, cfg.augment.seed, data.rate_hz)
 
 
 def real_split(kind: str, real: list[Clip], seed: int) -> tuple[list[int], list[int], list[int]]:
@@ -106,7 +86,7 @@ def real_split(kind: str, real: list[Clip], seed: int) -> tuple[list[int], list[
         groups = sorted({c.group for c in real if c.source == source})
         held = set(groups[k::n])
         return split_leave_group_out(real, lambda c: c.source == source and c.group in held, seed=seed)
-    raise ValueError(f"unknown split {kind!r} (recording, group:<g>, source:<s>, folds:<source>:<k>/<n>, random)")
+    raise ConfigError(f"unknown split {kind!r} (recording, group:<g>, source:<s>, folds:<source>:<k>/<n>, random)")
 
 
 def _split(kind: str, clips: list[Clip], windows: Windows, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -151,35 +131,27 @@ def _figures(run_dir: Path, history: dict, metrics: dict, classes: list[str], ti
 def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
     import torch
 
-    cfg = load_config(config_path)
-    base = config_path.parent
-    data = cfg.get("data", {})
-    classes = list(data.get("classes", ["stand", "walk", "jog", "quasi-static", "jump"]))
-    rate, length = float(data.get("rate_hz", 120.0)), int(data.get("window", 200))
-    stride, min_context = int(data.get("stride", 50)), int(data.get("min_context", 30))
-    real, synthetic = _clips(cfg, base)
+    cfg = load_experiment_config(config_path)
+    classes = list(cfg.data.classes)
+    rate, length, min_context = cfg.data.rate_hz, cfg.data.window, cfg.data.min_context
+    real, synthetic = _clips(cfg)
     clips = real + synthetic
-    windows = make_windows(clips, classes, length, stride, min_context, data.get("label_rule", "majority"))
+    windows = make_windows(clips, classes, length, cfg.data.stride, min_context, cfg.data.label_rule)
     if len(windows) == 0:
-        raise ValueError("no labelled windows: check the classes against the labels")
-    settings = TrainSettings(**{k: v for k, v in cfg.get("train", {}).items() if k in {f.name for f in fields(TrainSettings)}})
-    model_cfg = dict(cfg.get("model", {}))
-    kinds = model_cfg.pop("kinds", ["tcn"])
-    tag = model_cfg.pop("tag", "")  # tells runs of other widths apart: folder kind-tag
-    init_from = model_cfg.pop("init_from", None)  # a run under `out` (e.g. "recording/tcn") whose best weights start this one
-    arch_fields = {f.name for f in fields(Architecture)}
-    splits = cfg.get("split", {}).get("kinds", ["recording"])
-    seed = int(cfg.get("split", {}).get("seed", 0))
+        raise ConfigError(f"{config_path}: no labelled windows: check the classes against the labels")
+    settings = cfg.train
+    kinds, tag, init_from = cfg.model.kinds, cfg.model.tag, cfg.model.init_from
+    splits, seed = cfg.split.kinds, cfg.split.seed
     sources = sorted({c.source for c in real})
     results = {}
     for split in splits:
         tr, va, te = _split(split, clips, windows, seed)
         train_w, val_w, test_w = windows.subset(tr), windows.subset(va), windows.subset(te)
         if not (len(train_w) and len(val_w) and len(test_w)):
-            raise ValueError(f"split {split!r}: {len(train_w)} training, {len(val_w)} validation and {len(test_w)} test windows; every part needs some")
+            raise ConfigError(f"split {split!r}: {len(train_w)} training, {len(val_w)} validation and {len(test_w)} test windows; every part needs some")
         lo, hi = fit_minmax(train_w)
         for kind in kinds:
-            arch = Architecture(kind=kind, context=length, **{k: (tuple(v) if isinstance(v, list) else v) for k, v in model_cfg.items() if k in arch_fields})
+            arch = Architecture(kind=kind, context=length, **cfg.model.architecture)
             run_dir = out / split.replace(":", "-").replace("/", "-") / (f"{kind}-{tag}" if tag else kind)
             torch.manual_seed(settings.seed)
             model = build_model(windows.x.shape[1], classes, arch, lo, hi)
@@ -204,7 +176,7 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
             )
             title = f"{MODEL_NAMES[kind]}, split: {split}{' (LEAKY: overlapping windows on both sides)' if split == 'random' else ''}"
             _figures(run_dir, history, metrics, classes, title)
-            if cfg.get("export", {}).get("onnx", True):
+            if cfg.export.onnx:
                 from .onnx_export import export_step_model, export_window_model, parity
 
                 info = {
@@ -215,7 +187,7 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
                 onnx_path = run_dir / f"gaitrt-{kind}.onnx"
                 if kind == "streaming":
                     export_step_model(model, onnx_path, classes, rate, length, min_context, info)
-                    long = np.concatenate([clips[i].features for i in sorted(set(test_w.clip.tolist()))])[: int(cfg.get("export", {}).get("parity_frames", 2000))]
+                    long = np.concatenate([clips[i].features for i in sorted(set(test_w.clip.tolist()))])[: cfg.export.parity_frames]
                     metrics["onnx_parity_max_abs"] = parity(model, onnx_path, long)
                 else:
                     export_window_model(model, onnx_path, classes, rate, length, min_context, info)

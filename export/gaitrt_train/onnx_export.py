@@ -18,7 +18,7 @@ from torch import nn
 
 import gaitrt
 
-from .data import MODEL_UNITS
+from .data import MODEL_UNITS, TRAINING_FEATURE_CONFIG
 
 from .models import Normalised
 from .step import StepModel
@@ -47,10 +47,19 @@ def _metadata(kind: str, classes: list[str], rate_hz: float, window: int, min_co
         "gaitrt.feature_version": str(gaitrt.FEATURE_VERSION),
         "gaitrt.feature_names": json.dumps(list(gaitrt.FEATURE_NAMES)),
         "gaitrt.units": MODEL_UNITS,
+        "gaitrt.feature_config": json.dumps(TRAINING_FEATURE_CONFIG),
     }
     for key, value in info.items():
         meta[f"gaitrt.{key}"] = value if isinstance(value, str) else json.dumps(value)
     return meta
+
+
+def stamp_feature_config(path: Path) -> None:
+    """Record the training's feature settings in a model exported before they were recorded."""
+    model = onnx.load(str(path))
+    meta = {p.key: p.value for p in model.metadata_props}
+    meta.setdefault("gaitrt.feature_config", json.dumps(TRAINING_FEATURE_CONFIG))
+    _save_with_metadata(path, meta)
 
 
 def _save_with_metadata(path: Path, meta: dict[str, str]) -> None:

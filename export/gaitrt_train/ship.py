@@ -15,6 +15,8 @@ from pathlib import Path
 
 import gaitrt
 
+from .onnx_export import stamp_feature_config
+
 PACKAGE_MODELS = Path(__file__).resolve().parents[2] / "python" / "gaitrt" / "models"
 SOURCES = """- Bandai-Namco-Research-Motiondataset 1 and 2 (BandaiNamcoResearchInc, GitHub), **CC BY-NC 4.0**:
   the models trained on it are for **non-commercial use only**.
@@ -138,6 +140,8 @@ def main() -> None:
     PACKAGE_MODELS.mkdir(parents=True, exist_ok=True)
     shutil.copy(args.runs / "recording" / "tcn" / "gaitrt-tcn.onnx", PACKAGE_MODELS / "gaitrt-window.onnx")
     shutil.copy(args.runs / "recording" / args.streaming / "gaitrt-streaming.onnx", PACKAGE_MODELS / "gaitrt-streaming.onnx")
+    for name in ("gaitrt-window.onnx", "gaitrt-streaming.onnx"):
+        stamp_feature_config(PACKAGE_MODELS / name)  # runs exported before the settings were recorded
     if args.classical:
         shutil.copy(args.classical / "gaitrt-classical.npz", PACKAGE_MODELS / "gaitrt-classical.npz")
     (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical, args.streaming, args.people))

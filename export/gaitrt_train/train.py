@@ -19,6 +19,7 @@ import torch
 from torch.nn import functional as F
 from tqdm import tqdm
 
+from gaitrt.errors import ConfigError
 from gaitrt.window import window_ending_at
 
 from .data import Clip
@@ -124,7 +125,7 @@ def fit(
     opt = torch.optim.Adam(model.parameters(), lr=settings.lr)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=settings.lr_factor, patience=settings.lr_patience)
     if settings.monitor not in ("loss", "macro_f1"):
-        raise ValueError(f"[train] monitor must be 'loss' or 'macro_f1', got {settings.monitor!r}")
+        raise ConfigError(f"[train] monitor must be 'loss' or 'macro_f1', got {settings.monitor!r}")
     history: dict = {"train_loss": [], "val_loss": [], "val_accuracy": [], "val_macro_f1": [], "lr": [], "seconds": []}
     best = {"loss": float("inf"), "epoch": -1, "state": None}
     start_epoch = 0

@@ -1,18 +1,19 @@
 """gaitrt: which gait mode a person is in, frame by frame, from waist and foot motion capture.
 
-The data flows one way: source (`gaitrt.io`) -> frames (`Recording`) -> features (the Rust
+The data flows one way: source (`gaitrt.sources`) -> frames (`Recording`) -> features (the Rust
 core, `gaitrt.features`) -> window -> model -> mode events -> sinks.
 """
 
-from .errors import FeatureError, GaitrtError, ReadError
+from .errors import ConfigError, FeatureError, GaitrtError, MessageError, ModelError, NatNetError, NetworkError, ReadError
 from .features import FEATURE_NAMES, FEATURE_VERSION, N_FEATURES, FeatureConfig, FeatureExtractor, config_for, extract, recording_features
 from . import frames
-from .io import read_recording
+from .sources import read_recording
 from .recording import Recording
 from .runtime import Classifier, Prediction
 
 __all__ = [
     "Classifier",
+    "ConfigError",
     "FEATURE_NAMES",
     "FEATURE_VERSION",
     "N_FEATURES",
@@ -20,6 +21,10 @@ __all__ = [
     "FeatureError",
     "FeatureExtractor",
     "GaitrtError",
+    "MessageError",
+    "ModelError",
+    "NatNetError",
+    "NetworkError",
     "Prediction",
     "ReadError",
     "Recording",

@@ -6,13 +6,11 @@ from typing import Any, Sequence, final
 import numpy as np
 import numpy.typing as npt
 
-__all__ = ["FEATURE_NAMES", "FEATURE_VERSION", "N_FEATURES", "FeatureConfig", "FeatureError", "FeatureExtractor", "extract"]
+__all__ = ["FEATURE_NAMES", "FEATURE_VERSION", "N_FEATURES", "FeatureConfig", "FeatureExtractor", "extract"]
 
 FEATURE_NAMES: list[str]
 FEATURE_VERSION: int
 N_FEATURES: int
-
-class FeatureError(ValueError): ...
 
 @final
 class FeatureConfig:

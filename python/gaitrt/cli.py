@@ -1,17 +1,102 @@
-"""The `gaitrt` command line. Errors in input files are one line on stderr, never a traceback."""
+"""The `gaitrt` command line.
+
+Errors: every `GaitrtError` (a bad file, option, model or stream) is one line on stderr in
+command-line syntax and exit status 2, as click's own usage errors are; a run that went
+through but produced nothing (a live stream that delivered no frame) exits 1; anything else
+is a bug and keeps its traceback."""
 
 from __future__ import annotations
 
 import sys
+import warnings
 from pathlib import Path
 
 import click
 import numpy as np
 
-from .errors import FeatureError, GaitrtError, ReadError
+from .errors import GaitrtError, ReadError
+from .model import ENGINES
+from .paths import data_dir
+from .recording import UP_AXES
+from .runtime.engines import DEFAULT_HOP
+from .runtime.events import DEFAULT_HOLD
+
+EXIT_BAD_INPUT = 2  # a bad file, option, model or stream (click's usage errors use 2 too)
+EXIT_FAILED_RUN = 1  # the run went through and produced nothing
 
 
-@click.group()
+def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:
+    click.echo(f"gaitrt: warning: {message}", err=True)
+
+
+PLUGIN_COMMANDS = "gaitrt.commands"  # entry-point group of commands other packages add (gaitrt-train: train, evaluate)
+TRAINING_COMMANDS = {
+    "train": "Train and score the models of an experiment config; export each to ONNX.",
+    "evaluate": "Score an exported model (window or streaming ONNX) on the shared recordings.",
+}
+TRAINING_EXTRA = "pip install ./export (gaitrt-train, with PyTorch)"
+
+
+def _plugins() -> dict:
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep for ep in entry_points(group=PLUGIN_COMMANDS)}
+
+
+def _needs_training_extra(name: str) -> click.Command:
+    """`train`/`evaluate` without gaitrt-train: their help says what to install, running them says it too."""
+
+    def run(args: tuple[str, ...]) -> None:
+        raise click.UsageError(f"'{name}' needs the training extra: {TRAINING_EXTRA}")
+
+    return click.Command(
+        name, callback=run, params=[click.Argument(["args"], nargs=-1, type=click.UNPROCESSED)],
+        help=f"{TRAINING_COMMANDS[name]}\n\nNeeds the training extra: {TRAINING_EXTRA}.",
+        context_settings={"ignore_unknown_options": True},
+    )
+
+
+class _GaitrtCommands(click.Group):
+    """The command group: gaitrt's errors as one line and exit status 2, and the commands of
+    other packages (entry points in `PLUGIN_COMMANDS`) imported only when they run or their
+    help is asked for, never at start-up."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return sorted(set(super().list_commands(ctx)) | set(_plugins()) | set(TRAINING_COMMANDS))
+
+    def get_command(self, ctx: click.Context, name: str) -> click.Command | None:
+        command = super().get_command(ctx, name)
+        if command is not None:
+            return command
+        plugin = _plugins().get(name)
+        if plugin is not None:
+            return plugin.load()
+        return _needs_training_extra(name) if name in TRAINING_COMMANDS else None
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """The command list, the plugins' lines from `TRAINING_COMMANDS` (listing loads nothing)."""
+        rows = []
+        for name in self.list_commands(ctx):
+            command = super().get_command(ctx, name)
+            limit = formatter.width - 6 - len(name)
+            text = command.get_short_help_str(limit) if command is not None else click.utils.make_default_short_help(TRAINING_COMMANDS.get(name, ""), limit)
+            if command is None or not command.hidden:
+                rows.append((name, text))
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
+
+    def invoke(self, ctx: click.Context):
+        try:
+            with warnings.catch_warnings():
+                warnings.showwarning = _show_warning
+                return super().invoke(ctx)
+        except GaitrtError as e:
+            click.echo(f"gaitrt: {_message(e)}", err=True)
+            ctx.exit(EXIT_BAD_INPUT)
+
+
+@click.group(cls=_GaitrtCommands)
 @click.version_option(package_name="gaitrt")
 def main() -> None:
     """Real-time gait mode recognition from waist and foot motion capture."""
@@ -46,7 +131,7 @@ def reader_options(f):
 
 def _read_options(recording: Path, given: dict) -> dict:
     """The reader options the user gave, checked against the file's format (CLI syntax)."""
-    from .io.read import FORMAT_NAMES, READER_OPTIONS, sniff_format, unsupported_options
+    from .sources.read import FORMAT_NAMES, READER_OPTIONS, sniff_format, unsupported_options
 
     options = {k: (str(v) if isinstance(v, Path) else v) for k, v in given.items() if v is not None}
     if str(recording).startswith("natnet:"):
@@ -61,41 +146,40 @@ def _read_options(recording: Path, given: dict) -> dict:
 
 @main.command()
 @click.argument("recording", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), callback=_output_file, help="Write per-frame features as CSV.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), callback=_output_file, help="Write the per-frame features as CSV here (default: to standard output).")
 @click.option("--units", type=click.Choice(["si", "body"]), default="si", show_default=True, help="SI units, or the body units the models read.")
 @reader_options
 def features(recording: Path, output: Path | None, units: str, **read) -> None:
-    """Read RECORDING (Motive CSV, BVH, AMC, TRC or C3D) and compute its 34 features per frame."""
+    """Read RECORDING (Motive CSV, BVH, AMC, TRC or C3D) and compute its 34 features per frame:
+    a CSV (t, valid, the features) on standard output or in --output, a summary on stderr."""
     from . import FEATURE_NAMES, read_recording, recording_features
     from .features import config_for
 
-    try:
-        rec = read_recording(recording, **_read_options(recording, read))
-        f, valid = recording_features(rec, config_for(rec, units=units))
-    except (ReadError, FeatureError) as e:
-        click.echo(f"gaitrt: {_message(e)}", err=True)
-        sys.exit(2)
-    except GaitrtError as e:
-        click.echo(f"gaitrt: {_message(e)}", err=True)
-        sys.exit(1)
-    click.echo(f"{recording}: {len(rec)} frames, {rec.duration_s:.2f} s at {rec.rate_hz:g} Hz ({rec.format}); {int(valid.sum())} valid")
+    rec = read_recording(recording, **_read_options(recording, read))
+    f, valid = recording_features(rec, config_for(rec, units=units))
+    say = lambda text: click.echo(text, err=True)  # noqa: E731
+    say(f"{recording}: {len(rec)} frames, {rec.duration_s:.2f} s at {rec.rate_hz:g} Hz ({rec.format}); {int(valid.sum())} valid")
     if valid.any():
         v = f[valid]
         for name in ("base_vel_x", "step_length", "max_foot_height"):
             k = FEATURE_NAMES.index(name)
-            click.echo(f"  {name:16s} median {np.median(v[:, k]):+.3f}  range {v[:, k].min():+.3f} .. {v[:, k].max():+.3f}")
+            say(f"  {name:16s} median {np.median(v[:, k]):+.3f}  range {v[:, k].min():+.3f} .. {v[:, k].max():+.3f}")
         phase = v[:, FEATURE_NAMES.index("support_phase")]
         shares = ", ".join(f"{label} {np.mean(phase == code):.0%}" for code, label in ((0, "single"), (1, "double"), (2, "flight")))
-        click.echo(f"  support          {shares}")
-    if output is not None:
-        header = ",".join(["t", "valid", *FEATURE_NAMES])
-        table = np.column_stack([rec.t, valid.astype(float), f])
-        np.savetxt(output, table, delimiter=",", header=header, comments="", fmt="%.6g")
-        click.echo(f"wrote {output}")
+        # Contact is kinematic (the foot body's speed and height): a heel that rises before the
+        # other foot lands counts as lift-off, so a brisk walk shows some "flight".
+        say(f"  support          {shares} (kinematic: from each foot body's speed and height)")
+    header = ",".join(["t", "valid", *FEATURE_NAMES])
+    table = np.column_stack([rec.t, valid.astype(float), f])
+    if output is None:
+        np.savetxt(click.get_text_stream("stdout"), table, delimiter=",", header=header, comments="", fmt="%.6g")
+        return
+    np.savetxt(output, table, delimiter=",", header=header, comments="", fmt="%.6g")
+    say(f"wrote {output}")
 
 
 @main.command()
-@click.option("--data", "data_dir", type=click.Path(file_okay=False, path_type=Path), default=Path("../shared/data"), show_default=True, help="Folder with MANIFEST.csv.")
+@click.option("--data", "data_dir", type=click.Path(file_okay=False, path_type=Path), default=data_dir, show_default="$GAITRT_DATA, else ../shared/data", help="Folder with MANIFEST.csv.")
 @click.option("-o", "--output", type=click.Path(file_okay=False, path_type=Path), required=True, help="Folder for the label files.")
 def label(data_dir: Path, output: Path) -> None:
     """Label every MANIFEST recording frame by frame (rule-based) and write label files."""
@@ -103,15 +187,14 @@ def label(data_dir: Path, output: Path) -> None:
     from .labels import write_labels
 
     if not (data_dir / "MANIFEST.csv").is_file():
-        click.echo(f"gaitrt: {data_dir / 'MANIFEST.csv'}: not found (give --data)", err=True)
-        sys.exit(2)
+        raise click.UsageError(f"{data_dir / 'MANIFEST.csv'}: not found (give --data)")
     entries = [e for e in read_manifest(data_dir) if e.label]
     labels, rates = [], []
     with click.progressbar(entries, label="labelling", file=sys.stderr) as bar:
         for entry in bar:
             try:
                 rec, _, _, lab = label_manifest_entry(entry)
-            except (ReadError, FeatureError) as e:
+            except GaitrtError as e:
                 click.echo(f"gaitrt: skipped: {_message(e)}", err=True)
                 continue
             target = output / entry.path.relative_to(data_dir).with_suffix(".labels.csv")
@@ -143,37 +226,17 @@ def simulate(script: str, output: Path, rate: float, noise_mm: float, gaps: int,
     from .simulate import Body, Realism, simulate as run, write_simulated
 
     if random_build and pelvis_height is not None:
-        _fail(click.UsageError("give --pelvis-height or --random-build, not both"))
+        raise click.UsageError("give --pelvis-height or --random-build, not both")
     body = Body.random(seed) if random_build else Body(pelvis_height=pelvis_height) if pelvis_height is not None else Body()
-    try:
-        rec, labels = run(script, rate_hz=rate, realism=Realism(noise_mm=noise_mm, gaps=gaps, drop_fraction=drop, seed=seed), heading_deg=heading, body=body)
-    except ValueError as e:
-        click.echo(f"gaitrt: {_message(e)}", err=True)
-        sys.exit(2)
+    rec, labels = run(script, rate_hz=rate, realism=Realism(noise_mm=noise_mm, gaps=gaps, drop_fraction=drop, seed=seed), heading_deg=heading, body=body)
     csv_path, label_path = write_simulated(rec, labels, output)
     click.echo(f"wrote {csv_path} and {label_path}: SIMULATED, {len(rec)} frames, {rec.duration_s:.1f} s at {rate:g} Hz, pelvis {body.pelvis_height:.2f} m")
 
 
-def _model(model: Path | None, engine: str | None, threads: int):
-    from .model import BUNDLED, ModelError, bundled_model_path, load_model
-
-    path = model if model is not None else bundled_model_path(BUNDLED[engine or "streaming"])
-    loaded = load_model(path, threads=threads)
-    if engine is not None and loaded.kind != engine:
-        raise ModelError(f"{path}: a {loaded.kind} model cannot run the {engine} engine")
-    return loaded
-
-
-def _classifier(config, rate_hz: float | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int):
+def _classifier(source, model: Path | None, engine: str | None, threads: int, hold: int, hop: int):
     from .runtime import Classifier
 
-    return Classifier(_model(model, engine, threads), config=config, input_rate_hz=rate_hz, hold=hold, hop=hop)
-
-
-def _file_classifier(source, *options):
-    from .features import config_for
-
-    return _classifier(config_for(source.head), source.head.rate_hz or None, *options)
+    return Classifier.for_source(source, model, engine=engine, threads=threads, hold=hold, hop=hop)
 
 
 def _message(e: Exception) -> str:
@@ -181,17 +244,12 @@ def _message(e: Exception) -> str:
     return e.render("cli") if isinstance(e, ReadError) else str(e)
 
 
-def _fail(e: Exception) -> None:
-    click.echo(f"gaitrt: {_message(e)}", err=True)
-    sys.exit(2)
-
-
 _engine_options = [
     click.option("--model", type=click.Path(dir_okay=False, path_type=Path), help="An exported gaitrt ONNX model (default: the bundled one)."),
-    click.option("--engine", type=click.Choice(["window", "streaming", "classical"]), help="Bundled model to use; default streaming."),
+    click.option("--engine", type=click.Choice(list(ENGINES)), help="Bundled model to use; default streaming."),
     click.option("--threads", type=int, default=1, show_default=True, help="onnxruntime intra-op threads."),
-    click.option("--hold", type=int, default=12, show_default=True, help="Model frames a new mode must lead before it is reported (hysteresis)."),
-    click.option("--hop", type=int, default=10, show_default=True, help="Window engine: model frames between window runs."),
+    click.option("--hold", type=int, default=DEFAULT_HOLD, show_default=True, help="Model frames a new mode must lead before it is reported (hysteresis: the reported mode follows the probabilities by this much)."),
+    click.option("--hop", type=int, default=DEFAULT_HOP, show_default=True, help="Window engine: model frames between window runs."),
 ]
 
 
@@ -217,56 +275,43 @@ def engine_options(f):
 def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast: str, data_port: int, interface: str, rate: float, idle_s: float, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
     """Replay RECORDING (Motive CSV, BVH, AMC, TRC or C3D) as a live stream and print mode changes;
     or, with natnet://HOST[:PORT], classify OptiTrack's live stream."""
-    from .io.source import open_source
     from .runtime.replay import replay
-    from .sinks import ConsoleSink, JsonLinesSink
+    from .sinks import ConsoleSink, JsonLinesSink, UdpSink
+    from .sources import open_source
 
     if demo == (recording is not None):
-        _fail(click.UsageError("give a RECORDING or --demo"))
-    if demo:
+        raise click.UsageError("give a RECORDING or --demo")
+    if recording is None:
         from .simulate import demo_path
 
         recording = demo_path()
-        if not as_json:
-            click.echo(f"demo: a SIMULATED take ({recording})")
-    names = {k: read[k] for k in ("base", "left", "right") if read[k]}
-    live = None  # the NatNet source, for its counts
-    try:
-        if str(recording).startswith("natnet:"):
-            from .live.natnet_client import NatNetSource, parse_natnet_url
-
-            # click hands RECORDING over as a Path, which folds "natnet://" into "natnet:/".
-            host, port = parse_natnet_url("natnet://" + str(recording).split(":", 1)[1].lstrip("/"))
-            live = NatNetSource(host, port, data_port=data_port, multicast=None if multicast == "none" else multicast, local=interface, idle_s=idle_s, **names)
-            from .features import live_config
-
-            classifier = _classifier(live_config("y"), rate, model, engine, threads, hold, hop)
-            frames, total = live.frames(), None
-            realtime = False  # live frames arrive at their own pace
-        else:
-            source = open_source(recording, **_read_options(recording, read))
-            classifier = _file_classifier(source, model, engine, threads, hold, hop)
-            frames, total = source.frames(), source.expected_duration_s
-        check = classifier.warmup()
-        if not check["fits"]:
-            click.echo(f"gaitrt: warning: this model's measured p99 {check['p99_ms']:.2f} ms exceeds the {check['budget_ms']:.2f} ms frame budget", err=True)
-        sink = JsonLinesSink() if as_json else ConsoleSink(total_s=total, budget_s=classifier.latency.budget_s, latency=classifier.latency)
-        sinks = [sink] + [_udp_event_sink(url) for url in send]
-        summary = replay(frames, classifier, realtime=realtime, sinks=sinks)
-    except (ReadError, FeatureError, GaitrtError, ValueError) as e:
-        _fail(e)
-    if live is not None:
-        summary["natnet"] = {"version": ".".join(map(str, live.version)), "bodies": live.bodies, "undecoded_packets": live.dropped}
-    if as_json:
-        sink.summary(summary)  # type: ignore[union-attr]
+    live = str(recording).startswith("natnet:")
+    if live:
+        names = {k: read[k] for k in ("base", "left", "right") if read[k]}
+        source = open_source(recording, data_port=data_port, multicast=None if multicast == "none" else multicast, local=interface, idle_s=idle_s, rate_hz=rate, **names)
+        realtime = False  # live frames arrive at their own pace
     else:
-        sink.close()  # type: ignore[union-attr]
-    if live is not None and (summary["frames"] == 0 or live.dropped):
-        said = f"{summary['frames']} frames classified, {live.dropped} packets that did not decode"
+        source = open_source(recording, **_read_options(recording, read))
+    if demo and not as_json:
+        pace = f"plays in real time ({source.expected_duration_s:.0f} s; --fast runs it at once)" if realtime else "run as fast as possible"
+        click.echo(f"demo: a SIMULATED take ({recording}), {pace}")
+    classifier = _classifier(source, model, engine, threads, hold, hop)
+    check = classifier.warmup()
+    if not check["fits"]:
+        click.echo(f"gaitrt: warning: this model's measured p99 {check['p99_ms']:.2f} ms exceeds the {check['budget_ms']:.2f} ms frame budget", err=True)
+    sink = JsonLinesSink() if as_json else ConsoleSink(total_s=source.expected_duration_s, budget_s=classifier.latency.budget_s, latency=classifier.latency)
+    summary = replay(source.frames(), classifier, realtime=realtime, sinks=[sink, *(UdpSink(url) for url in send)])
+    summary.update(source.report())
+    if isinstance(sink, JsonLinesSink):
+        sink.summary(summary)
+    else:
+        sink.close()
+    if live and (summary["frames"] == 0 or summary["natnet"]["undecoded_packets"]):
+        said = f"{summary['frames']} frames classified, {summary['natnet']['undecoded_packets']} packets that did not decode"
         hint = " (nothing arrived: check the data port, --multicast GROUP or none, and that Motive streams rigid bodies)" if summary["frames"] == 0 else ""
         click.echo(f"gaitrt: {'error' if summary['frames'] == 0 else 'warning'}: {recording}: {said}{hint}", err=True)
         if summary["frames"] == 0:
-            sys.exit(1)
+            sys.exit(EXIT_FAILED_RUN)
     if as_json:
         return
     lat = summary["latency"]
@@ -279,40 +324,54 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
 
 @main.command()
 @click.argument("recording", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), required=True, callback=_output_file, help="CSV of per-frame predictions.")
+@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), callback=_output_file, help="CSV of per-frame predictions.")
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), callback=_output_file, help="Draw the modes over time and the probabilities beneath (PNG, SVG or PDF; needs matplotlib).")
+@click.option("--labels", "labels_path", type=click.Path(dir_okay=False, exists=True, path_type=Path), help="--plot: the truth to draw beside the modes (default: RECORDING's .labels.csv when there is one).")
 @engine_options
 @reader_options
-def classify(recording: Path, output: Path, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
-    """Classify every frame of RECORDING; write t, mode, validity and probabilities as CSV."""
-    from .io.source import open_source
+def classify(recording: Path, output: Path | None, plot: Path | None, labels_path: Path | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
+    """Classify every frame of RECORDING; write t, the reported mode, validity and the class
+    probabilities as CSV (the mode follows the probabilities by --hold model frames: the
+    hysteresis), and/or draw them (--plot)."""
+    from contextlib import ExitStack
+    from typing import Callable
+
+    from .runtime import Prediction
+
     from .runtime.replay import replay
     from .sinks import CsvSink
+    from .sinks.timeline import TimelineSink, _pyplot
+    from .sources import open_file
 
-    try:
-        source = open_source(recording, **_read_options(recording, read))
-        classifier = _file_classifier(source, model, engine, threads, hold, hop)
-        with open(output, "w", newline="") as f:
-            summary = replay(source.frames(), classifier, realtime=False, sinks=[CsvSink(f, classifier.classes)])
-    except (ReadError, FeatureError, GaitrtError) as e:
-        _fail(e)
-    click.echo(f"wrote {output}: {summary['frames']} frames")
+    if output is None and plot is None:
+        raise click.UsageError("give -o FILE.csv, --plot FILE.png, or both")
+    if plot is not None:
+        _pyplot()  # a missing matplotlib is said now, not after the whole classification
+    source = open_file(recording, **_read_options(recording, read))
+    classifier = _classifier(source, model, engine, threads, hold, hop)
+    timeline = TimelineSink(classifier.classes)
+    with ExitStack() as files:
+        sinks: list[Callable[[Prediction], None]] = [timeline] if plot is not None else []
+        if output is not None:
+            sinks.append(CsvSink(files.enter_context(open(output, "w", newline="")), classifier.classes))
+        summary = replay(source.frames(), classifier, realtime=False, sinks=sinks)
+    if output is not None:
+        click.echo(f"wrote {output}: {summary['frames']} frames")
+    if plot is not None:
+        from .labels import read_labels
 
-
-def _udp_event_sink(url: str):
-    import time
-
-    from .live.messages import encode_event
-    from .live.server import UdpJsonSink
-
-    udp = UdpJsonSink(url)
-    return lambda p: udp(encode_event(p.event, time.time())) if p.event is not None else None
+        beside = recording.with_suffix(".labels.csv")
+        labels_path = labels_path or (beside if beside.is_file() else None)
+        truth = read_labels(labels_path, np.array(timeline.t)) if labels_path is not None else None
+        timeline.plot(plot, truth, title=f"{recording.name}: {summary['engine']} engine" + (f", truth from {labels_path.name}" if labels_path else ""))
+        click.echo(f"wrote {plot}" + (f" (truth: {labels_path})" if labels_path else ""))
 
 
 @main.command()
 @click.option("--host", default="127.0.0.1", show_default=True, help="Address to bind (loopback unless told otherwise).")
 @click.option("--udp", "udp_port", type=int, default=5005, show_default=True, help="UDP port for frames (JSON or binary); 0 for any free port.")
 @click.option("--tcp", "tcp_port", type=int, default=5006, show_default=True, help="TCP port for JSON-lines frames; -1 to disable.")
-@click.option("--up", type=click.Choice(["y", "z"]), default="y", show_default=True, help="The senders' up axis.")
+@click.option("--up", type=click.Choice(list(UP_AXES)), default="y", show_default=True, help="The senders' up axis.")
 @click.option("--rate", type=float, default=120.0, show_default=True, help="Expected frame rate (sets the latency budget).")
 @click.option("--send", "send", multiple=True, help="Also send every event to udp://HOST:PORT.")
 @click.option("--max-senders", type=click.IntRange(min=1), default=64, show_default=True, help="Streams open at once; newcomers beyond it are refused unless a stream is idle.")
@@ -321,24 +380,23 @@ def _udp_event_sink(url: str):
 @click.option("--log-every", "log_every_s", type=click.FloatRange(min=0, min_open=True), default=60.0, show_default=True, help="Seconds between counter lines on stderr.")
 @engine_options
 def serve(host: str, udp_port: int, tcp_port: int, up: str, rate: float, send: tuple[str, ...], max_senders: int, idle_s: float, max_rate_hz: float, log_every_s: float, model: Path | None, engine: str | None, threads: int, hold: int, hop: int) -> None:
-    """Classify frames sent over UDP or TCP (format in gaitrt/live/messages.py) and send mode
+    """Classify frames sent over UDP or TCP (format in gaitrt/serve/messages.py) and send mode
     events back to each sender, until interrupted. One model is loaded and shared; each
     sender has its own stream state."""
     import asyncio
 
     from .features import live_config
-    from .live.senders import Limits
-    from .live.server import FrameServer, UdpJsonSink
+    from .model import select_model
     from .runtime import Classifier
+    from .serve.senders import Limits
+    from .serve.server import FrameServer
+    from .sinks import UdpSink
 
     config = live_config(up)
-    try:
-        loaded = _model(model, engine, threads)
-        make = lambda: Classifier(loaded, config=config, input_rate_hz=rate, hold=hold, hop=hop)  # noqa: E731
-        make()  # fail now (a bad --hold, say), not at the first frame
-        sinks = [UdpJsonSink(url) for url in send]
-    except (GaitrtError, ValueError) as e:
-        _fail(e)
+    loaded = select_model(model, engine, threads=threads)
+    make = lambda: Classifier(loaded, config=config, input_rate_hz=rate, hold=hold, hop=hop)  # noqa: E731
+    make()  # fail now (a bad --hold, say), not at the first frame
+    sinks = [UdpSink(url) for url in send]
     server = FrameServer(make, sinks, Limits(max_senders, idle_s, max_rate_hz))
 
     async def run() -> None:
@@ -360,26 +418,6 @@ def serve(host: str, udp_port: int, tcp_port: int, up: str, rate: float, send: t
         pass
     finally:
         click.echo(f"gaitrt serve: {server.stats.as_dict()}", err=True)
-
-
-def _add_training_commands() -> None:
-    try:
-        from gaitrt_train.cli import evaluate, train
-    except ImportError:
-        def missing(name: str):
-            @main.command(name=name, context_settings={"ignore_unknown_options": True, "allow_extra_args": True}, add_help_option=False)
-            def stub() -> None:
-                click.echo(f"gaitrt: '{name}' needs the training extra: pip install ./export (gaitrt-train, with PyTorch)", err=True)
-                sys.exit(2)
-
-        missing("train")
-        missing("evaluate")
-        return
-    main.add_command(train)
-    main.add_command(evaluate)
-
-
-_add_training_commands()
 
 
 if __name__ == "__main__":

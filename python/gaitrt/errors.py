@@ -1,14 +1,50 @@
-"""The errors gaitrt raises on bad input. The CLI turns them into one-line messages."""
+"""The errors gaitrt raises on bad input, in one tree. The CLI turns every one of them into a
+one-line message (exit 2); anything else that escapes is a bug and keeps its traceback.
+
+    GaitrtError
+    +-- ReadError        a recording or label file that cannot be read (file, line, column)
+    +-- FeatureError     bad input to the feature extractor (raised by the Rust core)
+    +-- ModelError       a model file gaitrt cannot use
+    +-- ConfigError      an argument or option value gaitrt cannot use
+    +-- NetworkError     a live source that cannot be reached or gives nothing usable
+        +-- NatNetError  a NatNet packet that does not decode as its version says
+        +-- MessageError a frame message to `gaitrt serve` that does not decode
+
+All but `GaitrtError` and `NetworkError` are also `ValueError`s. A wrong type (a string
+where an array belongs) is Python's `TypeError`.
+"""
 
 from __future__ import annotations
 
-from ._features import FeatureError
-
-__all__ = ["GaitrtError", "ReadError", "FeatureError"]
+__all__ = ["GaitrtError", "ReadError", "FeatureError", "ModelError", "ConfigError", "NetworkError", "NatNetError", "MessageError"]
 
 
 class GaitrtError(Exception):
-    """Base of gaitrt's own errors (bad files, bad labels, bad models)."""
+    """Base of gaitrt's own errors (bad files, bad labels, bad models, bad options)."""
+
+
+class FeatureError(GaitrtError, ValueError):
+    """Bad input to the feature extractor: wrong shapes, bad configuration, or time not increasing."""
+
+
+class ModelError(GaitrtError, ValueError):
+    """A model file gaitrt cannot use (unreadable, missing metadata, other features)."""
+
+
+class ConfigError(GaitrtError, ValueError):
+    """An argument or option value gaitrt cannot use (a rate, a hold, a foot joint, a script, an address)."""
+
+
+class NetworkError(GaitrtError):
+    """A live source that cannot be reached or gives nothing usable (no answer, no such body)."""
+
+
+class NatNetError(NetworkError, ValueError):
+    """A NatNet packet that does not parse as the version says."""
+
+
+class MessageError(NetworkError, ValueError):
+    """A frame message sent to `gaitrt serve` that does not decode."""
 
 
 # The reader options an error can point to, in each interface's syntax: (command line, Python).

@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 from ._features import FEATURE_NAMES, FEATURE_VERSION, N_FEATURES, FeatureConfig, FeatureExtractor, extract
-from .recording import Recording
+from .recording import Recording, default_forward
 
 __all__ = [
     "FEATURE_NAMES",
@@ -20,7 +22,7 @@ __all__ = [
 ]
 
 
-def config_for(recording: Recording, **settings: object) -> FeatureConfig:
+def config_for(recording: Recording, **settings: Any) -> FeatureConfig:
     """The extractor settings that match a recording's axes: its up axis, the base's
     forward axis, and the heading from the orientation when it has one (else the feet).
     Any other setting can be given by keyword."""
@@ -30,10 +32,10 @@ def config_for(recording: Recording, **settings: object) -> FeatureConfig:
     return FeatureConfig(**settings)
 
 
-def live_config(up: str = "y", **settings: object) -> FeatureConfig:
+def live_config(up: str = "y", **settings: Any) -> FeatureConfig:
     """The settings for a live stream with the base's orientation: Motive and NatNet are Y up
     with the base's forward its local +Z; a Z-up source's forward is its local +x."""
-    settings.setdefault("forward_axis", (0.0, 0.0, 1.0) if up == "y" else (1.0, 0.0, 0.0))
+    settings.setdefault("forward_axis", default_forward(up))
     settings.setdefault("heading", "orientation")
     return FeatureConfig(up=up, **settings)
 
@@ -49,3 +51,35 @@ def recording_features(recording: Recording, config: FeatureConfig | None = None
         valid=recording.valid,
         config=config or config_for(recording),
     )
+
+
+INPUT_AXES = ("up", "forward_axis")  # settings of the input's axes, never of a model
+
+
+class FeatureConfigWarning(UserWarning):
+    """A model runs on features computed differently from its training's in a way that
+    still works, less well (the heading from the feet instead of the base's orientation)."""
+
+
+def model_feature_config(config: FeatureConfig) -> dict:
+    """What an exported model records of the settings it was trained with: all but the axes."""
+    return {k: v for k, v in config.to_dict().items() if k not in INPUT_AXES}
+
+
+def check_feature_config(recorded: dict | None, config: FeatureConfig, model: str) -> None:
+    """Raise `ModelError` when `config` computes features other than the model was trained
+    on; warn (`FeatureConfigWarning`) when only the heading source differs. Models exported
+    before the config was recorded (`recorded` None) are not checked."""
+    import warnings
+
+    from .errors import ModelError
+
+    if recorded is None:
+        return
+    given = model_feature_config(config)
+    differ = sorted(k for k in recorded if k != "heading" and given.get(k) != recorded[k])
+    if differ:
+        said = ", ".join(f"{k}={given.get(k)!r} (trained with {recorded[k]!r})" for k in differ)
+        raise ModelError(f"{model}: the features are set up other than this model was trained with: {said}")
+    if "heading" in recorded and given["heading"] != recorded["heading"]:
+        warnings.warn(f"{model}: the heading comes from the {given['heading']} here, from the {recorded['heading']} in training (a recording without the base's orientation): expect lower accuracy", FeatureConfigWarning, stacklevel=3)

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .io.rotations import quat_multiply, quat_rotate
+from .sources.rotations import quat_multiply, quat_rotate
 from .recording import Recording
 
 BLEND_S = 0.4

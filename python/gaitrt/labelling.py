@@ -13,6 +13,12 @@ with the performer standing, so per frame:
    crouch before or after a jump, is undecided); still runs inside the clip (a pause) are
    left undecided; `MARGIN_S` of frames on each side of every still run are undecided too
    (the mode is changing there).
+   In jump clips only the jump itself is `jump`: each flight (both feet off the ground,
+   the extractor's support phase, for at least `FLIGHT_S`) from `TAKEOFF_S` before it to
+   `LANDING_S` after it, the apex included (the feet are still there, but in the air). The
+   rest of a jump clip (the crouch, the walk-up, the recovery) is undecided: a lowered
+   pelvis over planted feet is what a squat looks like too, and three rigid bodies cannot
+   tell a crouch that will jump from one that will not before the push-off.
 4. Quasi-static clips (squats, bends to the floor, bows, reaching, throwing): still runs
    where the pelvis is also upright, neither rises nor sinks faster than `STILL_RISE` m/s
    and turns slower than `STILL_TURN` rad/s (a bow pitches it) are `stand` when they touch the clip's start or end or last `STANDING_S`: the
@@ -64,6 +70,9 @@ MOVING_BASE = 0.3
 MARGIN_S = 0.2
 UPRIGHT = 0.9
 STANDING_S = 0.5
+FLIGHT_S = 0.08
+TAKEOFF_S = 0.2
+LANDING_S = 0.3
 
 _BASE_VEL = [FEATURE_NAMES.index(f"base_vel_{a}") for a in "xy"]
 _BASE_RISE = FEATURE_NAMES.index("base_vel_z")
@@ -71,6 +80,8 @@ _BASE_TURN = [FEATURE_NAMES.index(f"base_angvel_{a}") for a in "xyz"]
 _LEFT_VEL = [FEATURE_NAMES.index(f"left_vel_{a}") for a in "xyz"]
 _RIGHT_VEL = [FEATURE_NAMES.index(f"right_vel_{a}") for a in "xyz"]
 _FEET_Z = [FEATURE_NAMES.index("left_rel_z"), FEATURE_NAMES.index("right_rel_z")]
+_SUPPORT = FEATURE_NAMES.index("support_phase")
+FLIGHT_PHASE = 2.0  # the support phase code of a flight (both feet off the ground)
 
 
 @dataclass(frozen=True)
@@ -111,7 +122,7 @@ def read_manifest(data_dir: str | Path) -> list[ManifestEntry]:
 
 def read_entry(entry: ManifestEntry, **options: object) -> Recording:
     """The recording of a manifest row, read with what the row needs (a corrected rate)."""
-    from .io import read_recording
+    from .sources import read_recording
 
     return read_recording(entry.path, **{**entry.read_options, **options})
 
@@ -126,6 +137,16 @@ def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """[start, end) index ranges where mask is true."""
     edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
     return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
+
+
+def _around_flights(t: np.ndarray, features: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """Frames from `TAKEOFF_S` before each flight of at least `FLIGHT_S` to `LANDING_S` after it."""
+    around = np.zeros(len(t), bool)
+    flight = (features[:, _SUPPORT] == FLIGHT_PHASE) & valid
+    for start, end in _runs(flight):
+        if t[end - 1] - t[start] + (t[1] - t[0] if len(t) > 1 else 0.0) >= FLIGHT_S:
+            around |= (t >= t[start] - TAKEOFF_S) & (t <= t[end - 1] + LANDING_S)
+    return around & valid
 
 
 def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndarray) -> np.ndarray:
@@ -149,6 +170,9 @@ def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndar
             out[start:end] = np.where(upright[start:end], "stand", UNLABELLED) if standing else UNLABELLED
             out[max(0, start - margin) : start] = UNLABELLED
             out[end : end + margin] = UNLABELLED
+    if label == "jump":
+        out = np.where(out == "stand", "stand", UNLABELLED).astype(object)
+        out[_around_flights(t, features, valid)] = "jump"
     if label in ("stand", "quasi-static"):
         out[base_speed > MOVING_BASE] = UNLABELLED
     out[~valid] = UNLABELLED

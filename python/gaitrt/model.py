@@ -17,15 +17,11 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import GaitrtError
+from .errors import ModelError
 from .features import FEATURE_NAMES, FEATURE_VERSION
 
 BUNDLED = {"streaming": "gaitrt-streaming.onnx", "window": "gaitrt-window.onnx", "classical": "gaitrt-classical.npz"}  # engine -> file
 DEFAULT_MODEL = BUNDLED["streaming"]
-
-
-class ModelError(GaitrtError, ValueError):
-    """A model file gaitrt cannot use (unreadable, missing metadata, other features)."""
 
 
 @dataclass(frozen=True)
@@ -38,6 +34,7 @@ class ModelInfo:
     feature_version: int
     state: dict[str, list[int]] = field(default_factory=dict)
     units: str = "si"  # the feature units it reads (FeatureConfig.units)
+    feature_config: dict | None = None  # the extractor settings it was trained with, axes aside (None: not recorded)
     metadata: dict[str, str] = field(default_factory=dict)
 
 
@@ -74,7 +71,7 @@ def _info(path: Path, meta: dict[str, str], rate_hz: float | None) -> ModelInfo:
     info = ModelInfo(
         kind=need("kind"), classes=json.loads(need("classes")), rate_hz=float(need("rate_hz")), window=int(need("window")),
         min_context=int(need("min_context")), feature_version=version, state=json.loads(meta.get("gaitrt.state", "{}")), metadata=meta,
-        units=meta.get("gaitrt.units", "si"),
+        units=meta.get("gaitrt.units", "si"), feature_config=json.loads(meta["gaitrt.feature_config"]) if "gaitrt.feature_config" in meta else None,
     )
     if info.units not in ("si", "body"):
         raise ModelError(f"{path}: unknown feature units {info.units!r} (si or body)")
@@ -149,14 +146,27 @@ class ClassicalModel:
         from .classical import load_stride_knn
 
         self.path = path
-        try:
-            self.knn = load_stride_knn(path)
-        except GaitrtError as e:
-            raise ModelError(str(e)) from None
+        self.knn = load_stride_knn(path)
         self.info = ModelInfo("classical", self.knn.classes, self.knn.rate_hz, 0, 0, FEATURE_VERSION, metadata=self.knn.metadata)
 
 
-def load_model(path: str | Path | None = None, *, threads: int = 1, spinning: bool = False, rate_hz: float | None = None) -> LoadedModel:
+Model = LoadedModel | ClassicalModel  # what `load_model` gives: an ONNX model with its session, or the classical one
+ENGINES = tuple(BUNDLED)  # "streaming", "window", "classical": the engine of each kind of model
+
+
+def select_model(model: str | Path | None = None, engine: str | None = None, *, threads: int = 1, spinning: bool = False) -> Model:
+    """The model to run: `model` when given (which must be of kind `engine` when both are),
+    else the bundled model of `engine` (default streaming)."""
+    if engine is not None and engine not in BUNDLED:
+        raise ModelError(f"unknown engine {engine!r} (engines: {', '.join(ENGINES)})")
+    path = Path(model) if model is not None else bundled_model_path(BUNDLED[engine or "streaming"])
+    loaded = load_model(path, threads=threads, spinning=spinning)
+    if engine is not None and loaded.kind != engine:
+        raise ModelError(f"{path}: a {loaded.kind} model cannot run the {engine} engine")
+    return loaded
+
+
+def load_model(path: str | Path | None = None, *, threads: int = 1, spinning: bool = False, rate_hz: float | None = None) -> Model:
     """A gaitrt model (the bundled default when `path` is None), checked: an ONNX file with
     its onnxruntime session, or the classical recognizer's .npz."""
     import onnxruntime as ort
@@ -165,7 +175,7 @@ def load_model(path: str | Path | None = None, *, threads: int = 1, spinning: bo
     if not path.is_file():
         raise ModelError(f"{path}: no such model file")
     if path.suffix == ".npz":
-        return ClassicalModel(path)  # type: ignore[return-value]
+        return ClassicalModel(path)
     try:
         session = ort.InferenceSession(str(path), session_options(threads, spinning), providers=["CPUExecutionProvider"])
     except Exception as e:  # onnxruntime raises its own exception types for bad files

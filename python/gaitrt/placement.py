@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .io.rotations import quat_rotate
+from .sources.rotations import quat_rotate
 
 
 def _unit(v: np.ndarray) -> np.ndarray:

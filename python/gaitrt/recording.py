@@ -6,6 +6,23 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .errors import ConfigError
+
+UP_AXES = ("y", "z")  # Motive, NatNet, BVH and ASF/AMC are Y up; C3D and TRC files often Z up
+
+
+def check_up(up: str) -> str:
+    """`up` if it names an up axis, else a `ConfigError`."""
+    if up not in UP_AXES:
+        raise ConfigError(f"up must be 'y' or 'z', got {up!r}")
+    return up
+
+
+def default_forward(up: str) -> tuple[float, float, float]:
+    """The base's forward in its own axes by convention: local +Z with Y up (Motive's rigid
+    bodies, markers made into bodies), local +x with Z up."""
+    return (0.0, 0.0, 1.0) if check_up(up) == "y" else (1.0, 0.0, 0.0)
+
 @dataclass(frozen=True, eq=False)
 class Recording:
     """Time and the waist (base) and foot bodies of one take.
@@ -40,8 +57,7 @@ class Recording:
             raise ValueError(f"Recording.base_quat must have shape ({n}, 4), got {self.base_quat.shape}")
         if self.valid.shape != (n, 3):
             raise ValueError(f"Recording.valid must have shape ({n}, 3), got {self.valid.shape}")
-        if self.up not in ("y", "z"):
-            raise ValueError(f"Recording.up must be 'y' or 'z', got {self.up!r}")
+        check_up(self.up)
 
     def __len__(self) -> int:
         return len(self.t)

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import GaitrtError
+from ..errors import ModelError
 from ..features import FEATURE_VERSION
 
 
@@ -48,7 +48,7 @@ def load_stride_knn(path: str | Path) -> StrideKNN:
     try:
         z = np.load(path, allow_pickle=False)
     except (OSError, ValueError) as e:
-        raise GaitrtError(f"{path}: not a gaitrt classical model ({e})") from None
+        raise ModelError(f"{path}: not a gaitrt classical model ({e})") from None
     if int(z["feature_version"]) != FEATURE_VERSION:
-        raise GaitrtError(f"{path}: the classical model expects features version {int(z['feature_version'])}, this gaitrt computes version {FEATURE_VERSION}")
+        raise ModelError(f"{path}: the classical model expects features version {int(z['feature_version'])}, this gaitrt computes version {FEATURE_VERSION}")
     return StrideKNN([str(c) for c in z["classes"]], z["columns"], z["mean"], z["std"], z["x"], z["y"], int(z["k"]), float(z["rate_hz"]), json.loads(str(z["metadata"])))

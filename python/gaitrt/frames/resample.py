@@ -20,6 +20,7 @@ import math
 
 import numpy as np
 
+from ..errors import ConfigError
 from ..recording import Recording
 from .frame import Frame
 
@@ -29,7 +30,7 @@ COINCIDENT_S = 1e-6
 class Resampler:
     def __init__(self, rate_hz: float, max_hole_s: float = 0.1):
         if not rate_hz > 0:
-            raise ValueError(f"rate_hz must be positive, got {rate_hz}")
+            raise ConfigError(f"rate_hz must be positive, got {rate_hz}")
         self.period = 1.0 / rate_hz
         self.max_hole_s = max_hole_s
         self.reset()

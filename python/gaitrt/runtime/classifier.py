@@ -2,7 +2,7 @@
 
     frame -> Resampler (model clock) -> FeatureExtractor (Rust) -> engine -> ModeTracker
 
-`Classifier.push(t, base, left, right, base_quat=None, valid=None)` takes one frame at any
+`Classifier.push_frame(frame)` (or `push(t, base, left, right, base_quat=None, valid=None)`) takes one frame at any
 rate (it is resampled to the model's) and returns a `Prediction`: the current mode, the
 class probabilities, whether the input is valid, and the frame's end-to-end latency
 (resampling, features and inference; timed with perf_counter_ns). Frames whose latency
@@ -28,16 +28,20 @@ import time
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from ..features import N_FEATURES, FeatureConfig, FeatureExtractor, config_for
+from ..features import N_FEATURES, FeatureConfig, FeatureExtractor, check_feature_config, config_for
 from ..frames import Frame, Resampler
 from ..frames.guard import DROP, NEW_STREAM, order, sanitize
-from ..model import LoadedModel, load_model
+from ..model import Model, select_model
 from ..recording import Recording
-from .engines import make_engine
-from .events import UNKNOWN, ModeEvent, ModeTracker
+from .engines import DEFAULT_HOP, make_engine
+from .events import DEFAULT_HOLD, UNKNOWN, ModeEvent, ModeTracker
+
+if TYPE_CHECKING:
+    from ..sources import Source
 
 
 @dataclass(frozen=True)
@@ -96,23 +100,25 @@ class LatencyLog:
 class Classifier:
     def __init__(
         self,
-        model: LoadedModel | str | None = None,
+        model: Model | str | Path | None = None,
         *,
+        engine: str | None = None,
         config: FeatureConfig | None = None,
         input_rate_hz: float | None = None,
         budget_s: float | None = None,
-        hop: int = 10,
-        hold: int = 1,
+        hop: int = DEFAULT_HOP,
+        hold: int = DEFAULT_HOLD,
         threads: int = 1,
         spinning: bool = False,
     ):
-        self.model = load_model(model, threads=threads, spinning=spinning) if model is None or isinstance(model, (str, Path)) else model
+        self.model = select_model(model, engine, threads=threads, spinning=spinning) if model is None or isinstance(model, (str, Path)) else model
         self.info = self.model.info
         self.classes = self.info.classes
         # The axes come from the caller; the units are the model's (body units for the
         # neural models, SI for the classical strides).
         given = (config or FeatureConfig()).to_dict()
         self.config = FeatureConfig(**{**given, "units": self.info.units})
+        check_feature_config(self.info.feature_config, self.config, str(self.model.path))
         self.engine = make_engine(self.model, hop)
         self.tracker = ModeTracker(self.classes, hold)
         self.resampler = Resampler(self.info.rate_hz)
@@ -127,10 +133,16 @@ class Classifier:
         self.counts: Counter[str] = Counter()
 
     @classmethod
-    def for_recording(cls, recording: Recording, model: LoadedModel | str | None = None, **options) -> "Classifier":
+    def for_recording(cls, recording: Recording, model: Model | str | Path | None = None, **options) -> "Classifier":
         """A classifier set up for a recording's axes (up, forward, heading source) and rate."""
         options.setdefault("input_rate_hz", recording.rate_hz or None)
         return cls(model, config=config_for(recording), **options)
+
+    @classmethod
+    def for_source(cls, source: Source, model: Model | str | Path | None = None, **options) -> "Classifier":
+        """A classifier set up for a source's axes and rate (`gaitrt.sources.open_source`)."""
+        options.setdefault("input_rate_hz", source.rate_hz)
+        return cls(model, config=source.config, **options)
 
     @property
     def engine_name(self) -> str:
@@ -180,7 +192,9 @@ class Classifier:
                     self.engine.reset()
                 self._probabilities = None
             self._valid = ok
-            event = self.tracker.update(tick.t, self._probabilities, ok) or event
+            # An event carries the time of the input frame that made it (what the caller
+            # pushed, and what every sink reports), not the model tick's.
+            event = self.tracker.update(frame.t, self._probabilities, ok) or event
         if self.first_prediction_s is None and self._probabilities is not None:
             self.first_prediction_s = frame.t - self._start_t
         elapsed = time.perf_counter_ns() - start

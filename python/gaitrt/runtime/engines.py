@@ -1,4 +1,5 @@
-"""The two ways to turn model-rate feature frames into class probabilities.
+"""The engines: the ways to turn model-rate feature frames into class probabilities, one per
+kind of model, each an `Engine`.
 
 - `WindowEngine`: the paper's semantics. A ring buffer holds the last `window` frames; every
   `hop` frames the window model classifies it (edge-padded while shorter). Between runs the
@@ -14,6 +15,7 @@ from both sides of a gap.
 from __future__ import annotations
 
 import time
+from typing import Protocol
 
 import numpy as np
 
@@ -21,14 +23,27 @@ from ..classical import segment_strides, stride_vector
 from ..classical.strides import LEFT, MAX_STRIDE_S, OFF, ON
 
 from ..features import N_FEATURES
-from ..model import LoadedModel
+from ..model import ClassicalModel, LoadedModel, Model
 from ..window import RingBuffer
+
+DEFAULT_HOP = 10  # window engine: model frames between window runs
+
+
+class Engine(Protocol):
+    """Model-rate feature frames in, class probabilities out (None until it has an answer)."""
+
+    name: str
+    seen: int  # frames since the last reset
+
+    def reset(self) -> None: ...
+
+    def push(self, features: np.ndarray) -> np.ndarray | None: ...
 
 
 class WindowEngine:
     name = "window"
 
-    def __init__(self, model: LoadedModel, hop: int = 10):
+    def __init__(self, model: LoadedModel, hop: int = DEFAULT_HOP):
         self.info = model.info
         self.session = model.window_session()
         self.hop = hop
@@ -125,7 +140,8 @@ class ClassicalEngine:
         return self._last
 
 
-def make_engine(model, hop: int = 10):
-    if getattr(model, "kind", None) == "classical":
+def make_engine(model: Model, hop: int = DEFAULT_HOP) -> Engine:
+    """The engine of a model's kind."""
+    if isinstance(model, ClassicalModel):
         return ClassicalEngine(model.knn, model.info)
     return StreamingEngine(model) if model.kind == "streaming" else WindowEngine(model, hop)

@@ -10,7 +10,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ..errors import ConfigError
+
 UNKNOWN = "unknown"
+DEFAULT_HOLD = 12  # model frames (0.1 s at 120 Hz): the library's and the command line's hysteresis
 
 
 @dataclass(frozen=True)
@@ -22,9 +25,9 @@ class ModeEvent:
 
 
 class ModeTracker:
-    def __init__(self, classes: list[str], hold: int = 1):
+    def __init__(self, classes: list[str], hold: int = DEFAULT_HOLD):
         if hold < 1:
-            raise ValueError(f"hold must be at least 1 frame, got {hold}")
+            raise ConfigError(f"hold must be at least 1 frame, got {hold}")
         self.classes, self.hold = classes, hold
         self.reset()
 

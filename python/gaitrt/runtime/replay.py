@@ -9,8 +9,7 @@ steps of at most `MAX_WAIT_S` count towards the time in each mode."""
 from __future__ import annotations
 
 import time
-from collections import Counter
-from typing import Callable, Iterable
+from typing import Callable, Iterable, Sequence
 
 from ..frames import Frame
 from .classifier import Classifier, Prediction
@@ -18,24 +17,26 @@ from .classifier import Classifier, Prediction
 MAX_WAIT_S = 1.0
 
 
-def replay(frames: Iterable[Frame], classifier: Classifier, *, realtime: bool, sinks: list[Callable[[Prediction], None]]) -> dict:
+def replay(frames: Iterable[Frame], classifier: Classifier, *, realtime: bool, sinks: Sequence[Callable[[Prediction], None]]) -> dict:
     """Push every frame; with `realtime`, wait until the wall clock reaches each frame's
     time (relative to the frame that started the pacing) before pushing it. Returns the run's summary."""
-    time_in_mode: Counter[str] = Counter()
-    wall0 = clock0 = last_t = None
+    time_in_mode: dict[str, float] = {}
+    wall0 = clock0 = 0.0
+    last_t: float | None = None
+    paced = False  # whether (wall0, clock0) pace the frames
     frames_seen = 0
     previous: Prediction | None = None
     for frame in frames:
-        step = None if last_t is None else frame.t - last_t
+        step: float | None = None if last_t is None else frame.t - last_t
         if realtime:
-            if wall0 is None or step is None or not 0 <= step <= MAX_WAIT_S:
-                wall0, clock0 = time.perf_counter(), frame.t
+            if not paced or step is None or not 0 <= step <= MAX_WAIT_S:
+                wall0, clock0, paced = time.perf_counter(), frame.t, True
             wait = (frame.t - clock0) - (time.perf_counter() - wall0)
             if wait > 0:
                 time.sleep(wait)
         p = classifier.push_frame(frame)
         if previous is not None and step is not None and 0 < step <= MAX_WAIT_S:
-            time_in_mode[previous.mode] += step
+            time_in_mode[previous.mode] = time_in_mode.get(previous.mode, 0.0) + step
         previous = p
         last_t = frame.t
         frames_seen += 1

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..recording import Recording
+from ..recording import Recording, default_forward
 from .realism import Realism, apply_realism, rotate_about_up
 from .walker import MODES, Body, Mode, Segment, parse_script, walk
 
@@ -40,12 +40,10 @@ def simulate(
     else:
         heading = math.radians(heading_deg)
     take = apply_realism(rotate_about_up(take, heading), rate_hz, realism)
-    base, left, right, quat, forward = take["base"], take["left"], take["right"], take["base_quat"], (1.0, 0.0, 0.0)
+    base, left, right, quat, forward = take["base"], take["left"], take["right"], take["base_quat"], default_forward(up)
     if up == "y":  # Z-up (x, y, z) -> Y-up (y, z, x): a proper rotation, applied to the quaternion alike
         base, left, right = (a[:, [1, 2, 0]] for a in (base, left, right))
-        quat, forward = quat[:, [1, 2, 0, 3]], (0.0, 0.0, 1.0)
-    elif up != "z":
-        raise ValueError(f"up must be 'y' or 'z', got {up!r}")
+        quat = quat[:, [1, 2, 0, 3]]
     name = script if isinstance(script, str) else ", ".join(f"{s.mode} {s.duration_s:g}s" for s in segments)
     recording = Recording(
         t=take["t"], base=base, left=left, right=right, base_quat=quat, valid=take["valid"], rate_hz=rate_hz,
@@ -75,7 +73,7 @@ def demo_path() -> Path:
 
 def write_simulated(recording: Recording, labels: np.ndarray, path: str | Path) -> tuple[Path, Path]:
     """Write a simulated take as `path` (Motive CSV) and `path` with `.labels.csv`."""
-    from ..io.motive_csv_writer import write_motive_csv
+    from ..sources.motive_csv_writer import write_motive_csv
     from ..labels import write_labels
 
     path = Path(path)

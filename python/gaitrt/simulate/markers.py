@@ -1,7 +1,7 @@
 """SIMULATED marker files: Plug-in Gait markers placed around a take's three bodies, written
 as C3D (ezc3d) or OpenSim TRC, for tests and benchmarks of the marker readers.
 
-The markers are placed so that each body is their centroid (what `gaitrt.io.markers` makes
+The markers are placed so that each body is their centroid (what `gaitrt.sources.markers` makes
 of them): ASIS 7 cm ahead of the base and 12 cm to each side, PSIS 7 cm behind and 5 cm to
 each side; heel and toe 9 cm behind and ahead of each foot along the base's heading; a knee
 marker 45 cm above each foot that no body uses.

@@ -9,7 +9,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..io.rotations import quat_multiply
+from ..sources.rotations import quat_multiply
 
 
 @dataclass(frozen=True)

@@ -31,6 +31,8 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from ..errors import ConfigError
+
 ANKLE_HEIGHT = 0.08  # the foot body's height above its ground while standing
 
 
@@ -129,26 +131,26 @@ def parse_script(script: str) -> list[Segment]:
             continue
         words = part.split()
         if len(words) < 2:
-            raise ValueError(f"segment {k + 1} ({part!r}): expected 'MODE DURATION', e.g. 'walk 5s'")
+            raise ConfigError(f"segment {k + 1} ({part!r}): expected 'MODE DURATION', e.g. 'walk 5s'")
         name, duration, *rest = words
         if name not in MODES:
-            raise ValueError(f"segment {k + 1}: unknown mode {name!r}; modes: {', '.join(MODES)}")
+            raise ConfigError(f"segment {k + 1}: unknown mode {name!r}; modes: {', '.join(MODES)}")
         try:
             seconds = float(duration.removesuffix("s"))
         except ValueError:
-            raise ValueError(f"segment {k + 1}: expected a duration like '5s', found {duration!r}") from None
+            raise ConfigError(f"segment {k + 1}: expected a duration like '5s', found {duration!r}") from None
         if not seconds > 0:
-            raise ValueError(f"segment {k + 1}: the duration must be positive, found {duration!r}")
+            raise ConfigError(f"segment {k + 1}: the duration must be positive, found {duration!r}")
         overrides = {}
         for setting in rest:
             key, _, value = setting.partition("=")
             key = {"speed": "forward"}.get(key, key)
             if key not in Mode.__dataclass_fields__ or not value:
-                raise ValueError(f"segment {k + 1}: expected KEY=VALUE with KEY one of speed, {', '.join(Mode.__dataclass_fields__)}, found {setting!r}")
+                raise ConfigError(f"segment {k + 1}: expected KEY=VALUE with KEY one of speed, {', '.join(Mode.__dataclass_fields__)}, found {setting!r}")
             overrides[key] = type(getattr(Mode(), key))(float(value))
         segments.append(Segment(name, seconds, overrides))
     if not segments:
-        raise ValueError("the script is empty")
+        raise ConfigError("the script is empty")
     return segments
 
 

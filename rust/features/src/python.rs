@@ -3,24 +3,36 @@
 //! features go out as one newly allocated array.
 
 use numpy::{AllowTypeChange, PyArray1, PyArray2, PyArrayLikeDyn, PyArrayMethods, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyTypeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::sync::PyOnceLock;
+use pyo3::types::{PyDict, PyType};
 
 use crate::{extract_into, Config, Extractor, FeatureError, Frame, HeadingSource, Units, UpAxis};
 use crate::{FEATURE_NAMES, FEATURE_VERSION, N_FEATURES};
 
-pyo3::create_exception!(_features, PyFeatureError, PyValueError, "Bad input to the feature extractor: wrong shapes, bad configuration, or time not increasing.");
+/// `gaitrt.errors.FeatureError`, the package's own class (under `GaitrtError` and
+/// `ValueError`), so that Python code catches one error tree; a plain `ValueError` if the
+/// extension is loaded without its package.
+static FEATURE_ERROR: PyOnceLock<Py<PyType>> = PyOnceLock::new();
+
+fn feature_error(message: impl Into<String>) -> PyErr {
+    let message: String = message.into();
+    Python::attach(|py| match FEATURE_ERROR.import(py, "gaitrt.errors", "FeatureError") {
+        Ok(class) => PyErr::from_type(class.clone(), message),
+        Err(_) => PyValueError::new_err(message),
+    })
+}
 
 fn to_py(e: FeatureError) -> PyErr {
-    PyFeatureError::new_err(e.to_string())
+    feature_error(e.to_string())
 }
 
 fn parse_up(up: &str) -> PyResult<UpAxis> {
     match up.to_ascii_lowercase().as_str() {
         "y" => Ok(UpAxis::Y),
         "z" => Ok(UpAxis::Z),
-        other => Err(PyFeatureError::new_err(format!("up must be 'y' or 'z', got {other:?}"))),
+        other => Err(feature_error(format!("up must be 'y' or 'z', got {other:?}"))),
     }
 }
 
@@ -28,7 +40,7 @@ fn parse_heading(heading: &str) -> PyResult<HeadingSource> {
     match heading {
         "orientation" => Ok(HeadingSource::Orientation),
         "feet" => Ok(HeadingSource::Feet),
-        other => Err(PyFeatureError::new_err(format!("heading must be 'orientation' or 'feet', got {other:?}"))),
+        other => Err(feature_error(format!("heading must be 'orientation' or 'feet', got {other:?}"))),
     }
 }
 
@@ -36,7 +48,7 @@ fn parse_units(units: &str) -> PyResult<Units> {
     match units {
         "si" => Ok(Units::Si),
         "body" => Ok(Units::Body),
-        other => Err(PyFeatureError::new_err(format!("units must be 'si' or 'body', got {other:?}"))),
+        other => Err(feature_error(format!("units must be 'si' or 'body', got {other:?}"))),
     }
 }
 
@@ -202,9 +214,17 @@ impl PyExtractor {
     }
 }
 
-/// A fixed-size argument, with a ValueError that says what was expected.
+/// A fixed-size argument, with an error that says what was expected.
 fn fixed<'py, T: pyo3::conversion::FromPyObjectOwned<'py>>(obj: &Bound<'py, PyAny>, name: &str, expected: &str) -> PyResult<T> {
-    obj.extract::<T>().map_err(|_| PyFeatureError::new_err(format!("{name}: expected {expected}, got {}", obj.repr().map(|r| r.to_string()).unwrap_or_default())))
+    obj.extract::<T>().map_err(|_| {
+        let message = format!("{name}: expected {expected}, got {}", obj.repr().map(|r| r.to_string()).unwrap_or_default());
+        // Numbers, but not as many as expected: a bad value; anything else: a wrong type.
+        if obj.extract::<Vec<f64>>().is_ok() {
+            feature_error(message)
+        } else {
+            PyTypeError::new_err(message)
+        }
+    })
 }
 
 /// An array argument as float64 (or bool) with its shape checked: `(n,)` or `(n, cols)`.
@@ -218,7 +238,7 @@ where
     };
     let kind = if std::any::type_name::<T>() == "bool" { "boolean" } else { "real-valued" };
     let array =
-        obj.extract::<PyArrayLikeDyn<'py, T, AllowTypeChange>>().map_err(|e| PyFeatureError::new_err(format!("{name}: expected a {kind} array of shape {expected}; {e}")))?;
+        obj.extract::<PyArrayLikeDyn<'py, T, AllowTypeChange>>().map_err(|e| PyTypeError::new_err(format!("{name}: expected a {kind} array of shape {expected}; {e}")))?;
     let shape = array.shape().to_vec();
     let ok = match cols {
         None => shape.len() == 1,
@@ -226,7 +246,7 @@ where
     } && n.is_none_or(|n| shape[0] == n);
     if !ok {
         let with_n = n.map(|n| format!(" with N = len(t) = {n}")).unwrap_or_default();
-        return Err(PyFeatureError::new_err(format!("{name}: expected shape {expected}{with_n}, got {shape:?}")));
+        return Err(feature_error(format!("{name}: expected shape {expected}{with_n}, got {shape:?}")));
     }
     Ok(array)
 }
@@ -255,18 +275,16 @@ type Outputs<'py> = (Bound<'py, PyArray2<f32>>, Bound<'py, PyArray1<bool>>);
 /// `out` as `(features, valid)`: a writeable C-order float32 array of shape `(n, 34)` and a
 /// bool array of shape `(n,)`, neither of them an input.
 fn out_arrays<'py>(out: &Bound<'py, PyAny>, n: usize) -> PyResult<Outputs<'py>> {
-    let bad = |got: String| {
-        PyFeatureError::new_err(format!(
-            "out: expected (features, valid), a C-contiguous writeable float32 array of shape ({n}, {N_FEATURES}) and a bool array of shape ({n},); {got}"
-        ))
-    };
+    let expected = format!("out: expected (features, valid), a C-contiguous writeable float32 array of shape ({n}, {N_FEATURES}) and a bool array of shape ({n},)");
+    let bad = |got: String| feature_error(format!("{expected}; {got}"));
+    let bad_type = |got: String| PyTypeError::new_err(format!("{expected}; {got}"));
     let described = |o: &Bound<'py, PyAny>| match (o.getattr("dtype"), o.getattr("shape")) {
         (Ok(dtype), Ok(shape)) => format!("a {dtype} array of shape {shape}"),
         _ => o.repr().map(|r| r.to_string()).unwrap_or_default(),
     };
-    let (features, valid): (Bound<'py, PyAny>, Bound<'py, PyAny>) = out.extract().map_err(|_| bad(format!("got {}", described(out))))?;
-    let features: Bound<'py, PyArray2<f32>> = features.extract().map_err(|_| bad(format!("features is {}", described(&features))))?;
-    let valid: Bound<'py, PyArray1<bool>> = valid.extract().map_err(|_| bad(format!("valid is {}", described(&valid))))?;
+    let (features, valid): (Bound<'py, PyAny>, Bound<'py, PyAny>) = out.extract().map_err(|_| bad_type(format!("got {}", described(out))))?;
+    let features: Bound<'py, PyArray2<f32>> = features.extract().map_err(|_| bad_type(format!("features is {}", described(&features))))?;
+    let valid: Bound<'py, PyArray1<bool>> = valid.extract().map_err(|_| bad_type(format!("valid is {}", described(&valid))))?;
     if features.shape() != [n, N_FEATURES] || valid.shape() != [n] {
         return Err(bad(format!("got shapes {:?} and {:?}", features.shape(), valid.shape())));
     }
@@ -314,7 +332,7 @@ fn extract<'py>(
         None => (PyArray2::<f32>::zeros(py, [n, N_FEATURES], false), PyArray1::<bool>::zeros(py, n, false)),
     };
     {
-        let overlap = |_| PyFeatureError::new_err("out: the arrays must be writeable and must not share memory with an input or each other");
+        let overlap = |_| feature_error("out: the arrays must be writeable and must not share memory with an input or each other");
         let (mut features, mut flags) = (features.try_readwrite().map_err(overlap)?, flags.try_readwrite().map_err(overlap)?);
         let rows = features.as_slice_mut().expect("new C-order array").as_chunks_mut::<N_FEATURES>().0;
         let flags = flags.as_slice_mut().expect("new C-order array");
@@ -328,7 +346,6 @@ fn _features(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<PyFeatureConfig>()?;
     m.add_class::<PyExtractor>()?;
     m.add_function(wrap_pyfunction!(extract, m)?)?;
-    m.add("FeatureError", m.py().get_type::<PyFeatureError>())?;
     m.add("FEATURE_NAMES", FEATURE_NAMES.to_vec())?;
     m.add("FEATURE_VERSION", FEATURE_VERSION)?;
     m.add("N_FEATURES", N_FEATURES)?;

@@ -202,6 +202,9 @@ def resolve_layout(path: Path, h: Header, base: str | None, left: str | None, ri
     missing = [role for role, name in chosen.items() if name is None]
     if missing:
         raise ReadError(path, f"no body for the {', '.join(missing)}; bodies here: {', '.join(names)}", options=("base", "left", "right"))
+    shared = joints.shared_body(chosen)
+    if shared:
+        raise ReadError(path, shared, options=("base", "left", "right"))
     base_body = complete[chosen["base"]]  # type: ignore[index]
     has_quat = set(base_body.rotation) == {"X", "Y", "Z", "W"}
     columns = [h.time_column]
@@ -217,7 +220,7 @@ def _to_recording(path: Path, layout: Layout, data: np.ndarray, forward_axis: tu
     t = data[:, 0]
     pos = data[:, 1:10] * layout.scale
     quat = data[:, 10:14] if layout.has_quat else None
-    finite = np.isfinite(pos).reshape(-1, 3, 3).all(axis=2)
+    finite = np.asarray(np.isfinite(pos).reshape(-1, 3, 3).all(axis=2))
     if quat is not None:
         finite[:, 0] &= np.isfinite(quat).all(axis=1)
     rate = layout.rate_hz or (1.0 / np.median(np.diff(t)) if len(t) > 1 else 0.0)

@@ -32,8 +32,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ReadError
-from ..recording import Recording
+from ..errors import ConfigError, ReadError
+from ..recording import Recording, default_forward
 from .rotations import matrix_to_quat
 
 FRONT = ("asi", "asis")
@@ -116,14 +116,14 @@ def parse_marker_mapping(text: str | dict) -> dict[str, tuple[str, ...]]:
         for part in text.replace(";", " ").split():
             role, sep, value = part.partition("=")
             if not sep or not value:
-                raise ValueError(f"expected ROLE=NAME,NAME,... in {part!r}")
+                raise ConfigError(f"expected ROLE=NAME,NAME,... in {part!r}")
             pairs[role] = tuple(v for v in value.split(",") if v)
     unknown = set(pairs) - set(ROLES)
     if unknown:
-        raise ValueError(f"unknown body {sorted(unknown)[0]!r}: the bodies are base, left and right")
+        raise ConfigError(f"unknown body {sorted(unknown)[0]!r}: the bodies are base, left and right")
     missing = [r for r in ROLES if not pairs.get(r)]
     if missing:
-        raise ValueError(f"no markers given for {', '.join(missing)}")
+        raise ConfigError(f"no markers given for {', '.join(missing)}")
     return pairs
 
 
@@ -238,7 +238,7 @@ def recording_from_markers(
         raise ReadError(path, f"the markers of the {', '.join(missing)} are never all seen at once; markers used: base {','.join(chosen.base)}, left {','.join(chosen.left)}, right {','.join(chosen.right)}")
     for a in (base, left, right):
         a[~np.isfinite(a).all(axis=1)] = np.nan
-    forward_axis = (0.0, 0.0, 1.0) if up == "y" else (1.0, 0.0, 0.0)
+    forward_axis = default_forward(up)
     return Recording(
         t=np.asarray(t, float), base=base, left=left, right=right, base_quat=quat, valid=valid, rate_hz=rate_hz,
         up=up, forward_axis=forward_axis, source=str(path), format=fmt,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from ..errors import OPTION_SYNTAX, ReadError
+from ..errors import ConfigError, OPTION_SYNTAX, ReadError
 from ..recording import Recording
 
 FORMATS = ("bvh", "amc", "motive_csv", "trc", "c3d")
@@ -92,4 +92,4 @@ def read_recording(path: str | Path, *, format: str | None = None, **options: ob
         from .c3d import read_c3d
 
         return read_c3d(path, **options)  # type: ignore[arg-type]
-    raise ValueError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    raise ConfigError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")

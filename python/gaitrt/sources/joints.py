@@ -18,7 +18,7 @@ def normalise(name: str) -> str:
 
 def pick(names: list[str], wanted: str | None, candidates: tuple[str, ...]) -> str | None:
     """The name asked for (exactly, or by its normalised form), else the first candidate present."""
-    by_norm = {}
+    by_norm: dict[str, str] = {}
     for n in names:
         by_norm.setdefault(normalise(n), n)
     if wanted is not None:
@@ -26,4 +26,17 @@ def pick(names: list[str], wanted: str | None, candidates: tuple[str, ...]) -> s
     for c in candidates:
         if c in by_norm:
             return by_norm[c]
+    return None
+
+
+def shared_body(chosen: dict[str, str | None]) -> str | None:
+    """A message when two roles (base, left, right) were given one body, else None: its
+    features would be nonsense (the feet at the waist), read as a confident wrong mode."""
+    seen: dict[str, str] = {}
+    for role, name in chosen.items():
+        if name is None:
+            continue
+        if name in seen:
+            return f"the {seen[name]} and the {role} are the same body, {name!r}: each needs its own"
+        seen[name] = role
     return None

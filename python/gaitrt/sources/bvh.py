@@ -28,7 +28,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ReadError
+from ..errors import ConfigError, ReadError
 from ..recording import Recording
 from . import joints
 from .numbers import parse_numbers
@@ -223,15 +223,15 @@ def read_bvh(
     `rate_hz` overrides the header's frame time (some conversions write a wrong one)."""
     path = Path(path)
     if foot not in ("ankle", "toe"):
-        raise ValueError(f"foot must be 'ankle' or 'toe', got {foot!r}")
+        raise ConfigError(f"foot must be 'ankle' or 'toe', got {foot!r}")
     if position_channels not in ("replace", "add"):
-        raise ValueError(f"position_channels must be 'replace' or 'add', got {position_channels!r}")
+        raise ConfigError(f"position_channels must be 'replace' or 'add', got {position_channels!r}")
     if text is None:
         text = path.read_text(encoding="utf-8", errors="replace")
     joint_list, motion, frame_time = parse_bvh(path, text)
     if rate_hz is not None:
         if not (rate_hz > 0 and np.isfinite(rate_hz)):
-            raise ValueError(f"rate_hz must be a positive number, got {rate_hz}")
+            raise ConfigError(f"rate_hz must be a positive number, got {rate_hz}")
         frame_time = 1.0 / rate_hz
     names = [j.name for j in joint_list]
     base_name = joints.pick(names, base, joints.BASE_NAMES) or joint_list[0].name
@@ -246,8 +246,12 @@ def read_bvh(
     missing = [role for role, name in chosen.items() if name is None or name not in names]
     if missing:
         raise ReadError(path, f"no joint for the {' and '.join(missing)} {'foot' if 'base' not in missing else 'body'}; joints here: {', '.join(n for n in names if not n.endswith(END_SITE))}")
-    fk = forward_kinematics(joint_list, motion, list(chosen.values()), add_offsets=position_channels == "add")
-    (base_pos, base_rot), (left_pos, _), (right_pos, _) = (fk[chosen[r]] for r in ("base", "left", "right"))
+    shared = joints.shared_body(chosen)
+    if shared:
+        raise ReadError(path, shared, options=("base", "left", "right"))
+    roles = {role: name for role, name in chosen.items() if name is not None}  # all three, checked above
+    fk = forward_kinematics(joint_list, motion, list(roles.values()), add_offsets=position_channels == "add")
+    (base_pos, base_rot), (left_pos, _), (right_pos, _) = (fk[roles[r]] for r in ("base", "left", "right"))
     n = motion.shape[0]
     placeholders = _leading_placeholders(base_pos)
     if scale is None:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..errors import ReadError
+from ..errors import ConfigError, ReadError
 from ..recording import Recording
 from . import joints
 from .numbers import parse_numbers
@@ -243,7 +243,7 @@ def read_amc(
     is taken from a `_<rate>` suffix of the file name (HDM05: `..._120.amc`) unless given."""
     path = Path(path)
     if foot not in ("ankle", "toe"):
-        raise ValueError(f"foot must be 'ankle' or 'toe', got {foot!r}")
+        raise ConfigError(f"foot must be 'ankle' or 'toe', got {foot!r}")
     asf_path = Path(asf) if asf is not None else find_asf(path)
     skeleton = parse_asf(asf_path)
     motion = parse_amc(path, skeleton, path.read_text(encoding="latin-1"))
@@ -260,6 +260,9 @@ def read_amc(
         rname = joints.pick(names, right, joints.RIGHT_TOE_NAMES) or joints.pick(names, None, joints.RIGHT_FOOT_NAMES)
     if lname is None or rname is None:
         raise ReadError(asf_path, f"no foot bones found; bones here: {', '.join(names)}")
+    shared = joints.shared_body({"base": "root", "left": lname, "right": rname})
+    if shared:
+        raise ReadError(asf_path, shared, options=("left", "right"))
     fk = forward_kinematics(skeleton, motion, ["root", lname, rname])
     pick_point = (lambda b: fk[b][0]) if foot == "ankle" else (lambda b: fk[b][1])
     scale = skeleton.metres_per_unit

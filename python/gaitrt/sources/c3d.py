@@ -32,7 +32,7 @@ from .markers import recording_from_markers
 UNITS = {"mm": 1e-3, "cm": 1e-2, "m": 1.0}
 
 
-CHILD = [sys.executable, "-m", "gaitrt.io.c3d"]  # the reading process (tests replace it)
+CHILD = [sys.executable, "-m", "gaitrt.sources.c3d"]  # the reading process (tests replace it)
 
 
 def _read_isolated(path: Path, size: int) -> dict:

@@ -27,6 +27,7 @@ class NatNetReplay:
         self.out = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         self._stop = threading.Event()
         self.malformed = 0
+        self.described = threading.Event()  # set once a client has had the model definitions (it listens from then on)
         self._answer = threading.Thread(target=self._serve_commands, daemon=True)
         self._answer.start()
         self.sent = 0
@@ -48,6 +49,7 @@ class NatNetReplay:
                 self.command.sendto(self.encoder.server_info(), addr)
             elif message == NAT_REQUEST_MODELDEF:
                 self.command.sendto(self.encoder.model(), addr)
+                self.described.set()
 
     def packets(self, repeat: int = 1):
         rec = self.recording
@@ -58,7 +60,9 @@ class NatNetReplay:
                 bodies = []
                 for rid, pos, quat, ok in ((1, rec.base[k], q[k], rec.valid[k, 0]), (2, rec.left[k], (0, 0, 0, 1), rec.valid[k, 1]), (3, rec.right[k], (0, 0, 0, 1), rec.valid[k, 2])):
                     if ok:
-                        bodies.append(RigidBody(rid, tuple(float(v) for v in pos), tuple(float(v) for v in quat), True))
+                        x, y, z = (float(v) for v in pos)
+                        qx, qy, qz, qw = (float(v) for v in quat)
+                        bodies.append(RigidBody(rid, (x, y, z), (qx, qy, qz, qw), True))
                     else:  # Motive keeps an untracked body in the frame, flagged invalid
                         bodies.append(RigidBody(rid, (0.0, 0.0, 0.0), (0.0, 0.0, 0.0, 1.0), False))
                 t = float(rec.t[k] - rec.t[0]) + r * period

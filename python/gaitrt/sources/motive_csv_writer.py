@@ -15,6 +15,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ..errors import ConfigError
 from ..recording import Recording
 
 UNIT_SCALE = {"Meters": 1.0, "Millimeters": 1000.0}
@@ -36,7 +37,7 @@ def write_motive_csv(recording: Recording, path: str | Path, *, units: str = "Me
     """Write `recording` to `path` as a Motive 1.23 CSV with the bodies Waist, LeftFoot and
     RightFoot; `units` is "Meters" or "Millimeters". Returns the path."""
     if units not in UNIT_SCALE:
-        raise ValueError(f"units must be one of {', '.join(UNIT_SCALE)}, got {units!r}")
+        raise ConfigError(f"units must be one of {', '.join(UNIT_SCALE)}, got {units!r}")
     path = Path(path)
     base, left, right, quat = _y_up(recording)
     n = len(recording)

@@ -16,6 +16,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Callable, Hashable
 
+from ..errors import ConfigError
 from ..runtime import Classifier
 
 
@@ -27,7 +28,7 @@ class Limits:
 
     def __post_init__(self) -> None:
         if self.max_senders < 1 or not self.idle_s > 0 or not self.max_rate_hz > 0:
-            raise ValueError(f"serve limits must be positive: {self}")
+            raise ConfigError(f"serve limits must be positive: {self}")
 
 
 @dataclass

@@ -26,12 +26,10 @@ from __future__ import annotations
 import struct
 from dataclasses import dataclass, field
 
+from ..errors import NatNetError
+
 NAT_CONNECT, NAT_SERVERINFO, NAT_REQUEST_MODELDEF, NAT_MODELDEF, NAT_FRAMEOFDATA = 0, 1, 4, 5, 7
 MAX_PACKET = 65503  # the UDP payload limit NatNet works within
-
-
-class NatNetError(ValueError):
-    """A packet that does not parse as the version says."""
 
 
 @dataclass(frozen=True)

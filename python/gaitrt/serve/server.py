@@ -21,7 +21,8 @@ from dataclasses import dataclass, field
 from typing import Callable
 
 from ..runtime import Classifier
-from .messages import MAX_MESSAGE, MessageError, StatsRequest, decode, encode_event, encode_stats
+from ..sinks import UdpSink, encode_event, encode_stats
+from .messages import MAX_MESSAGE, MessageError, StatsRequest, decode
 from .senders import Limits, Senders
 
 MAX_PENDING = 64 * 1024
@@ -37,7 +38,7 @@ class ServeStats:
 
 
 class FrameServer:
-    def __init__(self, make_classifier: Callable[[], Classifier], sinks: list[Callable[[bytes], None]] | None = None, limits: Limits | None = None):
+    def __init__(self, make_classifier: Callable[[], Classifier], sinks: list[UdpSink] | None = None, limits: Limits | None = None):
         self.sinks = sinks or []
         self.stats = ServeStats()
         self.senders = Senders(make_classifier, limits or Limits(), counts=self.stats.counts)
@@ -67,7 +68,7 @@ class FrameServer:
         line = encode_event(prediction.event, time.time())
         counts["events"] += 1
         for sink in self.sinks:
-            sink(line)
+            sink.send(line)
         return [line]
 
     async def start(self, host: str = "127.0.0.1", udp_port: int | None = None, tcp_port: int | None = None) -> dict[str, int]:
@@ -127,27 +128,3 @@ class _Udp(asyncio.DatagramProtocol):
 
     def error_received(self, exc) -> None:  # e.g. a client's port closed: ICMP unreachable
         self.server.stats.counts["send_errors"] += 1
-
-
-class UdpJsonSink:
-    """Send each event line as one UDP datagram to a robot controller (`udp://HOST:PORT`)."""
-
-    def __init__(self, url: str):
-        host, port = parse_udp_url(url)
-        self.address = (host, port)
-        self.sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
-
-    def __call__(self, line: bytes) -> None:
-        try:
-            self.sock.sendto(line, self.address)
-        except OSError:
-            pass  # a controller that is not listening must not stop classification
-
-
-def parse_udp_url(url: str) -> tuple[str, int]:
-    if not url.startswith("udp://"):
-        raise ValueError(f"expected udp://HOST:PORT, got {url!r}")
-    host, _, port = url[len("udp://") :].rpartition(":")
-    if not host or not port.isdigit():
-        raise ValueError(f"expected udp://HOST:PORT, got {url!r}")
-    return host, int(port)

@@ -25,26 +25,22 @@ import struct
 
 import numpy as np
 
+from ..errors import MessageError
+from ..sinks.encoding import WIRE_VERSION
 from ..frames import Frame
 
-VERSION = 1
+VERSION = WIRE_VERSION  # frames in, events out: one wire version
 MAX_MESSAGE = 1024
 MAGIC = b"GRT1"
 BINARY = struct.Struct("<4sBBHd13f")
-
-
-class MessageError(ValueError):
-    pass
 
 
 class StatsRequest:
     """A request for the server's counters."""
 
 
-def _vector(obj: dict, key: str, n: int, nullable: bool = False) -> np.ndarray | None:
+def _vector(obj: dict, key: str, n: int) -> np.ndarray:
     value = obj.get(key)
-    if value is None and nullable:
-        return None
     if not isinstance(value, list) or len(value) != n or not all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
         raise MessageError(f"'{key}' must be a list of {n} numbers")
     return np.array(value, dtype=float)
@@ -80,7 +76,7 @@ def decode(data: bytes) -> Frame | StatsRequest:
         valid = obj.get("valid", [True, True, True])
         if not isinstance(valid, list) or len(valid) != 3 or not all(isinstance(b, bool) for b in valid):
             raise MessageError("'valid' must be a list of 3 booleans")
-        frame = Frame(float(t), _vector(obj, "base", 3), _vector(obj, "left", 3), _vector(obj, "right", 3), _vector(obj, "quat", 4, nullable=True), np.array(valid))
+        frame = Frame(float(t), _vector(obj, "base", 3), _vector(obj, "left", 3), _vector(obj, "right", 3), None if obj.get("quat") is None else _vector(obj, "quat", 4), np.array(valid))
     if not math.isfinite(frame.t):
         raise MessageError("'t' must be finite")
     return frame
@@ -96,11 +92,3 @@ def encode_binary(frame: Frame) -> bytes:
     flags = sum(1 << k for k, v in enumerate(frame.valid) if v) | (8 if frame.base_quat is not None else 0)
     quat = frame.base_quat if frame.base_quat is not None else np.zeros(4)
     return BINARY.pack(MAGIC, VERSION, flags, 0, frame.t, *frame.base, *quat, *frame.left, *frame.right)
-
-
-def encode_event(event, sent: float) -> bytes:
-    return (json.dumps({"v": VERSION, "type": "event", "t": event.t, "mode": event.mode, "previous": event.previous, "confidence": event.confidence, "sent": sent}) + "\n").encode()
-
-
-def encode_stats(counts: dict, senders: int) -> bytes:
-    return (json.dumps({"v": VERSION, "type": "stats", "counts": counts, "senders": senders}) + "\n").encode()

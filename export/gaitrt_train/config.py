@@ -1,0 +1,144 @@
+"""The experiment config (TOML), typed: every table a dataclass, every key checked.
+
+A key that no table knows is an error that names it (and the nearest known key), not a
+setting silently dropped: `epoch = 5` in [train] fails with "did you mean 'epochs'?".
+`extends = "other.toml"` (beside the file) starts from that one's tables, which this
+file's tables then update key by key.
+"""
+
+from __future__ import annotations
+
+import difflib
+import tomllib
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from gaitrt.errors import ConfigError
+
+from .augment import Augmentation
+from .models import Architecture
+from .train import TrainSettings
+
+DEFAULT_CLASSES = ("stand", "walk", "jog", "quasi-static", "jump")
+
+
+@dataclass(frozen=True)
+class DataConfig:
+    source: str = "shared"  # "shared" (the manifests of `dir`) or a folder of recordings with .labels.csv beside them
+    dir: str = "../shared/data"  # relative to the config file
+    rate_hz: float = 120.0
+    classes: tuple[str, ...] = DEFAULT_CLASSES
+    window: int = 200
+    stride: int = 50
+    min_context: int = 30
+    label_rule: str = "majority"  # or "last": a window is labelled by its last frame
+    limit: int | None = None  # clips (a quick run)
+
+
+@dataclass(frozen=True)
+class AugmentConfig:
+    joins: int = 0  # joined takes per performer
+    seed: int = 0
+    augmentation: Augmentation = field(default_factory=Augmentation)
+
+
+@dataclass(frozen=True)
+class SplitConfig:
+    kinds: tuple[str, ...] = ("recording",)
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class ModelConfig:
+    kinds: tuple[str, ...] = ("tcn",)
+    tag: str = ""  # tells runs of other widths apart: folder kind-tag
+    init_from: str | None = None  # a run under the output folder (e.g. "recording/tcn") whose best weights start this one
+    architecture: dict[str, Any] = field(default_factory=dict)  # Architecture fields other than kind and context
+
+
+@dataclass(frozen=True)
+class ExportConfig:
+    onnx: bool = True
+    parity_frames: int = 2000
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    path: Path
+    data: DataConfig
+    split: SplitConfig
+    model: ModelConfig
+    train: TrainSettings
+    export: ExportConfig
+    augment: AugmentConfig | None = None  # None: the real recordings only
+
+    @property
+    def base(self) -> Path:
+        """The folder relative paths in the config start from."""
+        return self.path.parent
+
+
+TABLES = ("data", "augment", "split", "model", "train", "export")
+
+
+def _raw(path: Path) -> dict:
+    try:
+        cfg = tomllib.loads(path.read_text())
+    except OSError as e:
+        raise ConfigError(f"{path}: cannot read ({e.strerror or e})") from None
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"{path}: {e}") from None
+    parent = cfg.pop("extends", None)
+    if parent is None:
+        return cfg
+    merged = _raw(path.parent / parent)
+    for table, values in cfg.items():
+        merged[table] = {**merged.get(table, {}), **values} if isinstance(values, dict) else values
+    return merged
+
+
+def _check_keys(path: Path, where: str, given: dict, known: set[str]) -> None:
+    for key in given:
+        if key not in known:
+            near = difflib.get_close_matches(key, sorted(known), n=1)
+            hint = f"did you mean {near[0]!r}? " if near else ""
+            raise ConfigError(f"{path}: {where} has no setting {key!r} ({hint}settings: {', '.join(sorted(known))})")
+
+
+def _typed(path: Path, table: str, cls: type, values: dict, exclude: tuple[str, ...] = ()):
+    """`cls(**values)` with the keys checked and TOML lists as tuples."""
+    names = {f.name for f in fields(cls)} - set(exclude) - {"extra"}
+    _check_keys(path, f"[{table}]", values, names)
+    floats = {f.name for f in fields(cls) if isinstance(f.default, float)}
+    try:
+        return cls(**{k: tuple(v) if isinstance(v, list) else float(v) if k in floats and isinstance(v, int) and not isinstance(v, bool) else v for k, v in values.items()})
+    except (TypeError, ValueError) as e:
+        raise ConfigError(f"{path}: [{table}]: {e}") from None
+
+
+def load_experiment_config(path: Path) -> ExperimentConfig:
+    """The experiment config at `path`, with its `extends` chain, checked key by key."""
+    path = Path(path)
+    raw = _raw(path)
+    _check_keys(path, "the config", raw, set(TABLES))
+    for table, values in raw.items():
+        if not isinstance(values, dict):
+            raise ConfigError(f"{path}: {table} must be a table ([{table}]), found {values!r}")
+    augment = None
+    if "augment" in raw:
+        table = dict(raw["augment"])
+        joins, seed = table.pop("joins", 0), table.pop("seed", 0)
+        augment = AugmentConfig(int(joins), int(seed), _typed(path, "augment", Augmentation, table))
+    model = dict(raw.get("model", {}))
+    own = {k: model.pop(k) for k in ("kinds", "tag", "init_from") if k in model}
+    _check_keys(path, "[model]", model, {f.name for f in fields(Architecture)} - {"kind", "context", "extra"})
+    return ExperimentConfig(
+        path=path,
+        data=_typed(path, "data", DataConfig, raw.get("data", {})),
+        split=_typed(path, "split", SplitConfig, raw.get("split", {})),
+        model=ModelConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in own.items()}, architecture={k: tuple(v) if isinstance(v, list) else v for k, v in model.items()}),
+        train=_typed(path, "train", TrainSettings, raw.get("train", {})),
+        export=_typed(path, "export", ExportConfig, raw.get("export", {})),
+        augment=augment,
+    )
