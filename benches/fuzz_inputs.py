@@ -75,6 +75,7 @@ def _seeds(target: str, folder: Path) -> None:
             bodies = [RigidBody(k, (0.1 * k, 1.0, 0.0), (0.0, 0.0, 0.0, 1.0), True) for k in (1, 2, 3)]
             (folder / f"frame-{version[0]}{version[1]}").write_bytes(bytes([version[0], version[1]]) + enc.frame(7, 0.5, bodies))
             (folder / f"model-{version[0]}{version[1]}").write_bytes(bytes([version[0], version[1]]) + enc.model())
+            (folder / f"info-{version[0]}{version[1]}").write_bytes(bytes([version[0], version[1]]) + enc.server_info())
 
 
 def _target(name: str, scratch: Path):
@@ -125,13 +126,14 @@ def _target(name: str, scratch: Path):
                 pass
 
         return message
-    from gaitrt.sources.natnet import NatNetError, decode_frame, decode_model_names
+    from gaitrt.sources.natnet import NatNetError, decode_frame, decode_model_names, decode_server_info, requested_version, split_packet
 
     def natnet(data: bytes) -> None:
         if len(data) < 2:
             return
         version = (data[0] % 5, data[1] % 3)
-        for decode in (decode_frame, decode_model_names):
+        requested_version(data[2:])  # never raises
+        for decode in (decode_frame, decode_model_names, lambda p, v: decode_server_info(p), lambda p, v: split_packet(p)):
             try:
                 decode(data[2:], version)
             except NatNetError:

@@ -1,12 +1,14 @@
 """Soak run, loopback only and bounded in time: a NatNet replay server sends 240 frames per
-second (a SIMULATED walker take, repeated) to the NatNet client, which feeds the runtime;
+second (a SIMULATED walker take, repeated) to the NatNet client, which feeds the runtime,
+as Motive does: unicast to the client that connected, which keeps it alive (default), or
+multicast (`--mode multicast`: a group joined and sent on 127.0.0.1 with TTL 0);
 mode events go out as UDP JSON to a local receiver. The replay server runs in a process of
 its own, as Motive is another machine: as a thread it shared the interpreter lock with the
 classifier and its pacing loop delayed the frames being measured. Reports frames sent and received,
 dropped frames, per-frame latency p50/p99/max, budget misses, and the process's memory at
 the start and the end. Writes results/soak.json.
 
-    python benches/soak_natnet.py [--minutes 10] [--quick]
+    python benches/soak_natnet.py [--minutes 10] [--mode unicast|multicast] [--quick]
 """
 
 from __future__ import annotations
@@ -36,15 +38,15 @@ SENDER = """
 import signal, sys
 from gaitrt.sources import read_recording
 from gaitrt.sources.natnet_replay import NatNetReplay
-server = NatNetReplay(read_recording(sys.argv[1]), version=(4, 1))
+server = NatNetReplay(read_recording(sys.argv[1]), version=(4, 1), multicast=sys.argv[3] if sys.argv[3] != "none" else None)
 def stop(*_):
     print(server.sent, flush=True)
     server.close()
     sys.exit(0)
 signal.signal(signal.SIGTERM, stop)
 print(server.port, flush=True)
-data_port = int(sys.stdin.readline())
-server.stream_to(("127.0.0.1", data_port), realtime=True, repeat=int(sys.argv[2]))
+sys.stdin.readline()  # go: the client has connected and warmed up
+server.serve(realtime=True, repeat=int(sys.argv[2]))
 stop()
 """
 
@@ -52,6 +54,7 @@ stop()
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--minutes", type=float, default=10.0)
+    ap.add_argument("--mode", choices=["unicast", "multicast"], default="unicast")
     ap.add_argument("--quick", action="store_true", help="20 seconds")
     args = ap.parse_args()
     seconds = 20.0 if args.quick else args.minutes * 60
@@ -59,8 +62,9 @@ def main() -> None:
     repeat = int(np.ceil(seconds / (take.duration_s + 1 / 240)))
     tmp = tempfile.TemporaryDirectory()
     take_file = write_motive_csv(take, Path(tmp.name) / "soak.csv")
-    sender = subprocess.Popen([sys.executable, "-c", SENDER, str(take_file), str(repeat)], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
-    client = NatNetSource("127.0.0.1", int(sender.stdout.readline()), data_port=0, multicast=None, idle_s=2.0)
+    group = "239.255.42.96" if args.mode == "multicast" else "none"
+    sender = subprocess.Popen([sys.executable, "-c", SENDER, str(take_file), str(repeat), group], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    client = NatNetSource("127.0.0.1", int(sender.stdout.readline()), local="127.0.0.1", idle_s=2.0)  # unicast or multicast: as the server announces
     receiver = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
     receiver.bind(("127.0.0.1", 0))
     receiver.settimeout(0.5)
@@ -83,7 +87,7 @@ def main() -> None:
     listener = threading.Thread(target=receive)
     memory = [(0.0, rss_mb())]
     start = time.perf_counter()
-    sender.stdin.write(f"{client.data_port}\n")  # go
+    sender.stdin.write("go\n")
     sender.stdin.flush()
     listener.start()
     frames = events = 0
@@ -113,12 +117,12 @@ def main() -> None:
     result = {
         "seconds": time.perf_counter() - start, "rate_hz": 240.0, "frames_sent": sent, "frames_classified": frames, "out_of_order": late,
         "dropped": max(0, sent - frames - late - client.dropped), "unparsed_packets": client.dropped, "events_sent": events, "events_received": len(received_events),
-        "latency": lat, "memory_mb": memory, "stream": "SIMULATED walker take at 240 Hz, repeated",
+        "latency": lat, "memory_mb": memory, "stream": "SIMULATED walker take at 240 Hz, repeated", "mode": args.mode,
     }
     print(f"{result['seconds']:.0f} s: sent {sent} frames, classified {frames}, dropped {result['dropped']}; events {events} sent, {len(received_events)} received")
     print(f"latency per frame p50 {lat['p50_ms']:.3f} ms, p99 {lat['p99_ms']:.3f} ms, max {lat['max_ms']:.3f} ms; budget {lat['budget_ms']:.2f} ms, misses {lat['misses']}")
     print(f"memory: {memory[0][1]:.0f} MB at start, {memory[-1][1]:.0f} MB at the end")
-    print(f"wrote {write('soak_quick' if args.quick else 'soak', result)}")
+    print(f"wrote {write(('soak_quick' if args.quick else 'soak') + ('' if args.mode == 'unicast' else '_multicast'), result)}")
 
 
 if __name__ == "__main__":

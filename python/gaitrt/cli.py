@@ -263,8 +263,8 @@ def engine_options(f):
 @click.argument("recording", type=click.Path(dir_okay=False, path_type=Path), required=False)
 @click.option("--demo", is_flag=True, help="Stream the bundled SIMULATED demo take.")
 @click.option("--send", "send", multiple=True, help="Also send each mode event as JSON to udp://HOST:PORT (a robot controller).")
-@click.option("--multicast", default="239.255.42.99", show_default=True, help="natnet:// only: multicast group, or 'none' for unicast.")
-@click.option("--data-port", type=int, default=1511, show_default=True, help="natnet:// only: the data port.")
+@click.option("--multicast", default="auto", show_default=True, help="natnet:// only: a multicast group, 'none' for unicast (frames to this client, kept alive), or 'auto': as the server announces.")
+@click.option("--data-port", type=int, default=None, help="natnet:// only, multicast: the data port (default: as the server announces, else 1511).")
 @click.option("--interface", default="0.0.0.0", show_default=True, help="natnet:// only: the local address to listen and join the multicast group on (a lab PC with several networks).")
 @click.option("--rate", type=float, default=120.0, show_default=True, help="natnet:// only: the stream's frame rate (sets the latency budget).")
 @click.option("--idle-s", type=float, default=5.0, show_default=True, help="natnet:// only: stop after this long without frames.")
@@ -272,7 +272,7 @@ def engine_options(f):
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per mode change, then a summary object.")
 @engine_options
 @reader_options
-def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast: str, data_port: int, interface: str, rate: float, idle_s: float, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
+def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast: str, data_port: int | None, interface: str, rate: float, idle_s: float, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
     """Replay RECORDING (Motive CSV, BVH, AMC, TRC or C3D) as a live stream and print mode changes;
     or, with natnet://HOST[:PORT], classify OptiTrack's live stream."""
     from .runtime.replay import replay

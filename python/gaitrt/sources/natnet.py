@@ -18,7 +18,15 @@ Layout (little-endian), as the NatNet SDK's direct depacketization sample reads 
                 [4+: precision s i32, fraction i32], params i16
     model (5)   n i32; each: type i32 [4.1+: bytes i32]; rigid body (1): name\\0, id i32,
                 parent i32, offset 3f, n i32, n x 3f, n x i32 [4+: n names\\0]
-    server info (1)  name 256 bytes, app version 4 u8, NatNet version 4 u8
+    server info (1)  name 256 bytes, app version 4 u8, NatNet version 4 u8; then (Motive
+                2.x and later) high-resolution clock frequency u64, data port u16,
+                multicast flag u8, multicast group 4 u8: 279 bytes
+    connect (0) the client's sender block: name 256 bytes, app version 4 u8, the NatNet
+                version it asks for 4 u8 (NatNetLib, 264 bytes; OptiTrack's Python samples
+                put "Ping" first and the version at byte 264 or 265)
+    keep-alive (10), request model definitions (4), request a frame (6): no payload;
+                request (2): a command string, answered by a response (3)
+    A frame ends with a 4-byte end-of-data tag after its parameters (real Motive 2.x/3.x).
 """
 
 from __future__ import annotations
@@ -28,8 +36,12 @@ from dataclasses import dataclass, field
 
 from ..errors import NatNetError
 
-NAT_CONNECT, NAT_SERVERINFO, NAT_REQUEST_MODELDEF, NAT_MODELDEF, NAT_FRAMEOFDATA = 0, 1, 4, 5, 7
+NAT_CONNECT, NAT_SERVERINFO, NAT_REQUEST, NAT_RESPONSE, NAT_REQUEST_MODELDEF, NAT_MODELDEF = 0, 1, 2, 3, 4, 5
+NAT_REQUEST_FRAMEOFDATA, NAT_FRAMEOFDATA, NAT_MESSAGESTRING, NAT_DISCONNECT, NAT_KEEPALIVE = 6, 7, 8, 9, 10
+NAT_UNRECOGNIZED_REQUEST = 100
 MAX_PACKET = 65503  # the UDP payload limit NatNet works within
+SUPPORTED = ((3, 0), (3, 1), (4, 0), (4, 1))  # the NatNet versions decoded and served
+DEFAULT_GROUP, DEFAULT_DATA_PORT = "239.255.42.99", 1511  # Motive's defaults
 
 
 @dataclass(frozen=True)
@@ -95,7 +107,7 @@ def _rigid_body(r: _Reader) -> RigidBody:
 def decode_frame(payload: bytes, version: tuple[int, int]) -> FrameOfData:
     """A NAT_FRAMEOFDATA payload (without the 4-byte packet header)."""
     if version < (3, 0):
-        raise NatNetError(f"NatNet {version[0]}.{version[1]} is not supported (3.0 to 4.1 are)")
+        raise NatNetError(f"NatNet {version[0]}.{version[1]} is not supported (3.0 to 4.1 are; Motive 1.x streams 2.x)")
     r = _Reader(memoryview(payload))
     sizes = _has_sizes(version)
     (frame,) = r.take("<i")
@@ -206,10 +218,60 @@ def split_packet(packet: bytes) -> tuple[int, bytes]:
     return message, packet[4 : 4 + size]
 
 
-def server_version(payload: bytes) -> tuple[int, int]:
+@dataclass(frozen=True)
+class ServerInfo:
+    """A server-info reply. `data_port`, `multicast` and `group` are None from servers whose
+    reply stops after the versions (264 bytes)."""
+
+    application: str
+    app_version: tuple[int, int, int, int]
+    natnet_version: tuple[int, int]
+    clock_hz: int | None = None
+    data_port: int | None = None
+    multicast: bool | None = None
+    group: str | None = None
+
+
+def decode_server_info(payload: bytes) -> ServerInfo:
     if len(payload) < 264:
-        raise NatNetError("server info too short")
-    return payload[260], payload[261]
+        raise NatNetError(f"server info of {len(payload)} bytes, at least 264 expected")
+    name = bytes(payload[:256]).split(b"\0", 1)[0].decode("utf-8", "replace")
+    app = tuple(payload[256:260])
+    natnet = (payload[260], payload[261])
+    if len(payload) < 279:
+        return ServerInfo(name, app, natnet)  # type: ignore[arg-type]
+    clock, port, flag = struct.unpack_from("<QHB", payload, 264)
+    group = ".".join(str(b) for b in payload[275:279])
+    return ServerInfo(name, app, natnet, clock, port, bool(flag), group)  # type: ignore[arg-type]
+
+
+def server_version(payload: bytes) -> tuple[int, int]:
+    return decode_server_info(payload).natnet_version
+
+
+def connect_request(version: tuple[int, int], name: str = "gaitrt") -> bytes:
+    """NAT_CONNECT as NatNetLib sends it: the sender block with the NatNet version asked for."""
+    return packet(NAT_CONNECT, name.encode()[:255].ljust(256, b"\0") + bytes([0, 1, 0, 0, version[0], version[1], 0, 0]))
+
+
+def requested_version(payload: bytes) -> tuple[int, int] | None:
+    """The NatNet version a NAT_CONNECT asks for, in any of the layouts clients send, or
+    None (a bare "Ping": the server's own)."""
+    for at in (260, 264, 265):
+        if len(payload) >= at + 2 and 2 <= payload[at] <= 9:
+            return payload[at], payload[at + 1]
+    return None
+
+
+def negotiate(requested: tuple[int, int] | None, server: tuple[int, int]) -> tuple[int, int]:
+    """The version to serve a client: what it asks for when this server speaks it, else the
+    newest supported one not newer than what it asks for (the oldest supported for older
+    clients), never newer than the server's own."""
+    usable = [v for v in SUPPORTED if v <= server]
+    if requested is None or not usable:  # a bare "Ping", or a server older than every supported version
+        return server
+    fitting = [v for v in usable if v <= requested]
+    return max(fitting) if fitting else min(usable)
 
 
 # --- encoding (replay servers, tests) --------------------------------------------------
@@ -236,7 +298,7 @@ class Encoder:
         payload += struct.pack("<iid3q", 0, 0, timestamp, 0, 0, 0)
         if self.version >= (4, 0):
             payload += struct.pack("<ii", 0, 0)
-        payload += struct.pack("<h", 0)
+        payload += struct.pack("<hi", 0, 0)  # parameters, end-of-data tag
         return packet(NAT_FRAMEOFDATA, payload)
 
     def model(self) -> bytes:
@@ -254,8 +316,12 @@ class Encoder:
             parts.append(struct.pack("<i", 1) + (struct.pack("<i", len(desc)) if _has_sizes(self.version) else b"") + desc)
         return packet(NAT_MODELDEF, struct.pack("<i", len(parts)) + b"".join(parts))
 
-    def server_info(self) -> bytes:
-        return packet(NAT_SERVERINFO, b"gaitrt replay".ljust(256, b"\0") + bytes([1, 0, 0, 0, self.version[0], self.version[1], 0, 0]))
+    def server_info(self, data_port: int = DEFAULT_DATA_PORT, group: str | None = DEFAULT_GROUP, clock_hz: int = 10_000_000) -> bytes:
+        """The full 279-byte reply: versions, clock frequency, data port, multicast flag and
+        group (`group` None: unicast, announced as 0.0.0.0)."""
+        head = b"gaitrt replay".ljust(256, b"\0") + bytes([1, 0, 0, 0, self.version[0], self.version[1], 0, 0])
+        address = bytes(int(b) for b in (group or "0.0.0.0").split("."))
+        return packet(NAT_SERVERINFO, head + struct.pack("<QHB", clock_hz, data_port, 1 if group else 0) + address)
 
 
 def packet(message: int, payload: bytes) -> bytes:
