@@ -8,7 +8,7 @@ recording behind them: many HDM05 clips are shorter than a window, so most of th
 are a stream's cold start, which a live stream meets only once. Writes results/people.json,
 results/people.md and results/people/*.png.
 
-    python benches/bench_people.py RUNS [--quick] [--hop 10]
+    python benches/bench_people.py RUNS [--quick] [--hop 10] [--runs-matching 'group-*/*']
 
 RUNS is e.g. export/runs-people after `gaitrt train --config configs/people.toml` and
 `configs/people_logo.toml`. Needs gaitrt-train (the splits are its own).
@@ -92,17 +92,18 @@ def main() -> None:
     ap.add_argument("runs", type=Path)
     ap.add_argument("--quick", action="store_true", help="every 5th test recording")
     ap.add_argument("--hop", type=int, default=DEFAULT_HOP, help="window engine: frames between window runs")
+    ap.add_argument("--runs-matching", default="*/*", help="which runs under RUNS (a glob of SPLIT/MODEL folders, e.g. 'recording/streaming*')")
     args = ap.parse_args()
     entries = entries_by_name(DATA)
     clips = shared_clips(DATA, 120.0)
     out = RESULTS / "people"
     out.mkdir(parents=True, exist_ok=True)
     results = {}
-    for metrics_path in sorted(args.runs.glob("*/*/metrics.json")):
+    for metrics_path in sorted(args.runs.glob(f"{args.runs_matching}/metrics.json")):
         m = json.loads(metrics_path.read_text())
         if m.get("leaky") or "onnx" not in m:
             continue
-        model = load_model(m["onnx"])
+        model = load_model(metrics_path.parent / Path(m["onnx"]).name)  # beside its metrics: a moved runs folder still works
         classes = model.info.classes
         test = real_split(m["split"], clips, 0)[2]
         if args.quick:
@@ -126,9 +127,10 @@ def main() -> None:
         w = r["with_a_full_window"]
         warm = f"{w['macro_f1']:.3f} ({w['frames']})" if w["macro_f1"] is not None else "-"
         lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + f" | {warm} |")
-    (RESULTS / ("people-quick.md" if args.quick else "people.md")).write_text("\n".join(lines) + "\n")
+    name = ("people-quick" if args.quick else "people") + ("" if args.runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in args.runs_matching))
+    (RESULTS / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
-    print(f"wrote {write('people-quick' if args.quick else 'people', {'runs': str(args.runs), 'hold': HOLD, 'hop': args.hop, 'folds': results})}")
+    print(f"wrote {write(name, {'runs': str(args.runs), 'hold': HOLD, 'hop': args.hop, 'folds': results})}")
 
 
 if __name__ == "__main__":

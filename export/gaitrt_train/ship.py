@@ -95,6 +95,10 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "## Training data and licences", "", SOURCES, "",
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
         "(CMU's `mixed` trials are left out; kicks too; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`; "
+        "in jump trials the figures below count only the jump itself as `jump`, from 0.2 s before take-off to 0.3 s after landing (the "
+        "flight: both feet off the ground), the crouch, walk-up and recovery left out; the shipped models were trained with the previous "
+        "rule, which labelled every frame of a jump trial but its still, upright ends `jump` (models retrained with the current rule were "
+        "not better on the same truth: README, 'Where it is behind'); "
         "in quasi-static clips, where the pelvis stands still, upright and level before, after or while reaching or aiming, too: three rigid "
         "bodies cannot tell that from Bandai's standing gestures).", "",
         "Training material (`export/configs/people.toml`): every labelled real recording; joined takes of one performer's clips (8 per performer: "
