@@ -209,3 +209,31 @@ def test_plotting_without_matplotlib_says_what_to_install(monkeypatch, tmp_path)
     monkeypatch.setattr(builtins, "__import__", no_matplotlib)
     result = CliRunner().invoke(main, ["classify", str(take), "--plot", str(tmp_path / "t.png")])
     assert result.exit_code == 2 and "pip install 'gaitrt[plot]'" in result.output and "Traceback" not in result.output
+
+
+def test_the_data_folder_defaults_to_gaitrt_data(monkeypatch, tmp_path):
+    from gaitrt.paths import DEFAULT_DATA, data_dir
+
+    monkeypatch.delenv("GAITRT_DATA", raising=False)
+    assert data_dir() == DEFAULT_DATA
+    monkeypatch.setenv("GAITRT_DATA", str(tmp_path))
+    assert data_dir() == tmp_path
+    result = CliRunner().invoke(main, ["label", "-o", str(tmp_path / "labels")])
+    assert result.exit_code == 2 and str(tmp_path / "MANIFEST.csv") in result.output  # it looked where GAITRT_DATA says
+
+
+def test_the_status_line_labels_its_figures_and_the_classify_help_names_the_hysteresis():
+    import io
+
+    from gaitrt.runtime import Prediction
+    from gaitrt.runtime.events import ModeEvent
+    from gaitrt.sinks import ConsoleSink
+
+    out = io.StringIO()
+    sink = ConsoleSink(out, status=True, total_s=10.0, budget_s=0.004)
+    sink(Prediction(0.0, "walk", np.array([0.1, 0.9]), True, 0.0005, ModeEvent(0.0, "walk", "unknown", 0.9)))
+    text = out.getvalue()
+    assert "(confidence  90%)" in text and "latency 0.500 of 4.00 ms" in text and "0% played" in text
+    assert "   0.0000 s       unknown -> walk  (90%)" in text  # the event at its time
+    helped = CliRunner().invoke(main, ["classify", "--help"])
+    assert "hysteresis" in helped.output

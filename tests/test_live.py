@@ -38,6 +38,17 @@ def occluded(rec):
     return gaitrt.Recording(t=rec.t, base=rec.base, left=nan(rec.left, 1), right=rec.right, base_quat=rec.base_quat, valid=valid, rate_hz=rec.rate_hz)
 
 
+def _served(server, client, spacing_s):
+    """Every frame `client` gets while `server` streams the recording once (as Motive does), then both closed."""
+    sender = threading.Thread(target=server.serve, kwargs={"realtime": False, "spacing_s": spacing_s})
+    sender.start()
+    frames = list(client.frames())
+    sender.join()
+    server.close()
+    client.close()
+    return frames
+
+
 @pytest.mark.parametrize("mode", ["unicast", "multicast"])
 @pytest.mark.parametrize("version", [(3, 0), (3, 1), (4, 0), (4, 1)])
 def test_the_natnet_client_gets_the_recording_frame_by_frame(hdm05_jog, version, mode):
@@ -47,12 +58,7 @@ def test_the_natnet_client_gets_the_recording_frame_by_frame(hdm05_jog, version,
     server = NatNetReplay(rec, version=(4, 1), multicast="239.255.42.98" if mode == "multicast" else None)
     client = NatNetSource("127.0.0.1", server.port, local="127.0.0.1", idle_s=0.5, version=version)
     assert client.unicast == (mode == "unicast") and (client.unicast or client.data_port == server.data_port)
-    sender = threading.Thread(target=server.serve, kwargs={"realtime": False, "spacing_s": 0.0002})
-    sender.start()
-    frames = list(client.frames())
-    sender.join()
-    server.close()
-    client.close()
+    frames = _served(server, client, 0.0002)
     assert client.version == version and client.bodies == {"base": "Waist", "left": "LeftFoot", "right": "RightFoot"}
     assert len(frames) == len(rec)
     valid = np.array([f.valid for f in frames])
@@ -299,12 +305,7 @@ def test_the_replay_server_answers_requests_keep_alives_and_unknown_messages(hdm
 def test_a_unicast_client_keeps_the_stream_alive_and_gets_every_frame(hdm05_jog):
     server = NatNetReplay(hdm05_jog, version=(4, 1))
     client = NatNetSource("127.0.0.1", server.port, multicast=None, local="127.0.0.1", idle_s=0.5)
-    sender = threading.Thread(target=server.serve, kwargs={"realtime": False, "spacing_s": 0.006})  # about 1.5 s
-    sender.start()
-    frames = list(client.frames())
-    sender.join()
-    server.close()
-    client.close()
+    frames = _served(server, client, 0.006)  # about 1.5 s
     assert len(frames) == len(hdm05_jog) and server.counts["keepalives"] >= 1
 
 
@@ -319,12 +320,7 @@ def test_the_replay_server_keeps_serving_through_a_flood_of_malformed_datagrams(
                     else b"\x00\x00\xff\xff" + rng.bytes(60000) if kind == 2 else bytes(rng.integers(0, 256, 300, dtype=np.uint8)))
             s.sendto(junk, ("127.0.0.1", server.port))
     client = NatNetSource("127.0.0.1", server.port, multicast=None, local="127.0.0.1", idle_s=0.3, timeout_s=10.0)
-    sender = threading.Thread(target=server.serve, kwargs={"realtime": False, "spacing_s": 0.0005})
-    sender.start()
-    frames = list(client.frames())
-    sender.join()
-    server.close()
-    client.close()
+    frames = _served(server, client, 0.0005)
     assert len(frames) == len(hdm05_jog) and server.counts["malformed"] > 100
 
 

@@ -204,3 +204,23 @@ def test_the_latency_log_is_bounded_for_long_streams():
     s = log.summary()
     assert s["frames"] == 5000 and s["percentiles_over_frames"] == 1000 and s["max_ms"] == 2.0
     assert np.array_equal(log.seconds(), (1000 + np.arange(4000, 5000)) / 1e9)  # the latest, in order
+
+
+def test_the_bundled_models_record_their_feature_settings_and_a_classifier_set_up_otherwise_is_refused():
+    import warnings
+
+    import pytest
+
+    import gaitrt
+    from gaitrt.features import FeatureConfigWarning
+
+    for engine in ("streaming", "window"):
+        recorded = Classifier(engine=engine).info.feature_config
+        assert recorded is not None and recorded["heading"] == "orientation" and "up" not in recorded
+    with pytest.raises(gaitrt.ModelError, match=r"position_cutoff_hz=3.0 \(trained with 6.0\)"):
+        Classifier(config=gaitrt.FeatureConfig(position_cutoff_hz=3.0))
+    with pytest.warns(FeatureConfigWarning, match="heading comes from the feet"):
+        Classifier(config=gaitrt.FeatureConfig(heading="feet"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        Classifier(config=gaitrt.FeatureConfig(up="z", forward_axis=(1.0, 0.0, 0.0)))  # the input's axes are its own business
