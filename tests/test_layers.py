@@ -42,7 +42,7 @@ def test_the_command_list_names_train_and_evaluate_without_loading_them():
 
 
 def test_without_the_training_extra_train_has_help_and_says_what_to_install():
-    from gaitrt.cli import _needs_training_extra
+    from gaitrt.cli.group import _needs_training_extra
 
     stub = _needs_training_extra("train")
     helped = CliRunner().invoke(stub, ["--help"])

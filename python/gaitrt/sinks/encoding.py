@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import json
 import math
+import numbers
 
 WIRE_VERSION = 1
 
@@ -16,8 +17,8 @@ def _rounded(value, key: str = ""):
         return {k: _rounded(v, str(k)) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
         return [_rounded(v, key) for v in value]
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or isinstance(value, int):
-        return value
+    if isinstance(value, numbers.Integral) or not isinstance(value, numbers.Real):
+        return value  # integers (and bools) as they are; not a number
     value = float(value)  # numpy floats too
     if not math.isfinite(value):
         return None  # JSON has no NaN or infinity

@@ -245,10 +245,6 @@ def decode_server_info(payload: bytes) -> ServerInfo:
     return ServerInfo(name, app, natnet, clock, port, bool(flag), group)  # type: ignore[arg-type]
 
 
-def server_version(payload: bytes) -> tuple[int, int]:
-    return decode_server_info(payload).natnet_version
-
-
 def connect_request(version: tuple[int, int], name: str = "gaitrt") -> bytes:
     """NAT_CONNECT as NatNetLib sends it: the sender block with the NatNet version asked for."""
     return packet(NAT_CONNECT, name.encode()[:255].ljust(256, b"\0") + bytes([0, 1, 0, 0, version[0], version[1], 0, 0]))

@@ -155,13 +155,6 @@ class NatNetReplay:
         for number, t, bodies in self._bodies():
             yield t, encoder.frame(number, t, bodies)
 
-    def packets(self, repeat: int = 1):
-        """(time, packet) of every frame at the server's version, `repeat` times over."""
-        for k, item in enumerate(self._frames(self.version)):
-            if k >= repeat * len(self.recording):
-                return
-            yield item
-
     def _paced(self, realtime: bool, repeat: int, spacing_s: float):
         start = time.perf_counter()
         for k, (number, t, bodies) in enumerate(self._bodies()):

@@ -1,0 +1,80 @@
+"""The options the commands share, by stage of the flow: the recording's reader options
+(source), the model and engine options (model, runtime), and output files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from ..errors import ReadError
+from ..model import ENGINES
+from ..runtime.engines import DEFAULT_HOP
+from ..runtime.events import DEFAULT_HOLD
+
+
+def _output_file(ctx: click.Context, param: click.Parameter, value: Path | None) -> Path | None:
+    """An output file whose folder exists: checked before any work, so a typo does not cost
+    a whole classification (and a traceback at the end)."""
+    if value is not None and not value.parent.is_dir():
+        raise click.BadParameter(f"the folder {str(value.parent)!r} does not exist", ctx=ctx, param=param)
+    return value
+
+
+
+_reader_options = [
+    click.option("--base", help="Body or joint standing for the waist (Motive CSV, BVH, natnet://)."),
+    click.option("--left", help="Body or joint standing for the left foot."),
+    click.option("--right", help="Body or joint standing for the right foot."),
+    click.option("--scale", type=float, help="BVH: metres per file unit (default: guessed from the pelvis height)."),
+    click.option("--asf", type=click.Path(dir_okay=False, path_type=Path), help="AMC: the skeleton file (default: the one beside it)."),
+    click.option("--rate-hz", "rate_hz", type=float, help="BVH/AMC: the frame rate, overriding the header or file name."),
+    click.option("--foot", type=click.Choice(["ankle", "toe"]), help="BVH/AMC: which foot joint stands for the foot body (default ankle)."),
+    click.option("--markers", help='C3D, TRC, Motive marker CSV: the markers of each body, "base=LASI,RASI,LPSI,RPSI left=LHEE,LTOE right=RHEE,RTOE" (default: a preset by name).'),
+]
+
+
+def reader_options(f):
+    """--base/--left/--right, --scale, --asf, --rate-hz, --foot, --markers: the recording's reader options."""
+    for option in reversed(_reader_options):
+        f = option(f)
+    return f
+
+
+def _read_options(recording: Path, given: dict) -> dict:
+    """The reader options the user gave, checked against the file's format (CLI syntax)."""
+    from ..sources.read import FORMAT_NAMES, READER_OPTIONS, sniff_format, unsupported_options
+
+    options = {k: (str(v) if isinstance(v, Path) else v) for k, v in given.items() if v is not None}
+    if str(recording).startswith("natnet:"):
+        return options
+    fmt = sniff_format(recording)
+    bad = unsupported_options(fmt, options)
+    if bad:
+        flags = ", ".join(next(flag for table in READER_OPTIONS.values() for key, flag in table.items() if key == b) for b in bad)
+        raise ReadError(recording, f"{flags} does not apply to {FORMAT_NAMES[fmt]}")
+    return options
+
+
+
+_engine_options = [
+    click.option("--model", type=click.Path(dir_okay=False, path_type=Path), help="An exported gaitrt ONNX model (default: the bundled one)."),
+    click.option("--engine", type=click.Choice(list(ENGINES)), help="Bundled model to use; default streaming."),
+    click.option("--threads", type=int, default=1, show_default=True, help="onnxruntime intra-op threads."),
+    click.option("--hold", type=int, default=DEFAULT_HOLD, show_default=True, help="Model frames a new mode must lead before it is reported (hysteresis: the reported mode follows the probabilities by this much)."),
+    click.option("--hop", type=int, default=DEFAULT_HOP, show_default=True, help="Window engine: model frames between window runs."),
+]
+
+
+def engine_options(f):
+    for option in reversed(_engine_options):
+        f = option(f)
+    return f
+
+
+
+def _classifier(source, model: Path | None, engine: str | None, threads: int, hold: int, hop: int):
+    from ..runtime import Classifier
+
+    return Classifier.for_source(source, model, engine=engine, threads=threads, hold=hold, hop=hop)
+
