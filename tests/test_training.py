@@ -129,6 +129,19 @@ def test_streaming_onnx_stepped_over_10000_real_frames_equals_the_offline_torch_
     assert parity(net, path, real_features(10_000)) <= 1e-4
 
 
+def test_the_streaming_export_writes_its_offline_graph_and_it_equals_stepping(tmp_path):
+    net = model("streaming", context=200)
+    path = export_step_model(net, tmp_path / "s.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {})
+    loaded = gaitrt.model.load_model(path)
+    rows = real_features(3000).astype(np.float32)
+    stepper = loaded.stepper()
+    want = np.stack([stepper.step(r) for r in rows])
+    offline = loaded.offline_pass()
+    offline.chunk = 1000
+    assert np.abs(offline.run(rows) - want).max() <= 1e-4
+    assert gaitrt.model.offline_path(path).is_file()
+
+
 def test_window_onnx_equals_torch_on_real_windows(tmp_path):
     from gaitrt.window import window_ending_at
 
@@ -199,6 +212,24 @@ def test_training_is_deterministic(tmp_path):
         h = fit(m, w, w, 2, TrainSettings(epochs=2, batch=8, threads=1), tmp_path / str(k))
         losses.append(h["train_loss"])
     assert losses[0] == losses[1]
+
+
+def test_validation_builds_no_autograd_graph():
+    # evaluate_loss once ran with gradients on: a graph per validation batch, and a warning.
+    import warnings
+
+    from gaitrt_train.train import TrainSettings, build_model, class_weights, evaluate_loss
+    from gaitrt_train.windows import Windows
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(12, 34, 60)).astype(np.float32)
+    y = rng.integers(0, 2, 12)
+    w = Windows(x, y, np.zeros(12, int), np.full(12, 60), np.full(12, 60))
+    m = build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), x.min((0, 2)), x.max((0, 2)))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        loss, acc, f1 = evaluate_loss(m, w, class_weights(y, 2), TrainSettings(), None, None)
+    assert np.isfinite(loss) and 0 <= acc <= 1 and 0 <= f1 <= 1
 
 
 def test_a_masked_front_is_the_same_as_a_stream_starting_late():
@@ -315,3 +346,25 @@ def test_gaitrt_train_with_a_bad_config_is_one_line_and_exit_2(tmp_path):
     (tmp_path / "typo.toml").write_text('[train]\nepoch = 5\n')
     result = CliRunner().invoke(main, ["train", "--config", str(tmp_path / "typo.toml"), "-o", str(tmp_path / "runs")])
     assert result.exit_code == 2 and "no setting 'epoch'" in result.output and "Traceback" not in result.output
+
+
+def test_an_older_streaming_file_gets_its_offline_graph_from_its_run_and_only_from_it(tmp_path):
+    from dataclasses import asdict
+
+    from gaitrt_train.offline_graph import add_offline_graph
+
+    net = model("streaming", context=200)
+    run = tmp_path / "run"
+    run.mkdir()
+    (run / "metrics.json").write_text(json.dumps({"architecture": asdict(net.model.arch), "support": {c: 1 for c in "abcd"}}))
+    torch.save({"best": {"state": net.state_dict()}}, run / "checkpoint.pt")
+    path = export_step_model(net, tmp_path / "s.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {}, offline=False)
+    assert gaitrt.model.load_model(path).offline_pass() is None
+    add_offline_graph(run, path)
+    loaded = gaitrt.model.load_model(path)
+    rows = real_features(500).astype(np.float32)
+    stepper = loaded.stepper()
+    assert np.abs(loaded.offline_pass().run(rows) - np.stack([stepper.step(r) for r in rows])).max() <= 1e-4
+    other = export_step_model(model("streaming", context=200, kernel=5), tmp_path / "other.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {}, offline=False)
+    with pytest.raises(SystemExit, match="not the weights of"):
+        add_offline_graph(run, other)

@@ -8,15 +8,10 @@ streaming engine, or as the start of streaming training.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 
-import numpy as np
-import torch
-
-from .models import Architecture
 from .onnx_export import export_step_model
-from .train import build_model
+from .runs import load_run
 
 
 def main() -> None:
@@ -24,13 +19,8 @@ def main() -> None:
     ap.add_argument("run", type=Path)
     ap.add_argument("out", type=Path)
     args = ap.parse_args()
-    metrics = json.loads((args.run / "metrics.json").read_text())
-    arch = Architecture(**{**metrics["architecture"], "kind": "streaming", "channels": tuple(metrics["architecture"]["channels"])})
-    state = torch.load(args.run / "checkpoint.pt", weights_only=False)["best"]["state"]
-    classes = list(metrics["support"])
-    model = build_model(34, classes, arch, np.zeros(34, np.float32), np.ones(34, np.float32))
-    model.load_state_dict(state)
-    export_step_model(model.eval(), args.out, classes, 120.0, arch.context, 30, {"note": f"window TCN weights of {args.run} run as a streaming model, not trained as one: for timing"})
+    model, metrics = load_run(args.run, kind="streaming")
+    export_step_model(model, args.out, list(metrics["support"]), 120.0, model.model.arch.context, 30, {"note": f"window TCN weights of {args.run} run as a streaming model, not trained as one: for timing"})
     print(f"wrote {args.out}")
 
 

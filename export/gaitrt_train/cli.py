@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
@@ -19,7 +20,8 @@ def train(config: Path, out: Path, resume: bool) -> None:
     from .experiment import run_experiment
 
     run_experiment(config, out, resume=resume)  # a bad config is a ConfigError: one line from the gaitrt command
-    click.echo(f"wrote {out / 'table.md'}")
+    if os.environ.get("RANK", "0") == "0":  # under torchrun only the first process writes
+        click.echo(f"wrote {out / 'table.md'}")
 
 
 @click.command()

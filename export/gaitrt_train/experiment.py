@@ -131,6 +131,8 @@ def _figures(run_dir: Path, history: dict, metrics: dict, classes: list[str], ti
 def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
     import torch
 
+    from . import distributed
+
     cfg = load_experiment_config(config_path)
     classes = list(cfg.data.classes)
     rate, length, min_context = cfg.data.rate_hz, cfg.data.window, cfg.data.min_context
@@ -165,6 +167,8 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
                 stream = (StreamingBatches(train_w, clips, classes, length, settings.warmup), StreamingBatches(val_w, clips, classes, length, settings.warmup))
             t0 = time.perf_counter()
             history = fit(model, train_w, val_w, len(classes), settings, run_dir, stream, resume=resume)
+            if not distributed.world().main:
+                continue  # under torchrun the first process scores, exports and writes
             test_stream = StreamingBatches(test_w, clips, classes, length, settings.warmup) if stream else None
             probabilities = predict(model, test_w, test_stream)
             metrics = scores(test_w.y, probabilities, classes)
@@ -196,7 +200,8 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
             (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=1))
             results[f"{split}/{kind}"] = metrics
             print(f"{split:10s} {MODEL_NAMES[kind]:14s} acc {metrics['accuracy']:.3f}  F1 {metrics['f1']:.3f}  ({metrics['train_seconds']:.0f} s)")
-    write_table(out)
+    if distributed.world().main:
+        write_table(out)
     return results
 
 

@@ -7,6 +7,7 @@ and refuses a file whose feature version it does not compute.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import warnings
 from pathlib import Path
@@ -21,7 +22,7 @@ import gaitrt
 from .data import MODEL_UNITS, TRAINING_FEATURE_CONFIG
 
 from .models import Normalised
-from .step import StepModel
+from .step import ChunkModel, StepModel
 
 OPSET = 17
 
@@ -85,7 +86,19 @@ def export_window_model(normalised: Normalised, path: Path, classes: list[str], 
     return path
 
 
-def export_step_model(normalised: Normalised, path: Path, classes: list[str], rate_hz: float, window: int, min_context: int, info: dict) -> Path:
+def weights_digest(normalised: Normalised) -> str:
+    """SHA-256 of the weights (every parameter and buffer, by name): what ties a streaming
+    file to its offline graph."""
+    digest = hashlib.sha256()
+    for name, tensor in sorted(normalised.state_dict().items()):
+        digest.update(name.encode())
+        digest.update(tensor.detach().cpu().contiguous().numpy().tobytes())
+    return digest.hexdigest()
+
+
+def export_step_model(normalised: Normalised, path: Path, classes: list[str], rate_hz: float, window: int, min_context: int, info: dict, offline: bool = True) -> Path:
+    """The streaming model (the step graph) at `path`, and with `offline` its offline graph
+    beside it (`gaitrt.model.offline_path`)."""
     step = StepModel(normalised).eval()
     shapes = step.state_shapes()
     names = list(shapes)
@@ -98,6 +111,32 @@ def export_step_model(normalised: Normalised, path: Path, classes: list[str], ra
         )
     meta = _metadata("streaming", classes, rate_hz, window, min_context, info)
     meta["gaitrt.state"] = json.dumps({n: list(s) for n, s in shapes.items()})
+    meta["gaitrt.weights_sha256"] = weights_digest(normalised)
+    _save_with_metadata(path, meta)
+    if offline:
+        export_offline_model(normalised, path)
+    return path
+
+
+def export_offline_model(normalised: Normalised, step_path: Path) -> Path:
+    """The offline graph (`ChunkModel`) of the streaming model at `step_path`, written beside
+    it with the same metadata, kind "offline"."""
+    from gaitrt.model import offline_path
+
+    chunk = ChunkModel(normalised).eval()
+    names = list(chunk.state_shapes())
+    example = (torch.zeros(1, 3, len(gaitrt.FEATURE_NAMES)), torch.zeros(1), *[torch.zeros(s) for s in chunk.state_shapes().values()])
+    path = offline_path(step_path)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        torch.onnx.export(
+            chunk, example, str(path), input_names=["features", "count", *names],
+            output_names=["probabilities", "count_out", *[f"{n}_out" for n in names]],
+            dynamic_axes={"features": {1: "frames"}, "probabilities": {1: "frames"}}, opset_version=OPSET, dynamo=False,
+        )
+    meta = {p.key: p.value for p in onnx.load(str(step_path)).metadata_props}
+    meta["gaitrt.kind"] = "offline"
+    meta["gaitrt.weights_sha256"] = weights_digest(normalised)
     _save_with_metadata(path, meta)
     return path
 

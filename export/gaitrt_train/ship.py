@@ -15,6 +15,9 @@ from pathlib import Path
 
 import gaitrt
 
+from gaitrt.model import offline_path
+
+from .offline_graph import add_offline_graph
 from .onnx_export import stamp_feature_config
 
 PACKAGE_MODELS = Path(__file__).resolve().parents[2] / "python" / "gaitrt" / "models"
@@ -73,6 +76,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "# gaitrt bundled models", "",
         "| file | engine | architecture | parameters |", "|---|---|---|---|",
         f"| gaitrt-streaming.onnx | streaming (default) | causal TCN, channels {stream['architecture']['channels']}, kernel {stream['architecture']['kernel']}, causal SE and pooling over the last {stream['architecture']['context']} frames | {stream['parameters']:,} |",
+        "| gaitrt-streaming.offline.onnx | (the streaming model's offline graph: `Classifier.classify`, `gaitrt classify`) | the same weights over many frames per call, its state carried across calls; tied to the streaming file by the weights' SHA-256 | (the same) |",
         f"| gaitrt-window.onnx | window | the paper's TCN, channels {window['architecture']['channels']}, kernel {window['architecture']['kernel']}, window {window['architecture']['context']} | {window['parameters']:,} |",
     ]
     if classical is not None:
@@ -143,9 +147,14 @@ def main() -> None:
     args = ap.parse_args()
     PACKAGE_MODELS.mkdir(parents=True, exist_ok=True)
     shutil.copy(args.runs / "recording" / "tcn" / "gaitrt-tcn.onnx", PACKAGE_MODELS / "gaitrt-window.onnx")
-    shutil.copy(args.runs / "recording" / args.streaming / "gaitrt-streaming.onnx", PACKAGE_MODELS / "gaitrt-streaming.onnx")
+    stream_run = args.runs / "recording" / args.streaming
+    shutil.copy(stream_run / "gaitrt-streaming.onnx", PACKAGE_MODELS / "gaitrt-streaming.onnx")
     for name in ("gaitrt-window.onnx", "gaitrt-streaming.onnx"):
         stamp_feature_config(PACKAGE_MODELS / name)  # runs exported before the settings were recorded
+    if offline_path(stream_run / "gaitrt-streaming.onnx").is_file():
+        shutil.copy(offline_path(stream_run / "gaitrt-streaming.onnx"), offline_path(PACKAGE_MODELS / "gaitrt-streaming.onnx"))
+    else:  # a run exported before offline graphs: made from its checkpoint, checked against the file
+        add_offline_graph(stream_run, PACKAGE_MODELS / "gaitrt-streaming.onnx")
     if args.classical:
         shutil.copy(args.classical / "gaitrt-classical.npz", PACKAGE_MODELS / "gaitrt-classical.npz")
     (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical, args.streaming, args.people))

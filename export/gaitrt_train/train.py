@@ -22,6 +22,7 @@ from tqdm import tqdm
 from gaitrt.errors import ConfigError
 from gaitrt.window import window_ending_at
 
+from . import distributed
 from .data import Clip
 from .models import Architecture, GaitTCN
 from .windows import Windows
@@ -100,6 +101,18 @@ def _loss(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, weights: tor
     return F.cross_entropy(logits.reshape(-1, logits.shape[-1]), target.reshape(-1), weight=weights, ignore_index=-1), logits
 
 
+class Objective(torch.nn.Module):
+    """The training loss as a module's forward, so DDP sees every forward it must synchronise."""
+
+    def __init__(self, model: torch.nn.Module, weights: torch.Tensor, streaming: bool, frames: torch.Tensor | None):
+        super().__init__()
+        self.model, self.streaming, self.frames = model, streaming, frames
+        self.register_buffer("weights", weights)
+
+    def forward(self, x: torch.Tensor, y: torch.Tensor, mask: torch.Tensor | None) -> torch.Tensor:
+        return _loss(self.model, x, y, self.weights, self.streaming, self.frames, mask)[0]
+
+
 def _batches(n: int, size: int, rng: np.random.Generator | None):
     order = rng.permutation(n) if rng is not None else np.arange(n)
     for i in range(0, n, size):
@@ -117,8 +130,10 @@ def fit(
     resume: bool = False,
 ) -> dict:
     """Train `model` (a `Normalised` GaitTCN) and keep the best weights by validation loss.
-    Writes `run_dir/checkpoint.pt` every epoch and returns the history."""
+    Writes `run_dir/checkpoint.pt` every epoch and returns the history. Under torchrun, the
+    processes share each batch (`distributed`)."""
     seed_everything(settings.seed, settings.threads)
+    w = distributed.world()
     run_dir.mkdir(parents=True, exist_ok=True)
     streaming = stream_data is not None
     weights = class_weights(train.y, n_classes)
@@ -144,21 +159,25 @@ def fit(
         total = length + settings.warmup
         scored = torch.linspace(total - length, total - 1, settings.loss_frames).round().long()
     stale = 0 if start_epoch == 0 else start_epoch - 1 - best["epoch"]
+    objective = distributed.wrap(Objective(model, weights, streaming, scored), w)
     for epoch in range(start_epoch, settings.epochs):
         t0 = time.perf_counter()
         model.train()
         total_loss, count = 0.0, 0
         batches = list(_batches(len(train), settings.batch, rng))[: settings.max_batches]
-        for rows in tqdm(batches, desc=f"epoch {epoch + 1}/{settings.epochs}", unit="batch", leave=False):
-            if len(rows) < 2:
-                continue  # batch norm needs two samples
-            x, y, mask = stream_data[0].get(rows) if streaming else (torch.from_numpy(train.x[rows]), torch.from_numpy(train.y[rows]), None)
-            loss, _ = _loss(model, x, y, weights, streaming, scored, mask)
+        for rows in tqdm(batches, desc=f"epoch {epoch + 1}/{settings.epochs}", unit="batch", leave=False, disable=not w.main):
+            if len(rows) < 2 * w.size:
+                continue  # batch norm needs two samples in every process's share
+            mine = w.share(rows)
+            x, y, mask = stream_data[0].get(mine) if streaming else (torch.from_numpy(train.x[mine]), torch.from_numpy(train.y[mine]), None)
+            loss = objective(x, y, mask)
             opt.zero_grad()
             loss.backward()
             opt.step()
-            total_loss += loss.item() * len(rows)
-            count += len(rows)
+            total_loss += loss.item() * len(mine)
+            count += len(mine)
+        total_loss, count = distributed.total([total_loss, count], w)
+        distributed.average_running_stats(model, w)
         val_loss, val_acc, val_f1 = evaluate_loss(model, val, weights, settings, stream_data[1] if streaming else None, scored)
         watched = val_loss if settings.monitor == "loss" else -val_f1  # lower is better
         sched.step(watched)
@@ -173,6 +192,10 @@ def fit(
             stale = 0
         else:
             stale += 1
+        if not w.main:
+            if stale >= settings.patience:
+                break
+            continue
         torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(), "history": history, "best": best, "epoch": epoch, "torch_rng": torch.get_rng_state()}, checkpoint)
         tqdm.write(f"epoch {epoch + 1}: train loss {history['train_loss'][-1]:.4f}  val loss {val_loss:.4f}  val acc {val_acc:.3f}  val macro-F1 {val_f1:.3f}  ({history['seconds'][-1]:.0f} s)")
         if stale >= settings.patience:
@@ -181,11 +204,11 @@ def fit(
     if best["state"] is not None:
         model.load_state_dict(best["state"])
     history["best_epoch"] = best["epoch"]
-    (run_dir / "history.json").write_text(json.dumps({**history, "settings": asdict(settings)}, indent=1))
+    if w.main:
+        (run_dir / "history.json").write_text(json.dumps({**history, "settings": asdict(settings)}, indent=1))
     return history
 
 
-@torch.no_grad()
 def macro_f1(y: np.ndarray, pred: np.ndarray) -> float:
     """Mean F1 over the classes present in `y`."""
     f1 = []
@@ -195,6 +218,7 @@ def macro_f1(y: np.ndarray, pred: np.ndarray) -> float:
     return float(np.mean(f1)) if f1 else 0.0
 
 
+@torch.no_grad()
 def evaluate_loss(model, windows: Windows, weights, settings: TrainSettings, stream: StreamingBatches | None, scored) -> tuple[float, float, float]:
     """Validation loss, accuracy and macro-F1 of the windows."""
     model.eval()

@@ -114,6 +114,40 @@ class Stepper:
         return out[0][0]
 
 
+def offline_path(path: Path) -> Path:
+    """Where a streaming model's offline graph lives: beside it, `NAME.offline.onnx`."""
+    return Path(path).with_suffix(".offline.onnx")
+
+
+class OfflinePass:
+    """The streaming model over many frames per call (its offline graph): `run(rows)` takes
+    the next (n, F) frames of one stream and gives their (n, classes) probabilities, the
+    state carried from the previous call, in calls of at most `chunk` frames. Equal to a
+    `Stepper` fed the same frames one at a time (`tests/test_offline.py`)."""
+
+    CHUNK = 1024  # frames per ONNX call (bench_offline.py: the fastest of 64 to 8192 here, within 10% from 256 to 2048)
+
+    def __init__(self, session, info: ModelInfo, chunk: int = CHUNK):
+        self.session, self.info, self.chunk = session, info, chunk
+        self._names = list(info.state)
+        self.reset()
+
+    def reset(self) -> None:
+        self._feed = {"count": np.zeros(1, np.float32), **{n: np.zeros(s, np.float32) for n, s in self.info.state.items()}}
+
+    def run(self, rows: np.ndarray) -> np.ndarray:
+        rows = np.asarray(rows, dtype=np.float32)
+        out = np.empty((len(rows), len(self.info.classes)), np.float32)
+        for start in range(0, len(rows), self.chunk):
+            self._feed["features"] = rows[None, start : start + self.chunk]
+            result = self.session.run(None, self._feed)
+            out[start : start + self.chunk] = result[0][0]
+            self._feed["count"] = result[1]
+            for name, value in zip(self._names, result[2:]):
+                self._feed[name] = value
+        return out
+
+
 class LoadedModel:
     def __init__(self, path: Path, info: ModelInfo, session, threads: int, spinning: bool):
         self.path, self.info, self._session = path, info, session
@@ -135,6 +169,32 @@ class LoadedModel:
         if self.kind != "streaming":
             raise ModelError(f"{self.path}: a {self.kind} model cannot be stepped frame by frame")
         return Stepper(self._session, self.info)
+
+    def offline_pass(self) -> OfflinePass | None:
+        """The offline graph beside a streaming model (loaded on first use), or None when
+        there is none (a model exported before offline graphs, or a window model). A graph
+        there that does not belong to these weights is refused."""
+        if self.kind != "streaming":
+            return None
+        if not hasattr(self, "_offline"):
+            self._offline = self._load_offline()
+        return None if self._offline is None else OfflinePass(self._offline, self.info)
+
+    def _load_offline(self):
+        import onnxruntime as ort
+
+        path = offline_path(self.path)
+        if not path.is_file():
+            return None
+        try:
+            session = ort.InferenceSession(str(path), session_options(self.threads, self.spinning), providers=["CPUExecutionProvider"])
+        except Exception as e:  # onnxruntime raises its own exception types for bad files
+            raise ModelError(f"{path}: not a readable ONNX model ({str(e).splitlines()[0][:120]})") from None
+        meta = dict(session.get_modelmeta().custom_metadata_map)
+        mine = self.info.metadata.get("gaitrt.weights_sha256")
+        if meta.get("gaitrt.kind") != "offline" or mine is None or meta.get("gaitrt.weights_sha256") != mine:
+            raise ModelError(f"{path}: not the offline graph of {self.path.name} (its weights differ or are not recorded); re-export both, or remove it to classify frame by frame")
+        return session
 
 
 class ClassicalModel:

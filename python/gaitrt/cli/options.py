@@ -7,7 +7,6 @@ from pathlib import Path
 
 import click
 
-from ..errors import ReadError
 from ..model import ENGINES
 from ..runtime.engines import DEFAULT_HOP
 from ..runtime.events import DEFAULT_HOLD
@@ -43,17 +42,9 @@ def reader_options(f):
 
 def _read_options(recording: Path, given: dict) -> dict:
     """The reader options the user gave, checked against the file's format (CLI syntax)."""
-    from ..sources.read import FORMAT_NAMES, READER_OPTIONS, sniff_format, unsupported_options
+    from ..sources.read import reader_options_for
 
-    options = {k: (str(v) if isinstance(v, Path) else v) for k, v in given.items() if v is not None}
-    if str(recording).startswith("natnet:"):
-        return options
-    fmt = sniff_format(recording)
-    bad = unsupported_options(fmt, options)
-    if bad:
-        flags = ", ".join(next(flag for table in READER_OPTIONS.values() for key, flag in table.items() if key == b) for b in bad)
-        raise ReadError(recording, f"{flags} does not apply to {FORMAT_NAMES[fmt]}")
-    return options
+    return reader_options_for(recording, given)
 
 
 

@@ -78,16 +78,35 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
 
 
 @main.command()
-@click.argument("recording", type=click.Path(dir_okay=False, path_type=Path))
-@click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), callback=_output_file, help="CSV of per-frame predictions.")
-@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), callback=_output_file, help="Draw the modes over time and the probabilities beneath (PNG, SVG or PDF; needs matplotlib).")
+@click.argument("paths", nargs=-1, required=True)
+@click.option("-o", "--output", type=click.Path(path_type=Path), help="One recording: the CSV of per-frame predictions. Several, a folder or a glob (quoted): the output folder, one CSV per input (NAME.modes.csv) and summary.csv.")
+@click.option("--plot", type=click.Path(dir_okay=False, path_type=Path), callback=_output_file, help="One recording: draw the modes over time and the probabilities beneath (PNG, SVG or PDF; needs matplotlib).")
 @click.option("--labels", "labels_path", type=click.Path(dir_okay=False, exists=True, path_type=Path), help="--plot: the truth to draw beside the modes (default: RECORDING's .labels.csv when there is one).")
+@click.option("--jobs", type=click.IntRange(min=1), default=1, show_default=True, help="Several recordings: worker processes on this machine.")
+@click.option("--ray", "ray_address", help="Several recordings: run them as Ray tasks, on 'local' (a cluster started on this machine, loopback only) or a cluster's address ('auto', ray://HOST:10001). The output folder must be shared by every node. Needs gaitrt[ray].")
+@click.option("--resume/--no-resume", default=True, show_default=True, help="Several recordings: skip those whose output is finished and up to date.")
+@click.option("--progress/--no-progress", default=None, help="Progress bars on stderr (default: when it is a terminal).")
 @engine_options
 @reader_options
-def classify(recording: Path, output: Path | None, plot: Path | None, labels_path: Path | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
-    """Classify every frame of RECORDING; write t, the reported mode, validity and the class
-    probabilities as CSV (the mode follows the probabilities by --hold model frames: the
-    hysteresis), and/or draw them (--plot)."""
+def classify(paths: tuple[str, ...], output: Path | None, plot: Path | None, labels_path: Path | None, jobs: int, ray_address: str | None, resume: bool, progress: bool | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
+    """Classify every frame of a recording (PATH) or of many (several PATHs, folders, globs);
+    write t, the reported mode, validity and the class probabilities as CSV (the mode follows
+    the probabilities by --hold model frames: the hysteresis), and/or draw them (--plot).
+    The streaming model runs over many frames per call (its offline graph): the same answers
+    as frame by frame, faster."""
+    one = len(paths) == 1 and not Path(paths[0]).is_dir() and not any(ch in paths[0] for ch in "*?[")  # a file, or a missing one the reader names
+    single = one and not (output is not None and (output.is_dir() or str(output).endswith("/"))) and jobs == 1 and ray_address is None
+    if single:
+        _classify_one(Path(paths[0]), output, plot, labels_path, model, engine, threads, hold, hop, read)
+        return
+    if output is None:
+        raise click.UsageError("several recordings: give the output folder, -o FOLDER")
+    if plot is not None or labels_path is not None:
+        raise click.UsageError("--plot and --labels draw one recording; give one PATH")
+    _classify_many(paths, output, jobs, ray_address, resume, sys.stderr.isatty() if progress is None else progress, model, engine, hold, hop, read)
+
+
+def _classify_one(recording: Path, output: Path | None, plot: Path | None, labels_path: Path | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, read: dict) -> None:
     from contextlib import ExitStack
     from typing import Callable
 
@@ -100,6 +119,8 @@ def classify(recording: Path, output: Path | None, plot: Path | None, labels_pat
 
     if output is None and plot is None:
         raise click.UsageError("give -o FILE.csv, --plot FILE.png, or both")
+    if output is not None and not output.parent.is_dir():
+        raise click.BadParameter(f"the folder {str(output.parent)!r} does not exist", param_hint="'-o' / '--output'")
     if plot is not None:
         _pyplot()  # a missing matplotlib is said now, not after the whole classification
     source = open_file(recording, **_read_options(recording, read))
@@ -109,7 +130,7 @@ def classify(recording: Path, output: Path | None, plot: Path | None, labels_pat
         sinks: list[Callable[[Prediction], None]] = [timeline] if plot is not None else []
         if output is not None:
             sinks.append(CsvSink(files.enter_context(open(output, "w", newline="")), classifier.classes))
-        summary = replay(source.frames(), classifier, realtime=False, sinks=sinks)
+        summary = replay(source.frames(), classifier, realtime=False, sinks=sinks, batched=True)
     if output is not None:
         click.echo(f"wrote {output}: {summary['frames']} frames")
     if plot is not None:
@@ -120,6 +141,35 @@ def classify(recording: Path, output: Path | None, plot: Path | None, labels_pat
         truth = read_labels(labels_path, np.array(timeline.t)) if labels_path is not None else None
         timeline.plot(plot, truth, title=f"{recording.name}: {summary['engine']} engine" + (f", truth from {labels_path.name}" if labels_path else ""))
         click.echo(f"wrote {plot}" + (f" (truth: {labels_path})" if labels_path else ""))
+
+
+def _classify_many(paths: tuple[str, ...], outdir: Path, jobs: int, ray_address: str | None, resume: bool, progress: bool, model: Path | None, engine: str | None, hold: int, hop: int, read: dict) -> None:
+    from ..archive import JobSettings, expand_inputs, plan_jobs, run_local, write_summary
+    from ..archive.summary import summary_lines
+    from ..model import select_model
+
+    if outdir.exists() and not outdir.is_dir():
+        raise click.BadParameter(f"{str(outdir)!r} is a file; several recordings need an output folder", param_hint="'-o' / '--output'")
+    settings = JobSettings(model=None if model is None else str(model.resolve()), engine=engine, hold=hold, hop=hop, read={k: (str(v) if isinstance(v, Path) else v) for k, v in read.items() if v is not None})
+    select_model(settings.model, engine)  # a bad model or engine is said once, before any file
+    inputs = expand_inputs(list(paths), exclude=outdir)
+    outdir.mkdir(parents=True, exist_ok=True)
+    planned = plan_jobs(inputs, outdir.resolve(), settings)
+    if ray_address is not None:
+        from ..archive.ray_tasks import run_ray
+
+        rows = run_ray(planned, ray_address, workers=jobs, resume=resume, progress=progress)
+    else:
+        rows = run_local(planned, jobs, resume=resume, progress=progress)
+    table = write_summary(rows, outdir)
+    for line in summary_lines(rows):
+        click.echo(line)
+    click.echo(f"wrote {table}")
+    failed = [r for r in rows if r["status"] == "failed"]
+    for r in failed:
+        click.echo(f"gaitrt: error: {r['error']}", err=True)
+    if failed:
+        sys.exit(EXIT_FAILED_RUN)
 
 
 @main.command()

@@ -28,20 +28,22 @@ import time
 from collections import Counter
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Iterable, Iterator
 
 import numpy as np
 
 from ..features import N_FEATURES, FeatureConfig, FeatureExtractor, check_feature_config, config_for
 from ..frames import Frame, Resampler
 from ..frames.guard import DROP, NEW_STREAM, order, sanitize
-from ..model import Model, select_model
+from ..model import LoadedModel, Model, OfflinePass, select_model
 from ..recording import Recording
 from .engines import DEFAULT_HOP, make_engine
 from .events import DEFAULT_HOLD, UNKNOWN, ModeEvent, ModeTracker
 
 if TYPE_CHECKING:
     from ..sources import Source
+
+OFFLINE_BATCH = 8192  # Classifier.classify: model frames per flush
 
 
 @dataclass(frozen=True)
@@ -131,6 +133,7 @@ class Classifier:
         self._valid = False
         self._last_t: float | None = None
         self.counts: Counter[str] = Counter()
+        self.batched = False  # whether `classify` ran the offline graph
 
     @classmethod
     def for_recording(cls, recording: Recording, model: Model | str | Path | None = None, **options) -> "Classifier":
@@ -162,47 +165,101 @@ class Classifier:
         return self._push(frame, start)
 
     def _push(self, frame: Frame, start: int) -> Prediction:
+        frame, verdict = self._admit(frame)
+        if verdict == DROP:
+            return self._dropped(frame, start)
+        event = self._new_stream(frame) if verdict == NEW_STREAM else None
+        ticks = self._ticks(frame)
+        for features, ok in ticks:
+            if ok:
+                probabilities = self.engine.push(features)
+            else:
+                if self._valid or self.engine.seen:
+                    self.engine.reset()
+                probabilities = None
+            event = self._decide(frame.t, probabilities, ok) or event
+        return self._answer(frame, start, event, len(ticks))
+
+    # The steps of one push, shared by `push_frame` and `classify`.
+
+    def _admit(self, frame: Frame) -> tuple[Frame, str]:
+        """The frame with unusable bodies marked, and its verdict (`frames.guard.order`)."""
         frame, marked = sanitize(frame)
         if marked:
             self.counts["bad_values"] += marked
         verdict = order(frame.t, self._last_t)
         if verdict == DROP:
             self.counts["dropped_frames"] += 1
-            elapsed = time.perf_counter_ns() - start
+        return frame, verdict
+
+    def _dropped(self, frame: Frame, start: int | None) -> Prediction:
+        elapsed = 0 if start is None else time.perf_counter_ns() - start
+        if start is not None:
             self.latency.add(elapsed)
-            return Prediction(frame.t, self.tracker.mode, self._probabilities, self._valid, elapsed / 1e9, None, dropped=True)
-        event = None
-        if verdict == NEW_STREAM:
-            self.counts["new_streams"] += 1
-            previous = self.tracker.mode
-            self.reset()
-            event = ModeEvent(frame.t, UNKNOWN, previous, 0.0) if previous != UNKNOWN else None
-        elif self._last_t is not None and frame.t - self._last_t > self.resampler.max_hole_s:
+        return Prediction(frame.t, self.tracker.mode, self._probabilities, self._valid, elapsed / 1e9, None, dropped=True)
+
+    def _new_stream(self, frame: Frame) -> ModeEvent | None:
+        self.counts["new_streams"] += 1
+        previous = self.tracker.mode
+        self.reset()
+        return ModeEvent(frame.t, UNKNOWN, previous, 0.0) if previous != UNKNOWN else None
+
+    def _ticks(self, frame: Frame) -> list[tuple[np.ndarray, bool]]:
+        """The accepted frame on the model clock: each tick's features and validity."""
+        if self._last_t is not None and frame.t - self._last_t > self.resampler.max_hole_s:
             self.counts["holes"] += 1
         self._last_t = frame.t
         if self._start_t is None:
             self._start_t = frame.t
-        ticks = self.resampler.push(frame)
-        for tick in ticks:
-            features, ok = self.extractor.push(tick.t, tick.base, tick.left, tick.right, base_quat=tick.base_quat, valid=tuple(bool(v) for v in tick.valid))
-            if ok:
-                self._probabilities = self.engine.push(features)
-            else:
-                if self._valid or self.engine.seen:
-                    self.engine.reset()
-                self._probabilities = None
-            self._valid = ok
-            # An event carries the time of the input frame that made it (what the caller
-            # pushed, and what every sink reports), not the model tick's.
-            event = self.tracker.update(frame.t, self._probabilities, ok) or event
-        if self.first_prediction_s is None and self._probabilities is not None:
+        return [
+            self.extractor.push(tick.t, tick.base, tick.left, tick.right, base_quat=tick.base_quat, valid=tuple(bool(v) for v in tick.valid))
+            for tick in self.resampler.push(frame)
+        ]
+
+    def _decide(self, t: float, probabilities: np.ndarray | None, ok: bool) -> ModeEvent | None:
+        self._probabilities, self._valid = probabilities, ok
+        # An event carries the time of the input frame that made it (what the caller
+        # pushed, and what every sink reports), not the model tick's.
+        return self.tracker.update(t, probabilities, ok)
+
+    def _answer(self, frame: Frame, start: int | None, event: ModeEvent | None, steps: int) -> Prediction:
+        if self.first_prediction_s is None and self._probabilities is not None and self._start_t is not None:
             self.first_prediction_s = frame.t - self._start_t
-        elapsed = time.perf_counter_ns() - start
-        self.latency.add(elapsed)
-        return Prediction(frame.t, self.tracker.mode, self._probabilities, self._valid, elapsed / 1e9, event, steps=len(ticks))
+        elapsed = 0 if start is None else time.perf_counter_ns() - start
+        if start is not None:
+            self.latency.add(elapsed)
+        return Prediction(frame.t, self.tracker.mode, self._probabilities, self._valid, elapsed / 1e9, event, steps=steps)
 
     def push_frame(self, frame: Frame) -> Prediction:
         return self._push(frame, time.perf_counter_ns())
+
+    def classify(self, frames: Iterable[Frame], *, batch: int = OFFLINE_BATCH) -> Iterator[Prediction]:
+        """Every frame's prediction, as `push_frame` gives it one frame at a time (the same
+        guard, resampling, features, validity resets, minimum context and hysteresis), for
+        a recording rather than a live stream: with a streaming model that has an offline
+        graph, the model runs over up to `batch` model frames per call, its state carried
+        from one call to the next (`OfflinePass`). Predictions come out in order, a batch
+        at a time, with `latency_s` 0 (no frame waits for its own answer here). Any other
+        model is pushed frame by frame."""
+        offline = self.model.offline_pass() if isinstance(self.model, LoadedModel) and self.engine.name == "streaming" else None
+        if offline is None:
+            yield from (self.push_frame(frame) for frame in frames)
+            return
+        self.batched = True
+        batcher = _Batch(self, offline)
+        for frame in frames:
+            frame, verdict = self._admit(frame)
+            if verdict == NEW_STREAM:
+                yield from batcher.flush()
+                batcher.restart()
+                batcher.add(frame, self._new_stream(frame), self._ticks(frame))
+            elif verdict == DROP:
+                batcher.add(frame, None, None)
+            else:
+                batcher.add(frame, None, self._ticks(frame))
+            if batcher.ticks >= batch:
+                yield from batcher.flush()
+        yield from batcher.flush()
 
     def warmup(self, frames: int = 200, freeze_gc: bool = True) -> dict:
         """Time the engine on `frames` synthetic model frames (then reset) and say whether it
@@ -226,3 +283,67 @@ class Classifier:
         p99 = float(np.percentile(times, 99)) / 1e6
         budget = self.latency.budget_s
         return {"p50_ms": float(np.median(times)) / 1e6, "p99_ms": p99, "budget_ms": None if budget is None else budget * 1e3, "fits": budget is None or p99 < budget * 1e3}
+
+
+class _Batch:
+    """`Classifier.classify`'s pending frames: each input frame with its new-stream event and
+    its ticks (None: dropped), until a flush runs the offline pass over all their valid
+    ticks and decides each frame in order, exactly as `_push` would have."""
+
+    def __init__(self, classifier: Classifier, offline: OfflinePass):
+        self.c, self.offline = classifier, offline
+        self.seen = 0  # valid model frames since the offline pass's last reset
+        self.frames: list[tuple[Frame, ModeEvent | None, int]] = []  # frame, event, tick count (-1: dropped)
+        self.rows: list[np.ndarray] = []
+        self.ok: list[bool] = []
+
+    @property
+    def ticks(self) -> int:
+        return len(self.ok)
+
+    def restart(self) -> None:
+        """A new stream: the model starts again from zero state."""
+        self.offline.reset()
+        self.seen = 0
+
+    def add(self, frame: Frame, event: ModeEvent | None, ticks: list[tuple[np.ndarray, bool]] | None) -> None:
+        self.frames.append((frame, event, -1 if ticks is None else len(ticks)))
+        for features, ok in ticks or ():
+            self.rows.append(features)
+            self.ok.append(ok)
+
+    def _probabilities(self) -> list[np.ndarray | None]:
+        """Each pending tick's probabilities (None: invalid, or before the minimum context)."""
+        ok = np.array(self.ok, bool)
+        out: list[np.ndarray | None] = [None] * len(ok)
+        start = 0
+        while start < len(ok):
+            if not ok[start]:
+                if self.seen:  # as the streaming engine: an invalid tick resets the model
+                    self.offline.reset()
+                    self.seen = 0
+                start += 1
+                continue
+            end = start
+            while end < len(ok) and ok[end]:
+                end += 1
+            p = self.offline.run(np.stack(self.rows[start:end]))
+            first = max(0, self.c.info.min_context - self.seen - 1)  # the run's first tick with an answer
+            out[start + first : end] = list(p[first:])
+            self.seen += end - start
+            start = end
+        return out
+
+    def flush(self) -> Iterator[Prediction]:
+        probabilities = self._probabilities() if self.ok else []
+        k = 0
+        frames, ok = self.frames, self.ok
+        self.frames, self.rows, self.ok = [], [], []
+        for frame, event, count in frames:
+            if count < 0:
+                yield self.c._dropped(frame, None)
+                continue
+            for j in range(k, k + count):
+                event = self.c._decide(frame.t, probabilities[j], ok[j]) or event
+            k += count
+            yield self.c._answer(frame, None, event, count)

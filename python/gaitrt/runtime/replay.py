@@ -9,7 +9,7 @@ steps of at most `MAX_WAIT_S` count towards the time in each mode."""
 from __future__ import annotations
 
 import time
-from typing import Callable, Iterable, Sequence
+from typing import Callable, Iterable, Iterator, Sequence
 
 from ..frames import Frame
 from .classifier import Classifier, Prediction
@@ -17,28 +17,41 @@ from .classifier import Classifier, Prediction
 MAX_WAIT_S = 1.0
 
 
-def replay(frames: Iterable[Frame], classifier: Classifier, *, realtime: bool, sinks: Sequence[Callable[[Prediction], None]]) -> dict:
-    """Push every frame; with `realtime`, wait until the wall clock reaches each frame's
-    time (relative to the frame that started the pacing) before pushing it. Returns the run's summary."""
-    time_in_mode: dict[str, float] = {}
+def paced(frames: Iterable[Frame]) -> Iterator[Frame]:
+    """The frames, each handed on once the wall clock reaches its time (relative to the frame
+    that started the pacing)."""
     wall0 = clock0 = 0.0
     last_t: float | None = None
-    paced = False  # whether (wall0, clock0) pace the frames
+    for frame in frames:
+        step = None if last_t is None else frame.t - last_t
+        if step is None or not 0 <= step <= MAX_WAIT_S:
+            wall0, clock0 = time.perf_counter(), frame.t
+        wait = (frame.t - clock0) - (time.perf_counter() - wall0)
+        if wait > 0:
+            time.sleep(wait)
+        last_t = frame.t
+        yield frame
+
+
+def replay(frames: Iterable[Frame], classifier: Classifier, *, realtime: bool, sinks: Sequence[Callable[[Prediction], None]], batched: bool = False) -> dict:
+    """Push every frame; with `realtime`, wait until the wall clock reaches each frame's
+    time before pushing it; with `batched` (not with `realtime`), classify them with
+    `Classifier.classify` (the offline graph where the model has one: the same answers,
+    many frames per model call). Returns the run's summary."""
+    if realtime:
+        predictions: Iterable[Prediction] = (classifier.push_frame(frame) for frame in paced(frames))
+    elif batched:
+        predictions = classifier.classify(frames)
+    else:
+        predictions = (classifier.push_frame(frame) for frame in frames)
+    time_in_mode: dict[str, float] = {}
     frames_seen = 0
     previous: Prediction | None = None
-    for frame in frames:
-        step: float | None = None if last_t is None else frame.t - last_t
-        if realtime:
-            if not paced or step is None or not 0 <= step <= MAX_WAIT_S:
-                wall0, clock0, paced = time.perf_counter(), frame.t, True
-            wait = (frame.t - clock0) - (time.perf_counter() - wall0)
-            if wait > 0:
-                time.sleep(wait)
-        p = classifier.push_frame(frame)
+    for p in predictions:
+        step = None if previous is None else p.t - previous.t
         if previous is not None and step is not None and 0 < step <= MAX_WAIT_S:
             time_in_mode[previous.mode] = time_in_mode.get(previous.mode, 0.0) + step
         previous = p
-        last_t = frame.t
         frames_seen += 1
         for sink in sinks:
             sink(p)
@@ -48,6 +61,7 @@ def replay(frames: Iterable[Frame], classifier: Classifier, *, realtime: bool, s
         "time_per_mode_s": dict(time_in_mode),
         "first_prediction_s": classifier.first_prediction_s,
         "engine": classifier.engine_name,
+        "offline_graph": classifier.batched,
         "model": str(classifier.model.path),
         "model_rate_hz": classifier.info.rate_hz,
         "latency": classifier.latency.summary(),

@@ -22,6 +22,7 @@ forward kinematics to the world positions of the pelvis and both feet.
 
 from __future__ import annotations
 
+import io
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -167,6 +168,13 @@ def parse_bvh(path: Path, text: str) -> tuple[list[Joint], np.ndarray, float]:
     if len(rows) < n_frames:
         last_line = rows[-1][0] + 1 if rows else first
         raise ReadError(path, f"the header announces {n_frames} frames but the file holds {len(rows)} (truncated?)", last_line)
+    if n_frames:
+        try:  # the whole block at once (numpy's C parser); any doubt and the line-by-line pass below names the cell
+            block = np.loadtxt(io.StringIO("\n".join(line for _, line in rows[:n_frames])), dtype=float, comments=None, ndmin=2)
+            if block.shape == (n_frames, width):
+                return joint_list, block, frame_time
+        except ValueError:
+            pass
     motion = np.empty((n_frames, width))
     for k, (i, line) in enumerate(rows[:n_frames]):
         found = list(_token_re.finditer(line))

@@ -67,6 +67,20 @@ def sniff_format(path: str | Path) -> str:
     raise ReadError(path, "not a recognised recording: expected a BVH (HIERARCHY), an AMC (:FULLY-SPECIFIED), a Motive CSV (Format Version,...), a TRC (PathFileType) or a C3D", 1, 1)
 
 
+def reader_options_for(path: str | Path, given: dict) -> dict:
+    """The reader options given (None: not given) that a file's format takes, as its reader
+    takes them; one that does not apply is a ReadError naming its command-line flag."""
+    options = {k: (str(v) if isinstance(v, Path) else v) for k, v in given.items() if v is not None}
+    if str(path).startswith("natnet:"):
+        return options
+    fmt = sniff_format(path)
+    bad = unsupported_options(fmt, options)
+    if bad:
+        flags = ", ".join(next(flag for table in READER_OPTIONS.values() for key, flag in table.items() if key == b) for b in bad)
+        raise ReadError(Path(path), f"{flags} does not apply to {FORMAT_NAMES[fmt]}")
+    return options
+
+
 def read_recording(path: str | Path, *, format: str | None = None, **options: object) -> Recording:
     """Read a recording of the waist and both feet. `format` overrides the content sniffing;
     the other options go to the format's reader (body or joint names, units, ...)."""
