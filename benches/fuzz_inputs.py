@@ -1,5 +1,7 @@
 """Coverage-guided fuzzing (atheris, libFuzzer) of everything that reads outside input: the
-recording readers (Motive CSV, BVH, AMC with its ASF, TRC, C3D) followed by the features, the label
+recording readers (Motive CSV, BVH, AMC with its ASF, TRC, C3D) followed by the features; the
+C3D layout checks alone (`c3d-layout`: the project's own part of reading a C3D, which decides
+what reaches ezc3d; ezc3d itself runs in a child process, a few inputs a second); the label
 files, `gaitrt serve`'s messages and NatNet frame and model packets. A reader may only fail
 with its own error (ReadError, FeatureError, MessageError, NatNetError); anything else is a
 crash, and the run says so and fails. Prints a table and writes results/fuzz.json
@@ -26,7 +28,7 @@ from pathlib import Path
 
 from _common import DATA, write
 
-TARGETS = ("csv", "bvh", "amc", "trc", "c3d", "labels", "message", "natnet")
+TARGETS = ("csv", "bvh", "amc", "trc", "c3d", "c3d-layout", "labels", "message", "natnet")
 SEED_FILES = {
     "csv": "motive_csv/cmuphyscomp_hmv-s16/sample_optitrack_take.csv",
     "bvh": "bandai_namco_motiondataset/dataset-2/data/dataset-2_walk_normal_001.bvh",
@@ -45,7 +47,7 @@ def _seeds(target: str, folder: Path) -> None:
             (folder / "seed").write_bytes(b"".join(lines[:end]))
         else:
             (folder / "seed").write_bytes(b"".join(lines[:SEED_LINES]))
-    elif target in ("trc", "c3d"):
+    elif target in ("trc", "c3d", "c3d-layout"):
         from gaitrt.simulate import simulate
         from gaitrt.simulate.markers import plug_in_gait_markers, write_c3d, write_trc
 
@@ -101,6 +103,18 @@ def _target(name: str, scratch: Path):
                 pass
 
         return read
+    if name == "c3d-layout":  # the checks that decide what reaches ezc3d, in this process: a million fit in minutes
+        from gaitrt.sources.c3d import check_layout
+
+        path = scratch / "input.c3d"
+
+        def layout(data: bytes) -> None:
+            try:
+                check_layout(path, data)
+            except ReadError:
+                pass
+
+        return layout
     if name == "labels":
         import numpy as np
 

@@ -228,8 +228,13 @@ def main() -> None:
     t0 = time.perf_counter()
     for f in recording_frames(rec):
         c.push_frame(f)
-    results["throughput"] = {"classify_frames_per_s": len(rec) / (time.perf_counter() - t0), "startup_s": startup, "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
-    print(f"classify {results['throughput']['classify_frames_per_s']:.0f} frames/s, start-up {startup * 1e3:.0f} ms, peak RSS {results['throughput']['peak_rss_mb']:.0f} MB")
+    stepped = len(rec) / (time.perf_counter() - t0)
+    c = Classifier.for_recording(rec, bundled_model_path(ENGINES["streaming"]))
+    t0 = time.perf_counter()
+    for _ in c.classify(recording_frames(rec)):  # as `gaitrt classify` runs: the offline graph
+        pass
+    results["throughput"] = {"classify_frames_per_s": len(rec) / (time.perf_counter() - t0), "stepped_frames_per_s": stepped, "startup_s": startup, "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024}
+    print(f"classify {results['throughput']['classify_frames_per_s']:.0f} frames/s (frame by frame {stepped:.0f}), start-up {startup * 1e3:.0f} ms, peak RSS {results['throughput']['peak_rss_mb']:.0f} MB")
 
     results["figures"] = figures(results, out)
     if args.runs:  # the shipped streaming model's confusion matrix, from its training run
@@ -275,7 +280,7 @@ def report(r: dict) -> str:
             lines.append(f"| {name} | {t['accuracy']:.3f} | {t['specificity']:.3f} | {t['sensitivity']:.3f} | {t['auc']:.3f} | {t['mcc']:.3f} |")
         lines.append("")
     t = r["throughput"]
-    lines += ["## Offline", "", f"`classify` {t['classify_frames_per_s']:.0f} frames/s (streaming engine, one thread); start-up {t['startup_s'] * 1e3:.0f} ms (model load and warm-up); peak RSS {t['peak_rss_mb']:.0f} MB.", "", "## Where gaitrt is behind", "",
+    lines += ["## Offline", "", f"`classify` {t['classify_frames_per_s']:.0f} frames/s (the streaming model's offline graph, one thread; frame by frame {t.get('stepped_frames_per_s', float('nan')):.0f}); start-up {t['startup_s'] * 1e3:.0f} ms (model load and warm-up); peak RSS {t['peak_rss_mb']:.0f} MB.", "", "## Where gaitrt is behind", "",
               "- Detection delay on joined clips is longer than the literature's 300 to 650 ms whenever the median above exceeds 650 ms: the 200-frame context (1.67 s) and the hysteresis (0.1 s) both add to it.",
               "- The classical engine can only decide once per stride, and has no class for standing.", "", "Figures: " + ", ".join(r["figures"])]
     return "\n".join(lines) + "\n"

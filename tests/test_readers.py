@@ -249,6 +249,32 @@ def test_an_amc_with_a_short_bone_line_names_the_line(tmp_path):
     assert e.value.line == 4
 
 
+def test_an_amc_value_that_is_not_a_number_names_its_line(tmp_path):
+    # The values are converted all at once; the line is found again when one is bad.
+    (tmp_path / "skeleton.asf").write_text(ASF)
+    path = tmp_path / "bad_120.amc"
+    path.write_text(":FULLY-SPECIFIED\n:DEGREES\n" + amc_frame(1) + amc_frame(2).replace("lfemur 0.0", "lfemur x0.5"))
+    with pytest.raises(ReadError, match="expected a number for lfemur, found 'x0.5'") as e:
+        gaitrt.read_recording(path)
+    assert e.value.line == 11  # frame 2's lfemur line
+
+
+def test_an_amc_frame_without_a_bone_that_others_have_is_named(tmp_path):
+    (tmp_path / "skeleton.asf").write_text(ASF)
+    path = tmp_path / "bad_120.amc"
+    path.write_text(":FULLY-SPECIFIED\n:DEGREES\n" + amc_frame(1) + amc_frame(2).replace("ltibia 0\n", "") + amc_frame(3))
+    with pytest.raises(ReadError, match="frame 2 has no values for ltibia"):
+        gaitrt.read_recording(path)
+
+
+def test_an_amc_bone_given_twice_in_a_frame_keeps_the_last(tmp_path):
+    (tmp_path / "skeleton.asf").write_text(ASF)
+    path = tmp_path / "twice_120.amc"
+    path.write_text(":FULLY-SPECIFIED\n:DEGREES\n" + amc_frame(1).replace("lfemur 0.0\n", "lfemur 45\nlfemur 90\n") + amc_frame(2, lfemur=90))
+    rec = gaitrt.read_recording(path)
+    assert np.allclose(rec.left[0], rec.left[1])
+
+
 # --- mutated Motive files ------------------------------------------------------------------
 
 BASE_TEXT = motive_text(rows=None)

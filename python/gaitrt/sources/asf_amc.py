@@ -124,37 +124,51 @@ def parse_asf(path: str | Path, text: str | None = None) -> Skeleton:
 
 
 def parse_amc(path: Path, skeleton: Skeleton, text: str) -> dict[str, np.ndarray]:
-    """Per bone (and 'root') an array (frames, dof values)."""
+    """Per bone (and 'root') an array (frames, dof values). The lines are checked one by one
+    (frame numbers, bone names, value counts); the values are converted all at once, and only
+    when one is not a number does a second pass find its line."""
     widths = {name: len(b.dof) for name, b in skeleton.bones.items()}
     widths["root"] = len(skeleton.root_order)
-    frames: list[dict[str, list[float]]] = []
+    n_frames = 0
+    cells: list[str] = []
+    starts: dict[str, dict[int, int]] = {}  # bone -> frame -> where its values start in `cells` (a repeat replaces)
+    lines: list[tuple[int, int, str]] = []  # (line number, start, bone): for naming a bad value
     for line_no, raw in enumerate(text.splitlines(), start=1):
         line = raw.strip()
         if not line or line.startswith("#") or line.startswith(":"):
             continue
         parts = line.split()
         if len(parts) == 1 and parts[0].isdigit():
-            frames.append({})
+            n_frames += 1
             continue
-        if not frames:
+        if not n_frames:
             raise ReadError(path, f"expected a frame number before bone values, found {parts[0]!r}", line_no, 1)
         name = parts[0]
         if name not in widths:
             raise ReadError(path, f"bone {name!r} is not in the skeleton", line_no, 1)
         if len(parts) - 1 != widths[name]:
             raise ReadError(path, f"expected {widths[name]} values for {name}, found {len(parts) - 1}", line_no)
-        frames[-1][name] = _numbers(path, line_no, parts[1:], name)
-    if not frames:
+        starts.setdefault(name, {})[n_frames - 1] = len(cells)
+        lines.append((line_no, len(cells), name))
+        cells.extend(parts[1:])
+    if not n_frames:
         raise ReadError(path, "no frames found (expected a frame number line followed by bone values)")
+    try:
+        values = np.array(cells, dtype=float)
+    except ValueError:
+        for line_no, at, name in lines:
+            _numbers(path, line_no, cells[at : at + widths[name]], name)  # raises, naming the line
+        raise
     out: dict[str, np.ndarray] = {}
     for name, width in widths.items():
-        rows = [f.get(name) for f in frames]
-        if all(r is None for r in rows):
+        if name not in starts:
             continue
-        if any(r is None for r in rows):
-            first = next(i for i, r in enumerate(rows) if r is None)
-            raise ReadError(path, f"frame {first + 1} has no values for {name}")
-        out[name] = np.array(rows, dtype=float).reshape(len(frames), width)
+        at = np.full(n_frames, -1)
+        for frame, start in starts[name].items():
+            at[frame] = start
+        if (at < 0).any():
+            raise ReadError(path, f"frame {int(np.argmax(at < 0)) + 1} has no values for {name}")
+        out[name] = values[at[:, None] + np.arange(width)].reshape(n_frames, width)
     if "root" not in out:
         raise ReadError(path, "no root values in any frame")
     return out
