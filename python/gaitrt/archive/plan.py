@@ -29,6 +29,7 @@ class JobSettings:
     engine: str | None = None
     hold: int | None = None
     hop: int | None = None
+    threads: int = 1  # onnxruntime threads per worker
     read: dict = field(default_factory=dict)  # reader options: base, left, right, scale, markers, ...
 
 

@@ -53,13 +53,13 @@ def _write_atomically(path: Path, write: Callable[[Path], None]) -> None:
         tmp.unlink(missing_ok=True)
 
 
-_models: dict[tuple[str | None, str | None], Model] = {}  # loaded once per worker process, not once per file
+_models: dict[tuple[str | None, str | None, int], Model] = {}  # loaded once per worker process, not once per file
 
 
 def _model(settings: JobSettings) -> Model:
-    key = (settings.model, settings.engine)
+    key = (settings.model, settings.engine, settings.threads)
     if key not in _models:
-        _models[key] = select_model(settings.model, settings.engine)
+        _models[key] = select_model(settings.model, settings.engine, threads=settings.threads)
     return _models[key]
 
 

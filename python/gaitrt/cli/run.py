@@ -103,7 +103,7 @@ def classify(paths: tuple[str, ...], output: Path | None, plot: Path | None, lab
         raise click.UsageError("several recordings: give the output folder, -o FOLDER")
     if plot is not None or labels_path is not None:
         raise click.UsageError("--plot and --labels draw one recording; give one PATH")
-    _classify_many(paths, output, jobs, ray_address, resume, sys.stderr.isatty() if progress is None else progress, model, engine, hold, hop, read)
+    _classify_many(paths, output, jobs, ray_address, resume, sys.stderr.isatty() if progress is None else progress, model, engine, threads, hold, hop, read)
 
 
 def _classify_one(recording: Path, output: Path | None, plot: Path | None, labels_path: Path | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, read: dict) -> None:
@@ -143,14 +143,14 @@ def _classify_one(recording: Path, output: Path | None, plot: Path | None, label
         click.echo(f"wrote {plot}" + (f" (truth: {labels_path})" if labels_path else ""))
 
 
-def _classify_many(paths: tuple[str, ...], outdir: Path, jobs: int, ray_address: str | None, resume: bool, progress: bool, model: Path | None, engine: str | None, hold: int, hop: int, read: dict) -> None:
+def _classify_many(paths: tuple[str, ...], outdir: Path, jobs: int, ray_address: str | None, resume: bool, progress: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, read: dict) -> None:
     from ..archive import JobSettings, expand_inputs, plan_jobs, run_local, write_summary
     from ..archive.summary import summary_lines
     from ..model import select_model
 
     if outdir.exists() and not outdir.is_dir():
         raise click.BadParameter(f"{str(outdir)!r} is a file; several recordings need an output folder", param_hint="'-o' / '--output'")
-    settings = JobSettings(model=None if model is None else str(model.resolve()), engine=engine, hold=hold, hop=hop, read={k: (str(v) if isinstance(v, Path) else v) for k, v in read.items() if v is not None})
+    settings = JobSettings(model=None if model is None else str(model.resolve()), engine=engine, hold=hold, hop=hop, threads=threads, read={k: (str(v) if isinstance(v, Path) else v) for k, v in read.items() if v is not None})
     select_model(settings.model, engine)  # a bad model or engine is said once, before any file
     inputs = expand_inputs(list(paths), exclude=outdir)
     outdir.mkdir(parents=True, exist_ok=True)

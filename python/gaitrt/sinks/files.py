@@ -27,7 +27,8 @@ class JsonLinesSink:
 class CsvSink:
     """One row per input frame: t, the reported mode (after the hysteresis: it follows the
     probabilities by `hold` model frames), validity, one probability per class (the model's,
-    as they are), latency."""
+    as they are), latency (0 when classified with the offline graph: no frame waits for its
+    own answer there)."""
 
     def __init__(self, out: IO[str], classes: list[str]):
         self.writer = csv.writer(out, lineterminator="\n")

@@ -163,12 +163,12 @@ def parse_amc(path: Path, skeleton: Skeleton, text: str) -> dict[str, np.ndarray
     for name, width in widths.items():
         if name not in starts:
             continue
-        at = np.full(n_frames, -1)
+        begin = np.full(n_frames, -1)
         for frame, start in starts[name].items():
-            at[frame] = start
-        if (at < 0).any():
-            raise ReadError(path, f"frame {int(np.argmax(at < 0)) + 1} has no values for {name}")
-        out[name] = values[at[:, None] + np.arange(width)].reshape(n_frames, width)
+            begin[frame] = start
+        if (begin < 0).any():
+            raise ReadError(path, f"frame {int(np.argmax(begin < 0)) + 1} has no values for {name}")
+        out[name] = values[begin[:, None] + np.arange(width)].reshape(n_frames, width)
     if "root" not in out:
         raise ReadError(path, "no root values in any frame")
     return out
