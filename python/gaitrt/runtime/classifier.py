@@ -7,6 +7,8 @@ rate (it is resampled to the model's) and returns a `Prediction`: the current mo
 class probabilities, whether the input is valid, and the frame's end-to-end latency
 (resampling, features and inference; timed with perf_counter_ns). Frames whose latency
 exceeds the budget (default: the input frame period) are counted as misses.
+`Classifier.classify(frames)` gives the same predictions for a whole recording, with the
+streaming model's offline graph run over thousands of frames per call (`gaitrt classify`).
 
 On invalid input (a body lost longer than the extractor bridges) the engine is reset and
 the mode is `unknown`; after recovery the first answer comes once the model has
