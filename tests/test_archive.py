@@ -109,3 +109,28 @@ def test_a_ray_cluster_on_loopback_gives_the_local_outputs(archive, tmp_path):
     assert "3 classified" in done.stdout
     for produced in local.rglob("*.modes.csv"):
         assert (on_ray / produced.relative_to(local)).read_text() == produced.read_text()
+
+
+def test_ctrl_c_lets_running_files_finish_and_the_next_run_resumes(tmp_path):
+    import signal
+
+    folder = tmp_path / "takes"
+    folder.mkdir()
+    rec, labels = simulate("walk 3s")
+    for i in range(30):
+        write_simulated(rec, labels, folder / f"take{i:02d}.csv")
+    out = tmp_path / "out"
+    cmd = [sys.executable, "-m", "gaitrt.cli", "classify", str(folder), "-o", str(out), "--jobs", "2", "--no-progress"]
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (out.exists() and any(out.rglob("*.summary.json"))):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGINT)  # as Ctrl-C, to the command alone
+    _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 130, err[-2000:]
+    assert "interrupted" in err and "Traceback" not in err
+    done = len(list(out.rglob("*.summary.json")))
+    assert 1 <= done < 30
+    assert len(list(out.rglob("*.modes.csv"))) == done and not list(out.rglob(".*.tmp"))  # whole outputs only
+    again = _classify(str(folder), "-o", str(out))
+    assert again.exit_code == 0 and f"{30 - done} classified, {done} already done" in again.output

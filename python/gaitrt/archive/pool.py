@@ -1,11 +1,13 @@
 """An archive run on this machine: the jobs on `workers` processes (in this process when 1),
 with a progress bar over files and one over frames (workers report every few thousand
-frames through a queue)."""
+frames through a queue). Ctrl-C starts no new file and lets the running ones finish; every
+output is written whole or not at all, so the next run resumes."""
 
 from __future__ import annotations
 
 import multiprocessing
 import queue as queues
+import signal
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Callable
 
@@ -20,6 +22,7 @@ _progress_queue = None  # a worker's end of the frames queue
 def _start_worker(q) -> None:
     global _progress_queue
     _progress_queue = q
+    signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the parent's to handle: it lets running files finish
 
 
 def _run_in_worker(job: Job, resume: bool) -> dict:
@@ -70,11 +73,15 @@ def run_local(jobs: list[Job], workers: int = 1, *, resume: bool = True, progres
             q = ctx.Queue()
             with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_start_worker, initargs=(q,)) as pool:
                 pending = {pool.submit(_run_in_worker, job, resume): i for i, job in enumerate(jobs)}
-                while pending:
-                    done, _ = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
-                    _drain(q, bars)
-                    for future in done:
-                        finished(pending.pop(future), future.result())
+                try:
+                    while pending:
+                        done, _ = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
+                        _drain(q, bars)
+                        for future in done:
+                            finished(pending.pop(future), future.result())
+                except KeyboardInterrupt:  # no new file starts; those running finish (their outputs are whole)
+                    pool.shutdown(wait=True, cancel_futures=True)
+                    raise
                 _drain(q, bars)
     finally:
         bars.close()

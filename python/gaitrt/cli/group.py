@@ -16,6 +16,7 @@ from ..errors import GaitrtError, ReadError
 
 EXIT_BAD_INPUT = 2  # a bad file, option, model or stream (click's usage errors use 2 too)
 EXIT_FAILED_RUN = 1  # the run went through and produced nothing
+EXIT_INTERRUPTED = 130  # Ctrl-C (128 + SIGINT), as a shell reports it
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None) -> None:

@@ -10,7 +10,7 @@ import click
 import numpy as np
 
 from ..recording import UP_AXES
-from .group import EXIT_FAILED_RUN, main
+from .group import EXIT_FAILED_RUN, EXIT_INTERRUPTED, main
 from .options import _classifier, _output_file, _read_options, engine_options, reader_options
 
 
@@ -155,12 +155,16 @@ def _classify_many(paths: tuple[str, ...], outdir: Path, jobs: int, ray_address:
     inputs = expand_inputs(list(paths), exclude=outdir)
     outdir.mkdir(parents=True, exist_ok=True)
     planned = plan_jobs(inputs, outdir.resolve(), settings)
-    if ray_address is not None:
-        from ..archive.ray_tasks import run_ray
+    try:
+        if ray_address is not None:
+            from ..archive.ray_tasks import run_ray
 
-        rows = run_ray(planned, ray_address, workers=jobs, resume=resume, progress=progress)
-    else:
-        rows = run_local(planned, jobs, resume=resume, progress=progress)
+            rows = run_ray(planned, ray_address, workers=jobs, resume=resume, progress=progress)
+        else:
+            rows = run_local(planned, jobs, resume=resume, progress=progress)
+    except KeyboardInterrupt:
+        click.echo(f"gaitrt: interrupted; the finished outputs in {outdir} are kept, and the same command resumes", err=True)
+        sys.exit(EXIT_INTERRUPTED)
     table = write_summary(rows, outdir)
     for line in summary_lines(rows):
         click.echo(line)
