@@ -116,7 +116,7 @@ def test_ctrl_c_lets_running_files_finish_and_the_next_run_resumes(tmp_path):
 
     folder = tmp_path / "takes"
     folder.mkdir()
-    rec, labels = simulate("walk 3s")
+    rec, labels = simulate("walk 20s")  # long enough that the run is still going when the signal comes
     for i in range(30):
         write_simulated(rec, labels, folder / f"take{i:02d}.csv")
     out = tmp_path / "out"

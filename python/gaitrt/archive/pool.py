@@ -72,8 +72,10 @@ def run_local(jobs: list[Job], workers: int = 1, *, resume: bool = True, progres
             ctx = multiprocessing.get_context("spawn")  # no fork of a process that may hold onnxruntime threads
             q = ctx.Queue()
             with ProcessPoolExecutor(workers, mp_context=ctx, initializer=_start_worker, initargs=(q,)) as pool:
-                pending = {pool.submit(_run_in_worker, job, resume): i for i, job in enumerate(jobs)}
+                pending = {}
                 try:
+                    for i, job in enumerate(jobs):
+                        pending[pool.submit(_run_in_worker, job, resume)] = i
                     while pending:
                         done, _ = wait(pending, timeout=0.2, return_when=FIRST_COMPLETED)
                         _drain(q, bars)
