@@ -120,7 +120,11 @@ def test_ctrl_c_lets_running_files_finish_and_the_next_run_resumes(tmp_path):
     for i in range(30):
         write_simulated(rec, labels, folder / f"take{i:02d}.csv")
     out = tmp_path / "out"
-    cmd = [sys.executable, "-m", "gaitrt.cli", "classify", str(folder), "-o", str(out), "--jobs", "2", "--no-progress"]
+    # Python turns SIGINT into KeyboardInterrupt only if its parent left SIGINT alone; a CI
+    # runner started in the background may ignore it, so the child says so itself.
+    argv = ["gaitrt", "classify", str(folder), "-o", str(out), "--jobs", "2", "--no-progress"]
+    start = f"import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); sys.argv = {argv!r}; runpy.run_module('gaitrt.cli', run_name='__main__')"
+    cmd = [sys.executable, "-c", start]
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
     while time.time() < deadline and not (out.exists() and any(out.rglob("*.summary.json"))):
