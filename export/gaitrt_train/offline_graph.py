@@ -4,7 +4,7 @@ training run it came from (the bundled model's, for one):
     python -m gaitrt_train.offline_graph RUN_DIR STREAMING.onnx
 
 The run's weights must be the file's: the file's answers on a test sequence are compared
-with the run's model stepped in PyTorch before anything is written. Then the file gets the
+with the run's model in PyTorch (`onnx_export.parity`) before anything is written. Then the file gets the
 weights' digest (its other metadata unchanged) and `STREAMING.offline.onnx` is written
 beside it.
 """
@@ -16,14 +16,11 @@ import json
 from pathlib import Path
 
 import numpy as np
-import onnx
-import torch
 
 from gaitrt.model import load_model
 
-from .onnx_export import _save_with_metadata, export_offline_model, weights_digest
+from .onnx_export import _save_with_metadata, export_offline_model, metadata_of, parity, weights_digest
 from .runs import load_run
-from .step import StepModel
 
 SAME = 1e-5  # max |probability difference| for the file and the run to be one model
 
@@ -31,20 +28,10 @@ SAME = 1e-5  # max |probability difference| for the file and the run to be one m
 def add_offline_graph(run: Path, step_path: Path) -> Path:
     model, _ = load_run(run)
     rows = np.random.default_rng(0).normal(0.0, 0.5, (300, model.lo.numel())).astype(np.float32)
-    stepper = load_model(step_path).stepper()
-    got = np.stack([stepper.step(r) for r in rows])
-    step = StepModel(model).eval()
-    state = step.initial_state()
-    count = torch.zeros(1)
-    want = []
-    with torch.no_grad():
-        for r in rows:
-            p, count, *state = step(torch.from_numpy(r)[None], count, *state)
-            want.append(p[0].numpy())
-    gap = float(np.abs(np.stack(want) - got).max())
+    gap = parity(model, step_path, rows)  # the file stepped, against the run's model in PyTorch
     if gap > SAME:
         raise SystemExit(f"{step_path}: not the weights of {run} (answers differ by {gap:.2g})")
-    meta = {p.key: p.value for p in onnx.load(str(step_path)).metadata_props}
+    meta = metadata_of(step_path)
     meta["gaitrt.weights_sha256"] = weights_digest(model)
     _save_with_metadata(step_path, meta)
     return export_offline_model(model, step_path)

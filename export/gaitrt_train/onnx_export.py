@@ -55,10 +55,13 @@ def _metadata(kind: str, classes: list[str], rate_hz: float, window: int, min_co
     return meta
 
 
+def metadata_of(path: Path) -> dict[str, str]:
+    return {p.key: p.value for p in onnx.load(str(path)).metadata_props}
+
+
 def stamp_feature_config(path: Path) -> None:
     """Record the training's feature settings in a model exported before they were recorded."""
-    model = onnx.load(str(path))
-    meta = {p.key: p.value for p in model.metadata_props}
+    meta = metadata_of(path)
     meta.setdefault("gaitrt.feature_config", json.dumps(TRAINING_FEATURE_CONFIG))
     _save_with_metadata(path, meta)
 
@@ -134,7 +137,7 @@ def export_offline_model(normalised: Normalised, step_path: Path) -> Path:
             output_names=["probabilities", "count_out", *[f"{n}_out" for n in names]],
             dynamic_axes={"features": {1: "frames"}, "probabilities": {1: "frames"}}, opset_version=OPSET, dynamo=False,
         )
-    meta = {p.key: p.value for p in onnx.load(str(step_path)).metadata_props}
+    meta = metadata_of(step_path)
     meta["gaitrt.kind"] = "offline"
     meta["gaitrt.weights_sha256"] = weights_digest(normalised)
     _save_with_metadata(path, meta)

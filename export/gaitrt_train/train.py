@@ -192,14 +192,12 @@ def fit(
             stale = 0
         else:
             stale += 1
-        if not w.main:
-            if stale >= settings.patience:
-                break
-            continue
-        torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(), "history": history, "best": best, "epoch": epoch, "torch_rng": torch.get_rng_state()}, checkpoint)
-        tqdm.write(f"epoch {epoch + 1}: train loss {history['train_loss'][-1]:.4f}  val loss {val_loss:.4f}  val acc {val_acc:.3f}  val macro-F1 {val_f1:.3f}  ({history['seconds'][-1]:.0f} s)")
+        if w.main:  # under torchrun the others only train along
+            torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(), "history": history, "best": best, "epoch": epoch, "torch_rng": torch.get_rng_state()}, checkpoint)
+            tqdm.write(f"epoch {epoch + 1}: train loss {history['train_loss'][-1]:.4f}  val loss {val_loss:.4f}  val acc {val_acc:.3f}  val macro-F1 {val_f1:.3f}  ({history['seconds'][-1]:.0f} s)")
         if stale >= settings.patience:
-            tqdm.write(f"early stop: no better validation {settings.monitor} for {settings.patience} epochs")
+            if w.main:
+                tqdm.write(f"early stop: no better validation {settings.monitor} for {settings.patience} epochs")
             break
     if best["state"] is not None:
         model.load_state_dict(best["state"])

@@ -40,11 +40,7 @@ def finished_row(job: Job) -> dict | None:
     return {**row, "status": "skipped"} if same else None
 
 
-def _write_text(path: Path, text: str) -> None:
-    path.write_text(text)
-
-
-def _write_atomically(path: Path, write: Callable[[Path], None]) -> None:
+def _write_atomically(path: Path, write: Callable[[Path], object]) -> None:
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         write(tmp)
@@ -112,7 +108,7 @@ def run_job(job: Job, progress: Callable[[int], None] | None = None, resume: boo
         row.update(status="failed", error=f"{job.input}: {type(e).__name__}: {e}")
     row["seconds"] = round(time.perf_counter() - t0, 3)
     if row["status"] == "done":
-        _write_atomically(job.row_path, lambda tmp: _write_text(tmp, json.dumps(row)))
+        _write_atomically(job.row_path, lambda tmp: tmp.write_text(json.dumps(row)))
     else:
         job.row_path.unlink(missing_ok=True)
     return row

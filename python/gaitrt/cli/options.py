@@ -40,14 +40,6 @@ def reader_options(f):
     return f
 
 
-def _read_options(recording: Path, given: dict) -> dict:
-    """The reader options the user gave, checked against the file's format (CLI syntax)."""
-    from ..sources.read import reader_options_for
-
-    return reader_options_for(recording, given)
-
-
-
 _engine_options = [
     click.option("--model", type=click.Path(dir_okay=False, path_type=Path), help="An exported gaitrt ONNX model (default: the bundled one)."),
     click.option("--engine", type=click.Choice(list(ENGINES)), help="Bundled model to use; default streaming."),

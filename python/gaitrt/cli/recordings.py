@@ -10,8 +10,9 @@ import numpy as np
 
 from ..errors import GaitrtError
 from ..paths import data_dir
+from ..sources.read import reader_options_for
 from .group import _message, main
-from .options import _output_file, _read_options, reader_options
+from .options import _output_file, reader_options
 
 
 @main.command()
@@ -25,7 +26,7 @@ def features(recording: Path, output: Path | None, units: str, **read) -> None:
     from .. import FEATURE_NAMES, read_recording, recording_features
     from ..features import config_for
 
-    rec = read_recording(recording, **_read_options(recording, read))
+    rec = read_recording(recording, **reader_options_for(recording, read))
     f, valid = recording_features(rec, config_for(rec, units=units))
     say = lambda text: click.echo(text, err=True)  # noqa: E731
     say(f"{recording}: {len(rec)} frames, {rec.duration_s:.2f} s at {rec.rate_hz:g} Hz ({rec.format}); {int(valid.sum())} valid")

@@ -10,8 +10,9 @@ import click
 import numpy as np
 
 from ..recording import UP_AXES
+from ..sources.read import reader_options_for
 from .group import EXIT_FAILED_RUN, EXIT_INTERRUPTED, main
-from .options import _classifier, _output_file, _read_options, engine_options, reader_options
+from .options import _classifier, _output_file, engine_options, reader_options
 
 
 @main.command()
@@ -46,7 +47,7 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
         source = open_source(recording, data_port=data_port, multicast=None if multicast == "none" else multicast, local=interface, idle_s=idle_s, rate_hz=rate, **names)
         realtime = False  # live frames arrive at their own pace
     else:
-        source = open_source(recording, **_read_options(recording, read))
+        source = open_source(recording, **reader_options_for(recording, read))
     if demo and not as_json:
         pace = f"plays in real time ({source.expected_duration_s:.0f} s; --fast runs it at once)" if realtime else "run as fast as possible"
         click.echo(f"demo: a SIMULATED take ({recording}), {pace}")
@@ -123,7 +124,7 @@ def _classify_one(recording: Path, output: Path | None, plot: Path | None, label
         raise click.BadParameter(f"the folder {str(output.parent)!r} does not exist", param_hint="'-o' / '--output'")
     if plot is not None:
         _pyplot()  # a missing matplotlib is said now, not after the whole classification
-    source = open_file(recording, **_read_options(recording, read))
+    source = open_file(recording, **reader_options_for(recording, read))
     classifier = _classifier(source, model, engine, threads, hold, hop)
     timeline = TimelineSink(classifier.classes)
     with ExitStack() as files:

@@ -37,9 +37,9 @@ import numpy as np
 from ..features import N_FEATURES, FeatureConfig, FeatureExtractor, check_feature_config, config_for
 from ..frames import Frame, Resampler
 from ..frames.guard import DROP, NEW_STREAM, order, sanitize
-from ..model import LoadedModel, Model, OfflinePass, select_model
+from ..model import Model, select_model
 from ..recording import Recording
-from .engines import DEFAULT_HOP, make_engine
+from .engines import DEFAULT_HOP, StreamingEngine, make_engine
 from .events import DEFAULT_HOLD, UNKNOWN, ModeEvent, ModeTracker
 
 if TYPE_CHECKING:
@@ -176,8 +176,7 @@ class Classifier:
             if ok:
                 probabilities = self.engine.push(features)
             else:
-                if self._valid or self.engine.seen:
-                    self.engine.reset()
+                self._invalid_tick()
                 probabilities = None
             event = self._decide(frame.t, probabilities, ok) or event
         return self._answer(frame, start, event, len(ticks))
@@ -194,11 +193,16 @@ class Classifier:
             self.counts["dropped_frames"] += 1
         return frame, verdict
 
+    def _elapsed_s(self, start: int | None) -> float:
+        """The frame's latency, logged (None: not timed, as in `classify`)."""
+        if start is None:
+            return 0.0
+        ns = time.perf_counter_ns() - start
+        self.latency.add(ns)
+        return ns / 1e9
+
     def _dropped(self, frame: Frame, start: int | None) -> Prediction:
-        elapsed = 0 if start is None else time.perf_counter_ns() - start
-        if start is not None:
-            self.latency.add(elapsed)
-        return Prediction(frame.t, self.tracker.mode, self._probabilities, self._valid, elapsed / 1e9, None, dropped=True)
+        return Prediction(frame.t, self.tracker.mode, self._probabilities, self._valid, self._elapsed_s(start), None, dropped=True)
 
     def _new_stream(self, frame: Frame) -> ModeEvent | None:
         self.counts["new_streams"] += 1
@@ -218,6 +222,11 @@ class Classifier:
             for tick in self.resampler.push(frame)
         ]
 
+    def _invalid_tick(self) -> None:
+        # A prediction never mixes frames from both sides of a gap.
+        if self.engine.seen:
+            self.engine.reset()
+
     def _decide(self, t: float, probabilities: np.ndarray | None, ok: bool) -> ModeEvent | None:
         self._probabilities, self._valid = probabilities, ok
         # An event carries the time of the input frame that made it (what the caller
@@ -227,10 +236,7 @@ class Classifier:
     def _answer(self, frame: Frame, start: int | None, event: ModeEvent | None, steps: int) -> Prediction:
         if self.first_prediction_s is None and self._probabilities is not None and self._start_t is not None:
             self.first_prediction_s = frame.t - self._start_t
-        elapsed = 0 if start is None else time.perf_counter_ns() - start
-        if start is not None:
-            self.latency.add(elapsed)
-        return Prediction(frame.t, self.tracker.mode, self._probabilities, self._valid, elapsed / 1e9, event, steps=steps)
+        return Prediction(frame.t, self.tracker.mode, self._probabilities, self._valid, self._elapsed_s(start), event, steps=steps)
 
     def push_frame(self, frame: Frame) -> Prediction:
         return self._push(frame, time.perf_counter_ns())
@@ -243,17 +249,15 @@ class Classifier:
         from one call to the next (`OfflinePass`). Predictions come out in order, a batch
         at a time, with `latency_s` 0 (no frame waits for its own answer here). Any other
         model is pushed frame by frame."""
-        offline = self.model.offline_pass() if isinstance(self.model, LoadedModel) and self.engine.name == "streaming" else None
-        if offline is None:
+        if not (isinstance(self.engine, StreamingEngine) and self.engine.offline is not None):
             yield from (self.push_frame(frame) for frame in frames)
             return
         self.batched = True
-        batcher = _Batch(self, offline)
+        batcher = _Batch(self, self.engine)
         for frame in frames:
             frame, verdict = self._admit(frame)
             if verdict == NEW_STREAM:
-                yield from batcher.flush()
-                batcher.restart()
+                yield from batcher.flush()  # before the reset: those frames belong to the old stream
                 batcher.add(frame, self._new_stream(frame), self._ticks(frame))
             elif verdict == DROP:
                 batcher.add(frame, None, None)
@@ -289,12 +293,11 @@ class Classifier:
 
 class _Batch:
     """`Classifier.classify`'s pending frames: each input frame with its new-stream event and
-    its ticks (None: dropped), until a flush runs the offline pass over all their valid
-    ticks and decides each frame in order, exactly as `_push` would have."""
+    its ticks (None: dropped), until a flush runs the engine over their runs of valid ticks
+    (`StreamingEngine.push_run`) and decides each frame in order, exactly as `_push` would."""
 
-    def __init__(self, classifier: Classifier, offline: OfflinePass):
-        self.c, self.offline = classifier, offline
-        self.seen = 0  # valid model frames since the offline pass's last reset
+    def __init__(self, classifier: Classifier, engine: StreamingEngine):
+        self.c, self.engine = classifier, engine
         self.frames: list[tuple[Frame, ModeEvent | None, int]] = []  # frame, event, tick count (-1: dropped)
         self.rows: list[np.ndarray] = []
         self.ok: list[bool] = []
@@ -302,11 +305,6 @@ class _Batch:
     @property
     def ticks(self) -> int:
         return len(self.ok)
-
-    def restart(self) -> None:
-        """A new stream: the model starts again from zero state."""
-        self.offline.reset()
-        self.seen = 0
 
     def add(self, frame: Frame, event: ModeEvent | None, ticks: list[tuple[np.ndarray, bool]] | None) -> None:
         self.frames.append((frame, event, -1 if ticks is None else len(ticks)))
@@ -316,28 +314,22 @@ class _Batch:
 
     def _probabilities(self) -> list[np.ndarray | None]:
         """Each pending tick's probabilities (None: invalid, or before the minimum context)."""
-        ok = np.array(self.ok, bool)
-        out: list[np.ndarray | None] = [None] * len(ok)
+        out: list[np.ndarray | None] = [None] * len(self.ok)
         start = 0
-        while start < len(ok):
-            if not ok[start]:
-                if self.seen:  # as the streaming engine: an invalid tick resets the model
-                    self.offline.reset()
-                    self.seen = 0
+        while start < len(self.ok):
+            if not self.ok[start]:
+                self.c._invalid_tick()
                 start += 1
                 continue
             end = start
-            while end < len(ok) and ok[end]:
+            while end < len(self.ok) and self.ok[end]:
                 end += 1
-            p = self.offline.run(np.stack(self.rows[start:end]))
-            first = max(0, self.c.info.min_context - self.seen - 1)  # the run's first tick with an answer
-            out[start + first : end] = list(p[first:])
-            self.seen += end - start
+            out[start:end] = self.engine.push_run(np.stack(self.rows[start:end]))
             start = end
         return out
 
     def flush(self) -> Iterator[Prediction]:
-        probabilities = self._probabilities() if self.ok else []
+        probabilities = self._probabilities()
         k = 0
         frames, ok = self.frames, self.ok
         self.frames, self.rows, self.ok = [], [], []

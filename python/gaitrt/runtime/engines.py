@@ -23,7 +23,7 @@ from ..classical import segment_strides, stride_vector
 from ..classical.strides import LEFT, MAX_STRIDE_S, OFF, ON
 
 from ..features import N_FEATURES
-from ..model import ClassicalModel, LoadedModel, Model
+from ..model import ClassicalModel, LoadedModel, Model, OfflinePass
 from ..window import RingBuffer
 
 DEFAULT_HOP = 10  # window engine: model frames between window runs
@@ -71,21 +71,44 @@ class WindowEngine:
 
 
 class StreamingEngine:
+    """Frame by frame (`push`, the step graph), or for a recording many valid frames at once
+    (`push_run`, the offline graph, loaded on first use): the same answers. A stream uses one
+    or the other, as their states are separate."""
+
     name = "streaming"
 
     def __init__(self, model: LoadedModel):
-        self.info = model.info
+        self.info, self.model = model.info, model
         self.stepper = model.stepper()
+        self._offline: OfflinePass | None = None
+        self._offline_asked = False
         self.reset()
+
+    @property
+    def offline(self) -> OfflinePass | None:
+        """The offline graph's pass, or None when the model has none."""
+        if not self._offline_asked:
+            self._offline, self._offline_asked = self.model.offline_pass(), True
+        return self._offline
 
     def reset(self) -> None:
         self.stepper.reset()
+        if self._offline is not None:
+            self._offline.reset()
         self.seen = 0
 
     def push(self, features: np.ndarray) -> np.ndarray | None:
         p = self.stepper.step(features)
         self.seen += 1
         return p if self.seen >= self.info.min_context else None
+
+    def push_run(self, rows: np.ndarray) -> list[np.ndarray | None]:
+        """`push` of each of these consecutive valid frames, in one offline pass."""
+        assert self.offline is not None, "push_run needs the model's offline graph"
+        p = self.offline.run(rows)
+        first = min(len(rows), max(0, self.info.min_context - self.seen - 1))  # as `push`: answers from the min_context-th frame
+        self.seen += len(rows)
+        return [None] * first + list(p[first:])
 
 
 
