@@ -156,3 +156,26 @@ def test_the_classifier_takes_the_units_from_its_model():
 
     c = Classifier(str(bundled_model_path(BUNDLED["classical"])))
     assert c.config.units == "si"  # the classical strides are in metres and seconds
+
+
+def test_the_models_contact_settings_give_a_walk_double_support_and_a_run_flight():
+    """An ankle joint moves faster than the extractor's default 0.5 m/s and rises more than 4 cm
+    while the foot still bears weight: with the defaults a real walk shows flight and no double
+    support. With the training's settings (recorded in each model) gait looks like gait."""
+    from conftest import BANDAI_WALK
+    from gaitrt_train.data import TRAINING_FEATURE_SETTINGS
+
+    phase = gaitrt.FEATURE_NAMES.index("support_phase")
+
+    def shares(relative, **settings):
+        rec = gaitrt.read_recording(data_path(relative))
+        f, valid = gaitrt.recording_features(rec, gaitrt.config_for(rec, units="body", **settings))
+        moving = valid & (np.hypot(f[:, 0], f[:, 1]) > 0.2)  # the walking or running part
+        return float(np.mean(f[moving, phase] == 2)), float(np.mean(f[moving, phase] == 1))
+
+    flight, double = shares(BANDAI_WALK)
+    assert flight > 0.1 and double < 0.05  # the defaults on an ankle joint
+    flight, double = shares(BANDAI_WALK, **TRAINING_FEATURE_SETTINGS)
+    assert flight < 0.05 and double > 0.08
+    flight, _ = shares("cmu_subsets/09/09_01.bvh", **TRAINING_FEATURE_SETTINGS)
+    assert flight > 0.2  # running still has its flight

@@ -224,3 +224,22 @@ def test_the_bundled_models_record_their_feature_settings_and_a_classifier_set_u
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         Classifier(config=gaitrt.FeatureConfig(up="z", forward_axis=(1.0, 0.0, 0.0)))  # the input's axes are its own business
+
+
+def test_settings_left_at_their_defaults_follow_the_model_and_changed_ones_are_checked():
+    import pytest
+
+    import gaitrt
+    from gaitrt.features import check_feature_config, config_for_model
+
+    recorded = {"contact_speed": 1.5, "contact_height": 0.08, "heading": "orientation", "units": "body", "position_cutoff_hz": 6.0}
+    c = config_for_model(recorded, gaitrt.FeatureConfig(up="z", heading="feet"))
+    assert (c.contact_speed, c.contact_height, c.up, c.heading) == (1.5, 0.08, "z", "feet")  # the model's thresholds, the caller's axes and heading
+    assert config_for_model(None, gaitrt.FeatureConfig(contact_speed=0.7)).contact_speed == 0.7  # a model that records nothing changes nothing
+    changed = config_for_model(recorded, gaitrt.FeatureConfig(contact_speed=0.7))
+    with pytest.raises(gaitrt.ModelError, match=r"contact_speed=0.7 \(trained with 1.5\)"):
+        check_feature_config(recorded, changed, "m.onnx")
+    for engine in ("streaming", "window"):
+        classifier = Classifier(engine=engine)
+        given = classifier.config.to_dict()
+        assert all(given[k] == v for k, v in classifier.info.feature_config.items() if k != "heading")

@@ -16,6 +16,13 @@ a stream of that person would give), each augmented copy draws, per recording:
   or behind where it stands, along the base's heading, as people stand after stopping
   mid-stride or with one foot forward (the take's feet never move, so nothing slides);
 - **heading**: the whole take turned about the vertical;
+- **playback speed** (`speed`): time divided by `k`, the same person's gait at another
+  cadence and speed (Hof's scaling keeps the Froude number; this changes it, so that speed
+  alone does not tell a brisk walk from a slow jog: the pattern of support has to);
+- **time reversal** (with probability `reverse_probability`): the take played backwards, a
+  forward walk becoming a backward walk (the sources' only backward walks are Bandai's, and
+  held out they were read as quasi-static work); a squat, a stand or a hop reversed is still
+  one, and the labels are reversed with the frames;
 - **input rate** (`rates_hz`): the take resampled to one of these before the model clock;
 - **noise** (`noise_mm`, standard deviation per coordinate) and **occlusion gaps**
   (`gaps_per_minute`, each `gap_s` long on one random body; under the extractor's 0.1 s
@@ -27,7 +34,7 @@ The drawn values of each copy are kept with it (`Augmented.params`) for the reco
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
@@ -52,6 +59,8 @@ class Augmentation:
     gap_s: tuple[float, float] = (0.02, 0.08)
     stance_m: tuple[float, float] = (-0.4, 0.4)
     stance_probability: float = 0.5
+    speed: tuple[float, float] = (1.0, 1.0)
+    reverse_probability: float = 0.0
 
 
 @dataclass
@@ -80,11 +89,24 @@ def _gaps(valid: np.ndarray, rate_hz: float, rng: np.random.Generator, per_minut
     return valid
 
 
+def reversed_take(recording: Recording, labels: np.ndarray, toes: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[Recording, np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
+    """The take played backwards from its first time on, labels and toes alike."""
+    back = lambda x: np.ascontiguousarray(x[::-1])  # noqa: E731
+    t = recording.t[0] + (recording.t[-1] - recording.t[::-1])
+    quat = back(recording.base_quat) if recording.base_quat is not None else None
+    rec = replace(recording, t=t, base=back(recording.base), left=back(recording.left), right=back(recording.right), base_quat=quat, valid=back(recording.valid))
+    return rec, back(np.asarray(labels)), (back(toes[0]), back(toes[1])) if toes is not None else None
+
+
 def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, aug: Augmentation, toes: tuple[np.ndarray, np.ndarray] | None = None) -> Augmented:
     """One augmented copy of a recording (positions in metres) and its labels carried along."""
     up = up_vector(recording)
+    reverse = aug.reverse_probability > 0 and rng.uniform() < aug.reverse_probability  # no draw when off: older configs draw as before
+    if reverse:
+        recording, labels, toes = reversed_take(recording, labels, toes)
+    speed = float(np.exp(rng.uniform(*np.log(aug.speed)))) if aug.speed != (1.0, 1.0) else 1.0
     s = float(np.exp(rng.uniform(*np.log(aug.scale))))
-    p = {"scale": s, "base_up_m": rng.uniform(*aug.base_up_m), "base_forward_m": rng.uniform(*aug.base_forward_m)}
+    p = {"reversed": float(reverse), "speed": speed, "scale": s, "base_up_m": rng.uniform(*aug.base_up_m), "base_forward_m": rng.uniform(*aug.base_forward_m)}
     left, right = recording.left, recording.right
     if _still_take(labels) and rng.uniform() < aug.stance_probability:
         p["stance_m"] = rng.uniform(*aug.stance_m)
@@ -107,13 +129,13 @@ def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, 
     valid = _gaps(recording.valid, recording.rate_hz, rng, aug.gaps_per_minute, aug.gap_s)
     hide = lambda x, k: np.where(valid[:, k : k + 1], x, np.nan)  # noqa: E731
     out = Recording(
-        t=recording.t * math.sqrt(s),
+        t=recording.t * math.sqrt(s) / speed,
         base=hide(noise(rotate(base)), 0),
         left=hide(noise(rotate(left)), 1),
         right=hide(noise(rotate(right)), 2),
         base_quat=quat_multiply(turn, quat) if quat is not None else None,
         valid=valid,
-        rate_hz=recording.rate_hz / math.sqrt(s),
+        rate_hz=recording.rate_hz / math.sqrt(s) * speed,
         up=recording.up,
         forward_axis=recording.forward_axis,
         source=recording.source,

@@ -34,12 +34,19 @@ from gaitrt.paths import cache_dir
 
 from .augment import Augmentation, augment
 
-CACHE_LAYOUT = 7  # bump when what a cached take or clip holds changes (or the features do, before a version ships)
+CACHE_LAYOUT = 8  # bump when what a cached take or clip holds changes (or the features do, before a version ships)
 MODEL_UNITS = "body"  # the models read body units (gaitrt.FeatureConfig(units="body"))
-# The extractor settings every training clip is computed with (the defaults; each recording's
-# own axes; the heading from the base's orientation, which every training source has),
-# recorded in each exported model and checked by the runtime.
-TRAINING_FEATURE_CONFIG = model_feature_config(gaitrt.FeatureConfig(units=MODEL_UNITS))
+# Contact from an ankle joint or a foot body: with the extractor's defaults (0.5 m/s, 4 cm)
+# the shared recordings' walks showed 11 to 27% flight and no double support (the ankle
+# moves faster than 0.5 m/s and rises more than 4 cm while the foot still bears weight,
+# at heel strike and push-off); at 1.5 m/s and 8 cm their walks have 0 to 2% flight and 11
+# to 24% double support, their jogs 25 to 73% flight, as gait does. A gradient-boosted
+# probe on window statistics scored 0.78 -> 0.83 leave-one-group-out macro-F1 with them.
+TRAINING_FEATURE_SETTINGS = {"contact_speed": 1.5, "contact_height": 0.08}
+# The extractor settings every training clip is computed with (those above, the defaults
+# otherwise; each recording's own axes; the heading from the base's orientation, which
+# every training source has), recorded in each exported model: the runtime computes them.
+TRAINING_FEATURE_CONFIG = model_feature_config(gaitrt.FeatureConfig(units=MODEL_UNITS, **TRAINING_FEATURE_SETTINGS))
 
 
 @dataclass
@@ -88,9 +95,18 @@ def _first_valid(valid: np.ndarray) -> int:
     return int(np.argmax(valid)) if valid.any() else len(valid)
 
 
-def clip_of_take(take: Take, units: str = MODEL_UNITS, synthetic: bool = False, name: str | None = None) -> Clip:
+def feature_settings(units: str, settings: dict | None = None) -> dict:
+    """The extractor settings clips in `units` are computed with: `settings` when given (a
+    model's recorded ones, axes and heading aside), else the training's (body units) or
+    the defaults (the classical strides, SI, record none)."""
+    if settings is not None:
+        return {k: v for k, v in settings.items() if k not in ("heading", "units", "up", "forward_axis")}
+    return dict(TRAINING_FEATURE_SETTINGS) if units == MODEL_UNITS else {}
+
+
+def clip_of_take(take: Take, units: str = MODEL_UNITS, synthetic: bool = False, name: str | None = None, settings: dict | None = None) -> Clip:
     rec = take.recording
-    features, valid = gaitrt.recording_features(rec, gaitrt.config_for(rec, units=units))
+    features, valid = gaitrt.recording_features(rec, gaitrt.config_for(rec, units=units, **feature_settings(units, settings)))
     labels = np.where(valid, np.asarray(take.labels, dtype=object), UNLABELLED)
     first = _first_valid(valid)
     return Clip(name or take.name, take.source, take.group, features[first:], valid[first:], labels[first:], tuple(take.parts) or (take.name,), synthetic)
@@ -140,14 +156,17 @@ def shared_takes(data_dir: str | Path, rate_hz: float, use_cache: bool = True, l
     return _cache(f"takes-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{len(entries)}", build)
 
 
-def shared_clips(data_dir: str | Path, rate_hz: float, use_cache: bool = True, limit: int | None = None, units: str = MODEL_UNITS) -> list[Clip]:
+def shared_clips(data_dir: str | Path, rate_hz: float, use_cache: bool = True, limit: int | None = None, units: str = MODEL_UNITS, settings: dict | None = None) -> list[Clip]:
     """Every labelled real recording of ../shared/data as a clip, in `units` (the models'
-    body units by default; the classical baseline's strides use SI)."""
+    body units by default; the classical baseline's strides use SI), with the extractor
+    settings of `feature_settings` (a model's own when `settings` is its recorded ones)."""
     takes = shared_takes(data_dir, rate_hz, use_cache, limit)
-    build = lambda: [clip_of_take(t, units) for t in tqdm(takes, desc=f"features ({units})", unit="clip", leave=False)]  # noqa: E731
+    chosen = feature_settings(units, settings)
+    build = lambda: [clip_of_take(t, units, settings=chosen) for t in tqdm(takes, desc=f"features ({units})", unit="clip", leave=False)]  # noqa: E731
     if not use_cache:
         return build()
-    return _cache(f"shared-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{len(takes)}-{units}", build)
+    tag = "" if chosen == feature_settings(units) else "-" + hashlib.sha1(json.dumps(chosen, sort_keys=True).encode()).hexdigest()[:10]
+    return _cache(f"shared-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{len(takes)}-{units}{tag}", build)
 
 
 def synthetic_clips(takes: list[Take], aug: Augmentation, joins: int, seed: int, rate_hz: float, use_cache: bool = True) -> list[Clip]:

@@ -18,7 +18,7 @@ from .windows import make_windows
 def evaluate_model(path: Path, data_dir: Path, split: str = "recording", seed: int = 0) -> dict:
     model = load_model(path)
     info = model.info
-    clips = shared_clips(data_dir, info.rate_hz, units=info.units)
+    clips = shared_clips(data_dir, info.rate_hz, units=info.units, settings=info.feature_config)  # the features the model was trained on
     from .experiment import real_split
 
     chosen = list(range(len(clips))) if split == "all" else real_split(split, clips, seed)[2]

@@ -63,6 +63,16 @@ def _range_line(folds: dict) -> str:
     return f"- People never seen: frame macro-F1 {values[0]:.2f} to {values[-1]:.2f} per leave-one-group-out fold (above)."
 
 
+def _settings_line() -> str:
+    from .data import TRAINING_FEATURE_SETTINGS
+
+    said = ", ".join(f"`{k}={v}`" for k, v in TRAINING_FEATURE_SETTINGS.items())
+    return (f"{said} (recorded in the file; the runtime computes them unless told otherwise). The defaults (0.5 m/s, 4 cm) "
+            "suit a foot body that stays still in stance; an ankle joint moves faster and rises higher while the foot still bears weight, "
+            "so the training recordings' walks read as 11 to 27% flight and no double support with them, and 0 to 2% flight and 11 to 24% "
+            "double support with these (jogs: 25 to 73% flight).")
+
+
 def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None) -> str:
     table = json.loads((runs / "table.json").read_text())
     honest = [m for m in table.values() if not m["leaky"]]
@@ -100,16 +110,16 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
         "(CMU's `mixed` trials are left out; kicks too; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`; "
         "in jump trials the figures below count only the jump itself as `jump`, from 0.2 s before take-off to 0.3 s after landing (the "
-        "flight: both feet off the ground), the crouch, walk-up and recovery left out; the shipped models were trained with the previous "
-        "rule, which labelled every frame of a jump trial but its still, upright ends `jump` (models retrained with the current rule were "
-        "not better on the same truth: README, 'Where it is behind'); "
+        "flight: both feet off the ground, found with the extractor's default contact thresholds), the crouch, walk-up and recovery left out; "
         "in quasi-static clips, where the pelvis stands still, upright and level before, after or while reaching or aiming, too: three rigid "
         "bodies cannot tell that from Bandai's standing gestures).", "",
         "Training material (`export/configs/people.toml`): every labelled real recording; joined takes of one performer's clips (8 per performer: "
         "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); two augmented copies of "
         "every take, real and joined (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "
-        "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, input rate 30 to 240 Hz, noise up to "
-        "2 mm, short occlusion gaps).", "",
+        "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, playback speed 0.85 to 1.2 (cadence "
+        "and speed, so speed alone does not make a jog), a quarter of the copies played backwards (backward walks), input rate 30 to 240 Hz, "
+        "noise up to 2 mm, short occlusion gaps).", "",
+        f"Extractor settings: {_settings_line()}", "",
         "## Window-level tables", "",
         "| model | split | train loss | val loss | accuracy | precision | recall | F1 | MCC |", "|---|---|---|---|---|---|---|---|---|",
         *[row(m) for m in honest], *[row(m) for m in leaky], "",

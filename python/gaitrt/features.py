@@ -66,6 +66,18 @@ def model_feature_config(config: FeatureConfig) -> dict:
     return {k: v for k, v in config.to_dict().items() if k not in INPUT_AXES}
 
 
+def config_for_model(recorded: dict | None, config: FeatureConfig) -> FeatureConfig:
+    """`config` with every setting it leaves at its default taken from the model's recorded
+    ones (a model trained with other contact thresholds gets them); the axes and the heading
+    source stay the caller's, and a setting the caller changed is kept (and then checked
+    against the model by `check_feature_config`)."""
+    if not recorded:
+        return config
+    given, default = config.to_dict(), FeatureConfig().to_dict()
+    adopted = {k: v for k, v in recorded.items() if k in given and k != "heading" and k not in INPUT_AXES and given[k] == default[k]}
+    return FeatureConfig(**{**given, **adopted})
+
+
 def check_feature_config(recorded: dict | None, config: FeatureConfig, model: str) -> None:
     """Raise `ModelError` when `config` computes features other than the model was trained
     on; warn (`FeatureConfigWarning`) when only the heading source differs. Models exported

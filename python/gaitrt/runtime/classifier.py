@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Iterable, Iterator
 
 import numpy as np
 
-from ..features import N_FEATURES, FeatureConfig, FeatureExtractor, check_feature_config, config_for
+from ..features import N_FEATURES, FeatureConfig, FeatureExtractor, check_feature_config, config_for, config_for_model
 from ..frames import Frame, Resampler
 from ..frames.guard import DROP, NEW_STREAM, order, sanitize
 from ..model import Model, select_model
@@ -119,9 +119,10 @@ class Classifier:
         self.info = self.model.info
         self.classes = self.info.classes
         # The axes come from the caller; the units are the model's (body units for the
-        # neural models, SI for the classical strides).
+        # neural models, SI for the classical strides), and so is every setting the caller
+        # left at its default (the contact thresholds it was trained with).
         given = (config or FeatureConfig()).to_dict()
-        self.config = FeatureConfig(**{**given, "units": self.info.units})
+        self.config = config_for_model(self.info.feature_config, FeatureConfig(**{**given, "units": self.info.units}))
         check_feature_config(self.info.feature_config, self.config, str(self.model.path))
         self.engine = make_engine(self.model, hop)
         self.tracker = ModeTracker(self.classes, hold)

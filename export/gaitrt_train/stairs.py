@@ -1,0 +1,214 @@
+"""Stairs and single steps made from real level walks (issue 15's training material).
+
+No public recording of stairs could be obtained, so a real straight walk of one person is
+turned into a climb or a descent of the same person, footfall by footfall:
+
+1. **Footfalls.** Each foot's stances are found on the raw positions (speed under
+   `STANCE_SPEED` m/s and within `STANCE_HEIGHT` m of the foot's lowest height, at least
+   `MIN_STANCE_S` long), then ordered in time across both feet.
+2. **Treads.** From footfall `k0` (the first after `approach_s` of level walking) the
+   footfalls land on successive treads `riser` m higher (ascent) or lower (descent):
+   step-over-step, one tread per footfall; step-to-step, the leading foot up a tread and the
+   other beside it (two footfalls a tread). After `steps` treads the walk goes on on the
+   landing. A single step onto or off a platform is one tread, stepped over.
+3. **Feet.** A foot in stance stands exactly on its tread (its own height motion kept: the
+   heel rises at push-off as it did). Between two stances its level changes with a
+   smoothstep over the swing: climbing it is lifted in the first 70% of the swing (the toe
+   clears the nosing before it moves over it), descending it is lowered in the last 70%.
+4. **Pelvis.** It is carried with the feet: the mean of the two feet's tread levels,
+   smoothed over `PELVIS_SMOOTH_S` (zero phase: this is synthesis, not a stream).
+5. **Treads are short.** Along the walk's direction every position in the stairs is pressed
+   together so that a footfall advances one tread depth (`tread` m) instead of a level step
+   (positions beyond the stairs are moved back by what was taken out: nothing jumps); a
+   planted foot stays planted, since the mapping is of positions, not of time.
+6. **Cadence.** People are slower on stairs: time runs `slow` times slower over the stairs
+   (ramped in and out over `RAMP_S`), and the take is put back on its clock.
+
+Per-frame labels: the walk's own labels before the first foot leaves the floor for the
+first tread and after the first foot lands on the far landing; in between `stairs-up` /
+`stairs-down` (`step-up` / `step-down` for a single step); `MARGIN_S` on each side of the
+switch undecided, as the labeller leaves a mode change.
+
+Parameters (`StairSpec`, drawn per take by `draw_spec`): risers 0.15 to 0.20 m (single
+steps 0.15 to 0.25 m), treads 0.25 to 0.32 m, 3 to 15 steps, step-over-step or
+step-to-step, cadence 1.1 to 1.35 times slower. The published figures the results are
+checked against (`tests/test_stairs.py`): stair cadence about 80 to 105 steps/min against
+100 to 120 on the level, stance about 60 to 66% of the gait cycle, the pelvis rising one
+riser per step.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from gaitrt.frames import resample_recording
+from gaitrt.joins import up_vector
+from gaitrt.labels import UNLABELLED
+from gaitrt.recording import Recording
+
+STANCE_SPEED = 1.0
+STANCE_HEIGHT = 0.08
+MIN_STANCE_S = 0.1
+PELVIS_SMOOTH_S = 0.25
+RAMP_S = 0.5
+MARGIN_S = 0.2
+MIN_STRAIGHTNESS = 0.9  # displacement over path length: the pressing works along one line
+
+
+@dataclass(frozen=True)
+class StairSpec:
+    direction: int  # +1 up, -1 down
+    steps: int  # treads climbed or descended
+    riser: float  # m
+    tread: float  # m
+    step_to_step: bool = False
+    slow: float = 1.2  # cadence on the stairs: time runs this much slower
+    approach_s: float = 1.0
+
+    @property
+    def label(self) -> str:
+        kind = "step" if self.steps == 1 else "stairs"
+        return f"{kind}-{'up' if self.direction > 0 else 'down'}"
+
+
+def draw_spec(rng: np.random.Generator, single: bool = False) -> StairSpec:
+    """A staircase (or a single step) of the ranges in the module doc."""
+    direction = 1 if rng.uniform() < 0.5 else -1
+    if single:
+        return StairSpec(direction, 1, rng.uniform(0.15, 0.25), rng.uniform(0.25, 0.32), False, rng.uniform(1.0, 1.2), rng.uniform(0.8, 2.0))
+    return StairSpec(direction, int(rng.integers(3, 16)), rng.uniform(0.15, 0.20), rng.uniform(0.25, 0.32), bool(rng.uniform() < 0.3), rng.uniform(1.1, 1.35), rng.uniform(0.8, 2.0))
+
+
+def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
+    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
+
+
+def stances(foot: np.ndarray, up: np.ndarray, dt: float) -> list[tuple[int, int]]:
+    """[start, end) frame ranges where the foot bears weight (module doc, step 1)."""
+    speed = np.linalg.norm(np.gradient(foot, dt, axis=0), axis=1)
+    height = foot @ up
+    low = (speed < STANCE_SPEED) & (height < np.percentile(height, 5) + STANCE_HEIGHT)
+    return [(a, b) for a, b in _runs(low) if (b - a) * dt >= MIN_STANCE_S]
+
+
+def _smoothstep(x: np.ndarray) -> np.ndarray:
+    x = np.clip(x, 0.0, 1.0)
+    return x * x * (3 - 2 * x)
+
+
+def _levels(n: int, runs: list[tuple[int, int]], level_of: list[float], climbing: bool) -> np.ndarray:
+    """Per frame, a foot's tread level: its stance's during a stance, a smoothstep between
+    two stances' over the swing (module doc, step 3)."""
+    out = np.zeros(n)
+    if not runs:
+        return out
+    out[: runs[0][1]] = level_of[0]
+    for (a, b), level in zip(runs, level_of):
+        out[a:b] = level
+    for (a0, b0), (a1, _), l0, l1 in zip(runs, runs[1:], level_of, level_of[1:]):
+        tau = (np.arange(b0, a1) - b0 + 0.5) / max(a1 - b0, 1)
+        share = _smoothstep(tau / 0.7) if climbing else _smoothstep((tau - 0.3) / 0.7)
+        out[b0:a1] = l0 + (l1 - l0) * share
+    out[runs[-1][0] :] = level_of[-1]
+    return out
+
+
+def _smooth(x: np.ndarray, frames: int) -> np.ndarray:
+    """Zero-phase moving average (edges held)."""
+    if frames < 2:
+        return x
+    padded = np.concatenate([np.full(frames, x[0]), x, np.full(frames, x[-1])])
+    kernel = np.ones(frames) / frames
+    once = np.convolve(padded, kernel, mode="same")
+    return np.convolve(once, kernel, mode="same")[frames:-frames]
+
+
+@dataclass
+class StairTake:
+    recording: Recording
+    labels: np.ndarray
+    toes: tuple[np.ndarray, np.ndarray] | None
+    spec: StairSpec
+    footfalls: list[tuple[int, int, int]]  # (start, end, foot 0 left / 1 right) in the input's frames
+    first: int  # the first stair footfall's index in `footfalls`
+
+
+def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes: tuple[np.ndarray, np.ndarray] | None = None) -> StairTake | None:
+    """The walk climbed or descended as `spec` says (module doc), or None when the take
+    cannot carry it (gaps, a curved path, too few footfalls after the approach)."""
+    if not recording.valid.all() or len(recording) < 10:
+        return None
+    up = up_vector(recording)
+    dt = float(np.median(np.diff(recording.t)))
+    feet = (recording.left, recording.right)
+    per_foot = [stances(f, up, dt) for f in feet]
+    falls = sorted((a, b, k) for k in (0, 1) for a, b in per_foot[k])
+    flat = lambda p: p - np.multiply.outer(p @ up, up)  # noqa: E731  (the floor-plane part)
+    path = flat(recording.base)
+    length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    travel = path[-1] - path[0]
+    if length < 1.0 or np.linalg.norm(travel) < MIN_STRAIGHTNESS * length:
+        return None
+    first = next((j for j, (a, _, _) in enumerate(falls) if recording.t[a] - recording.t[0] >= spec.approach_s and j > 0), None)
+    if first is None:
+        return None
+    per_tread = 2 if spec.step_to_step else 1
+    top = first + (spec.steps - 1) * per_tread  # the first footfall on the far landing
+    trailing = top + 1  # the other foot joins it there: the end of the stairs
+    if trailing >= len(falls):
+        return None
+    # Tread of every footfall (0 before the stairs, `steps` from the landing on).
+    tread = [0 if j < first else min((j - first) // per_tread + 1, spec.steps) for j in range(len(falls))]
+    level = [spec.direction * spec.riser * k for k in tread]
+    climbing = spec.direction > 0
+    offsets = []
+    for k in (0, 1):
+        mine = [(j, a, b) for j, (a, b, foot) in enumerate(falls) if foot == k]
+        offsets.append(_levels(len(recording), [(a, b) for _, a, b in mine], [level[j] for j, _, _ in mine], climbing))
+    pelvis = _smooth((offsets[0] + offsets[1]) / 2, max(1, int(round(PELVIS_SMOOTH_S / dt))))
+    # Pressing along the walk (step 5): from the first riser's edge (between the last level
+    # footfall and the first on a tread) to the landing's, a footfall advances one tread
+    # (step-over-step) or half of one (step-to-step: two footfalls a tread).
+    d = travel / np.linalg.norm(travel)
+    where = lambda j: float(flat(feet[falls[j][2]][falls[j][0]]) @ d)  # noqa: E731
+    start = (where(first - 1) + where(first)) / 2
+    end = (where(top - 1) + where(top)) / 2 if top > first else start
+    level_step = (where(top) - where(first - 1)) / max(top - first + 1, 1)
+    press = min(1.0, spec.tread / per_tread / max(level_step, 1e-3))
+
+    def moved(p: np.ndarray, offset: np.ndarray) -> np.ndarray:
+        u = flat(p) @ d
+        mapped = np.where(u < start, u, np.where(u < end, start + press * (u - start), u - (1 - press) * (end - start)))
+        return p + np.outer(mapped - u, d) + np.outer(offset, up)
+
+    left, right = moved(feet[0], offsets[0]), moved(feet[1], offsets[1])
+    base = moved(recording.base, pelvis)
+    new_toes = (moved(toes[0], offsets[0]), moved(toes[1], offsets[1])) if toes is not None else None
+    # Slower cadence on the stairs (step 6): time stretched between lift-off and landing.
+    before = [b for a, b, foot in falls[:first] if foot == falls[first][2]]
+    lift = before[-1] if before else falls[first - 1][1]  # the first climbing foot leaves the floor
+    land = falls[trailing][0]  # both feet on the far landing
+    ramp = max(1, int(round(RAMP_S / dt)))
+    weight = np.zeros(len(recording))
+    weight[lift:land] = 1.0
+    weight = _smooth(weight, ramp)
+    t = recording.t[0] + np.concatenate([[0.0], np.cumsum(np.diff(recording.t) * (1 + (spec.slow - 1) * weight[1:]))])
+    out_labels = np.asarray(labels, dtype=object).copy()
+    out_labels[lift:land] = spec.label
+    margin = int(round(MARGIN_S / dt))
+    for edge in (lift, land):
+        out_labels[max(0, edge - margin) : edge + margin] = UNLABELLED
+    stretched = Recording(
+        t=t, base=base, left=left, right=right, base_quat=recording.base_quat, valid=recording.valid, rate_hz=recording.rate_hz,
+        up=recording.up, forward_axis=recording.forward_axis, source=recording.source, format=recording.format,
+        metadata={**recording.metadata, "stairs": spec.label},
+    )
+    on_clock, carried = resample_recording(stretched, recording.rate_hz, out_labels)
+    if new_toes is not None:  # the toes ride along on the same clock
+        index = np.clip(np.searchsorted(t, on_clock.t), 1, len(t) - 1)
+        w = ((on_clock.t - t[index - 1]) / (t[index] - t[index - 1]))[:, None]
+        new_toes = tuple(toe[index - 1] * (1 - w) + toe[index] * w for toe in new_toes)
+    return StairTake(on_clock, carried, new_toes, spec, falls, first)

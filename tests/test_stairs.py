@@ -1,0 +1,103 @@
+"""Stairs and single steps made from a real level walk (`gaitrt_train.stairs`), checked
+against what stair gait is: the feet stand on treads one riser apart, the pelvis rises one
+riser a step, a footfall advances one tread, the cadence drops to stair cadence (published:
+about 80 to 105 steps/min), stance stays about 60 to 70% of the cycle, and the labels cover
+the stairs with undecided margins."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from gaitrt.frames import resample_recording
+from gaitrt.joins import up_vector
+from gaitrt.labels import UNLABELLED
+
+pytest.importorskip("torch")  # gaitrt_train is installed with the training extra
+
+from gaitrt_train.stairs import StairSpec, draw_spec, make_stairs  # noqa: E402
+
+DT = 1 / 120
+
+
+@pytest.fixture(scope="module")
+def walk(bandai_walk):
+    rec, _ = resample_recording(bandai_walk, 120.0)
+    return rec, np.array(["walk"] * len(rec), dtype=object)
+
+
+def _footfalls(rec):
+    """(start, end, foot, lowest height, mean position) of every stance, found by speed
+    alone (the treads are at other heights)."""
+    up = up_vector(rec)
+    out = []
+    for k, foot in enumerate((rec.left, rec.right)):
+        slow = np.linalg.norm(np.gradient(foot, DT, axis=0), axis=1) < 1.0
+        edges = np.diff(np.concatenate([[0], slow.astype(np.int8), [0]]))
+        for a, b in zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)):
+            if (b - a) * DT >= 0.1:
+                out.append((a, b, k, float(np.min(foot[a:b] @ up)), foot[a:b].mean(0)))
+    return sorted(out, key=lambda z: z[0]), up
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_a_staircase_from_a_real_walk_has_the_gait_of_stairs(walk, direction):
+    rec, labels = walk
+    spec = StairSpec(direction, 5, 0.17, 0.28, slow=1.2, approach_s=1.0)
+    st = make_stairs(rec, labels, spec)
+    assert st is not None
+    out = st.recording
+    falls, up = _footfalls(out)
+    ground = falls[0][3]
+    levels = np.array([z[3] - ground for z in falls]) / (direction * spec.riser)
+    assert np.allclose(levels, np.round(levels), atol=0.06)  # every stance on a tread (within 1 cm)
+    assert sorted(set(np.round(levels).astype(int))) == list(range(spec.steps + 1))  # every tread used
+    rise = np.median(out.base[-60:] @ up) - np.median(out.base[:60] @ up)
+    assert rise == pytest.approx(direction * spec.steps * spec.riser, abs=0.03)
+    on = np.flatnonzero(st.labels == spec.label)
+    a, b = on[0], on[-1]
+    assert np.array_equal(on, np.arange(a, b + 1))  # one run of stairs
+    assert set(st.labels[a - 24 : a]) == {UNLABELLED} and set(st.labels[b + 1 : b + 25]) == {UNLABELLED}
+    inside = [z for z in falls if a <= z[0] <= b]
+    flat = lambda p: p - (p @ up) * up  # noqa: E731
+    steps = [np.linalg.norm(flat(q[4] - p[4])) for p, q in zip(inside, inside[1:-1])]
+    assert np.median(steps) == pytest.approx(spec.tread, abs=0.04)  # a footfall a tread
+    cadence = (len(inside) - 1) / ((inside[-1][0] - inside[0][0]) * DT) * 60
+    assert 70 < cadence < 110
+    stance = [sum(max(0, min(y, b) - max(x, a)) for x, y, k, *_ in falls if k == foot) / (b - a) for foot in (0, 1)]
+    assert all(0.55 < s < 0.8 for s in stance)
+
+
+def test_step_to_step_puts_both_feet_on_every_tread(walk):
+    rec, labels = walk
+    st = make_stairs(rec, labels, StairSpec(1, 3, 0.17, 0.28, step_to_step=True, slow=1.2, approach_s=1.0))
+    falls, _ = _footfalls(st.recording)
+    treads = np.round(np.array([z[3] - falls[0][3] for z in falls]) / 0.17).astype(int)
+    for k in (1, 2, 3):
+        assert {z[2] for z, tr in zip(falls, treads) if tr == k} == {0, 1}  # both feet stood on tread k
+
+
+def test_a_single_step_is_labelled_a_step_and_the_walk_goes_on(walk):
+    rec, labels = walk
+    st = make_stairs(rec, labels, StairSpec(-1, 1, 0.2, 0.28, slow=1.0, approach_s=1.0))
+    assert st.spec.label == "step-down"
+    names = set(st.labels.tolist())
+    assert names == {"walk", "step-down", UNLABELLED}
+    frames = np.count_nonzero(st.labels == "step-down") * DT
+    assert 0.3 < frames < 1.5  # from the lift-off of the first foot to both feet down below
+
+
+def test_a_take_that_cannot_carry_stairs_is_refused(walk):
+    rec, labels = walk
+    assert make_stairs(rec, labels, StairSpec(1, 40, 0.17, 0.28)) is None  # more treads than footfalls
+    still = type(rec)(t=rec.t, base=rec.base[:1].repeat(len(rec), 0), left=rec.left[:1].repeat(len(rec), 0), right=rec.right[:1].repeat(len(rec), 0), base_quat=rec.base_quat, valid=rec.valid, rate_hz=rec.rate_hz, up=rec.up, forward_axis=rec.forward_axis)
+    assert make_stairs(still, labels, StairSpec(1, 3, 0.17, 0.28)) is None  # nobody walks
+
+
+def test_drawn_staircases_stay_in_the_documented_ranges():
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        s = draw_spec(rng)
+        assert 3 <= s.steps <= 15 and 0.15 <= s.riser <= 0.20 and 0.25 <= s.tread <= 0.32 and 1.1 <= s.slow <= 1.35
+        one = draw_spec(rng, single=True)
+        assert one.steps == 1 and one.label in ("step-up", "step-down")
