@@ -101,3 +101,16 @@ def test_drawn_staircases_stay_in_the_documented_ranges():
         assert 3 <= s.steps <= 15 and 0.15 <= s.riser <= 0.20 and 0.25 <= s.tread <= 0.32 and 1.1 <= s.slow <= 1.35
         one = draw_spec(rng, single=True)
         assert one.steps == 1 and one.label in ("step-up", "step-down")
+
+
+def test_stair_takes_come_from_walks_only_and_keep_their_walker(walk):
+    from gaitrt_train.data import Take, stair_takes
+
+    rec, labels = walk
+    walker = Take("w.bvh", "s", "walker", rec, labels, None, ["w.bvh"])
+    stander = Take("s.bvh", "s", "stander", rec, np.array(["stand"] * len(rec), dtype=object), None, ["s.bvh"])
+    made = stair_takes([walker, stander], 2, 1, np.random.default_rng(0))
+    assert made and all(t.group == "walker" and t.parts == ["w.bvh"] for t in made)  # never split from its walker
+    kinds = {str(x) for t in made for x in t.labels} - {"walk", UNLABELLED}
+    assert kinds and kinds <= {"stairs-up", "stairs-down", "step-up", "step-down"}
+    assert stair_takes([walker], 0, 0, np.random.default_rng(0)) == []

@@ -40,6 +40,8 @@ class DataConfig:
 class AugmentConfig:
     joins: int = 0  # joined takes per performer
     seed: int = 0
+    stairs: int = 0  # staircases made from each straight level walk (gaitrt_train.stairs)
+    steps: int = 0  # single steps onto or off a platform made from each
     augmentation: Augmentation = field(default_factory=Augmentation)
 
 
@@ -129,7 +131,8 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
     if "augment" in raw:
         table = dict(raw["augment"])
         joins, seed = table.pop("joins", 0), table.pop("seed", 0)
-        augment = AugmentConfig(int(joins), int(seed), _typed(path, "augment", Augmentation, table))
+        stairs, steps = table.pop("stairs", 0), table.pop("steps", 0)
+        augment = AugmentConfig(int(joins), int(seed), int(stairs), int(steps), _typed(path, "augment", Augmentation, table))
     model = dict(raw.get("model", {}))
     own = {k: model.pop(k) for k in ("kinds", "tag", "init_from") if k in model}
     _check_keys(path, "[model]", model, {f.name for f in fields(Architecture)} - {"kind", "context", "extra"})

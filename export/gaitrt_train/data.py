@@ -169,15 +169,35 @@ def shared_clips(data_dir: str | Path, rate_hz: float, use_cache: bool = True, l
     return _cache(f"shared-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{len(takes)}-{units}{tag}", build)
 
 
-def synthetic_clips(takes: list[Take], aug: Augmentation, joins: int, seed: int, rate_hz: float, use_cache: bool = True) -> list[Clip]:
+def stair_takes(takes: list[Take], stairs: int, steps: int, rng: np.random.Generator) -> list[Take]:
+    """`stairs` staircases and `steps` single steps made from every take that is mostly
+    level walking (`gaitrt_train.stairs`; a take that cannot carry one is passed over).
+    Each keeps its walk's performer and parts: a walker's stairs are never on both sides
+    of a split."""
+    from .stairs import draw_spec, make_stairs
+
+    out = []
+    for take in takes:
+        if not stairs + steps or np.mean(np.asarray(take.labels) == "walk") < 0.5:
+            continue
+        for k in range(stairs + steps):
+            made = make_stairs(take.recording, take.labels, draw_spec(rng, single=k >= stairs), take.toes)
+            if made is not None:
+                out.append(Take(f"{take.name}#{made.spec.label}{k}", take.source, take.group, made.recording, made.labels, made.toes, list(take.parts)))
+    return out
+
+
+def synthetic_clips(takes: list[Take], aug: Augmentation, joins: int, seed: int, rate_hz: float, use_cache: bool = True, stairs: int = 0, steps: int = 0) -> list[Clip]:
     """Training material beyond the real recordings: `joins` joined takes per group
-    (`gaitrt_train.joins`), then `aug.copies` augmented copies of every take, real and
-    joined (`gaitrt_train.augment`), each back on the model clock in body units."""
+    (`gaitrt_train.joins`), `stairs` staircases and `steps` single steps from every level
+    walk (`stair_takes`), then `aug.copies` augmented copies of every take, real, joined
+    and climbed (`gaitrt_train.augment`), each back on the model clock in body units."""
     from .joins import joined_takes
 
     def build() -> list[Clip]:
         rng = np.random.default_rng(seed)
         joined = joined_takes(takes, joins, rng)
+        joined += stair_takes(takes, stairs, steps, rng)
         out = [clip_of_take(t, synthetic=True) for t in joined]
         for take in tqdm(takes + joined, desc="augmenting", unit="take", leave=False):
             for k in range(aug.copies):
@@ -189,7 +209,8 @@ def synthetic_clips(takes: list[Take], aug: Augmentation, joins: int, seed: int,
 
     if not use_cache:
         return build()
-    digest = hashlib.sha1(json.dumps([sorted(t.name for t in takes), repr(aug), joins, seed]).encode()).hexdigest()[:12]
+    keys = [sorted(t.name for t in takes), repr(aug), joins, seed] + ([stairs, steps] if stairs or steps else [])  # older material keeps its name
+    digest = hashlib.sha1(json.dumps(keys).encode()).hexdigest()[:12]
     return _cache(f"synthetic-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{digest}", build)
 
 

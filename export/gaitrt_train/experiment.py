@@ -3,7 +3,8 @@
     [data]    source ("shared" or a folder of recordings with .labels.csv beside them), dir,
               rate_hz, classes, window, stride, min_context, label_rule, limit (clips)
     [augment] training material beyond the real recordings (optional): `joins` joined takes
-              per performer (`gaitrt_train.joins`) and the `Augmentation` fields
+              per performer (`gaitrt_train.joins`), `stairs` staircases and `steps` single
+              steps from every level walk (`gaitrt_train.stairs`), and the `Augmentation` fields
               (`gaitrt_train.augment`: copies, scale, base_up_m, base_forward_m, foot_along,
               foot_down_m, rates_hz, noise_mm, gaps_per_minute, gap_s), seed
     [split]   kinds, any of: "recording" (by recording, stratified), "group:<g>" (leave one
@@ -69,7 +70,8 @@ def _clips(cfg: ExperimentConfig) -> tuple[list[Clip], list[Clip]]:
         real = [clip_of_take(t) for t in takes]
     if cfg.augment is None:
         return real, []
-    return real, synthetic_clips(takes, cfg.augment.augmentation, cfg.augment.joins, cfg.augment.seed, data.rate_hz)
+    a = cfg.augment
+    return real, synthetic_clips(takes, a.augmentation, a.joins, a.seed, data.rate_hz, stairs=a.stairs, steps=a.steps)
 
 
 def real_split(kind: str, real: list[Clip], seed: int) -> tuple[list[int], list[int], list[int]]:
