@@ -45,6 +45,7 @@ import numpy as np
 
 from gaitrt.frames import resample_recording
 from gaitrt.joins import up_vector
+from gaitrt.labelling import true_runs
 from gaitrt.labels import UNLABELLED
 from gaitrt.recording import Recording
 
@@ -81,17 +82,12 @@ def draw_spec(rng: np.random.Generator, single: bool = False) -> StairSpec:
     return StairSpec(direction, int(rng.integers(3, 16)), rng.uniform(0.15, 0.20), rng.uniform(0.25, 0.32), bool(rng.uniform() < 0.3), rng.uniform(1.1, 1.35), rng.uniform(0.8, 2.0))
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
-    edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
-    return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
-
-
 def stances(foot: np.ndarray, up: np.ndarray, dt: float) -> list[tuple[int, int]]:
     """[start, end) frame ranges where the foot bears weight (module doc, step 1)."""
     speed = np.linalg.norm(np.gradient(foot, dt, axis=0), axis=1)
     height = foot @ up
     low = (speed < STANCE_SPEED) & (height < np.percentile(height, 5) + STANCE_HEIGHT)
-    return [(a, b) for a, b in _runs(low) if (b - a) * dt >= MIN_STANCE_S]
+    return [(a, b) for a, b in true_runs(low) if (b - a) * dt >= MIN_STANCE_S]
 
 
 def _smoothstep(x: np.ndarray) -> np.ndarray:

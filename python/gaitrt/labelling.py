@@ -133,7 +133,7 @@ def entries_by_name(data_dir: str | Path) -> dict[str, ManifestEntry]:
     return {str(e.path.relative_to(data_dir)): e for e in read_manifest(data_dir)}
 
 
-def _runs(mask: np.ndarray) -> list[tuple[int, int]]:
+def true_runs(mask: np.ndarray) -> list[tuple[int, int]]:
     """[start, end) index ranges where mask is true."""
     edges = np.diff(np.concatenate([[0], mask.astype(np.int8), [0]]))
     return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
@@ -143,7 +143,7 @@ def _around_flights(t: np.ndarray, features: np.ndarray, valid: np.ndarray) -> n
     """Frames from `TAKEOFF_S` before each flight of at least `FLIGHT_S` to `LANDING_S` after it."""
     around = np.zeros(len(t), bool)
     flight = (features[:, _SUPPORT] == FLIGHT_PHASE) & valid
-    for start, end in _runs(flight):
+    for start, end in true_runs(flight):
         if t[end - 1] - t[start] + (t[1] - t[0] if len(t) > 1 else 0.0) >= FLIGHT_S:
             around |= (t >= t[start] - TAKEOFF_S) & (t <= t[end - 1] + LANDING_S)
     return around & valid
@@ -164,7 +164,7 @@ def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndar
         if label == "quasi-static":  # squats and bows keep the pelvis over still feet
             turn = np.linalg.norm(features[:, _BASE_TURN], axis=1)
             still &= upright & (np.abs(features[:, _BASE_RISE]) < STILL_RISE) & (turn < STILL_TURN)
-        for start, end in _runs(still):
+        for start, end in true_runs(still):
             touches_edge = start == 0 or end == n or not valid[:start].any() or not valid[end:].any()
             standing = touches_edge or (label == "quasi-static" and (end - start) * dt >= STANDING_S)
             out[start:end] = np.where(upright[start:end], "stand", UNLABELLED) if standing else UNLABELLED
