@@ -358,6 +358,9 @@ def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):
     cfg = load_experiment_config(tmp_path / "good.toml")
     assert cfg.data.window == 100 and cfg.train.epochs == 3 and cfg.train.lr == 1.0 and isinstance(cfg.train.lr, float)
     assert cfg.model.architecture == {"channels": (8, 16)} and cfg.augment is None
+    (tmp_path / "stairs.toml").write_text('[augment]\njoins = 2\nstairs = 3\nsteps = 1\nreverse_probability = 0.5\n')
+    a = load_experiment_config(tmp_path / "stairs.toml").augment
+    assert (a.joins, a.stairs, a.steps, a.augmentation.reverse_probability) == (2, 3, 1, 0.5)
 
 
 def test_every_shipped_experiment_config_loads():
