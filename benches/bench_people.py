@@ -54,9 +54,13 @@ def score(truth: np.ndarray, pred: np.ndarray, classes: list[str]) -> dict:
         tp, fn, fp = cm[i, i], cm[i].sum() - cm[i, i], cm[:, i].sum() - cm[i, i]
         f1[classes[i]] = float(2 * tp / max(2 * tp + fn + fp, 1))
     answered = cm[:, :-1].sum()
+    # The best macro-F1 the runtime could reach here: every answered frame right, the frames
+    # before its first answer (a stream's start: 0.25 s of each recording) still misses.
+    reach = [cm[i, :-1].sum() / cm[i].sum() for i in present]
     return {
         "frames": int(cm.sum()), "answered": int(answered), "accuracy_of_answered": float(np.trace(cm[:, :-1]) / max(answered, 1)),
         "per_class_f1": f1, "macro_f1": float(np.mean(list(f1.values()))) if f1 else None, "classes_in_test": [classes[i] for i in present],
+        "macro_f1_if_every_answer_were_right": float(np.mean([2 * r / (1 + r) for r in reach])) if reach else None,
         "confusion": cm.tolist(),
     }
 
@@ -121,12 +125,12 @@ def main() -> None:
         r["figure"] = str(figure(f"{m['split']} {m['model']}", r, classes, out))
         results[f"{m['split']}/{m['model']}"] = r
         f1 = "  ".join(f"{c} {v:.2f}" for c, v in r["per_class_f1"].items())
-        print(f"{m['split']:40s} {m['model']:24s} frame macro-F1 {r['macro_f1']:.3f}  ({r['frames']} frames, {len(test)} recordings)  {f1}")
-    lines = ["| held out | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " | macro-F1 with a full window (frames) |", "|---|---|---|---|---|" + "---|" * len(classes) + "---|"]
+        print(f"{m['split']:40s} {m['model']:24s} frame macro-F1 {r['macro_f1']:.3f} (reachable {r['macro_f1_if_every_answer_were_right']:.3f})  ({r['frames']} frames, {len(test)} recordings)  {f1}")
+    lines = ["| held out | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " | macro-F1 with a full window (frames) | reachable (every answer right) |", "|---|---|---|---|---|" + "---|" * len(classes) + "---|---|"]
     for r in results.values():
         w = r["with_a_full_window"]
         warm = f"{w['macro_f1']:.3f} ({w['frames']})" if w["macro_f1"] is not None else "-"
-        lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + f" | {warm} |")
+        lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + f" | {warm} | {r['macro_f1_if_every_answer_were_right']:.3f} |")
     name = ("people-quick" if args.quick else "people") + ("" if args.runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in args.runs_matching))
     (RESULTS / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
