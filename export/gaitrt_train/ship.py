@@ -130,11 +130,11 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "## Known limitations", "",
         _range_line(folds),
         "- Detection delay (`benches/suite.py --delay-only`) on joined real Bandai clips: with the Bandai-held-out fold's window model (people never seen) "
-        "median 0.78 s, p90 1.38 s, 7.5 false switches per minute; the shipped streaming model, which trained on most of those recordings, 0.57 / 0.74 s "
-        "and 0.21 per minute; on SIMULATED switches 1.36 / 1.82 s.",
-        "- A lowered pelvis over planted feet reads as `jump`: in jump trials every frame but the still, upright ends is labelled jump, the crouch "
-        "before take-off included. So the SIMULATED walker's squat and its standing after a walk (it stops mid-stride) are read as jump, and its "
-        "demo script agrees on 62% of answered frames; CMU's standing around jumps is read as jump in one fold.",
+        "median 0.87 s, p90 1.82 s, 5.3 false switches per minute; the shipped streaming model, which trained on most of those recordings, 0.47 / 0.97 s "
+        "and 0.64 per minute; on SIMULATED switches 1.43 / 3.51 s.",
+        "- The SIMULATED walker's squat is read as standing and as jumping (quasi-static on 2% of its frames), and the demo script agrees on 60% "
+        "of answered frames; HDM05's quasi-static work is read as standing on about 13% of its frames when its actor is held out, and CMU's standing "
+        "around jumps as `jump` in one fold.",
         "- Jumping is scarce (0.3 minutes of labelled frames, HDM05's single hops and a few CMU jumps): its F1 is the weakest and varies most between folds.",
         "- Standing is mostly Bandai's performers gesturing; HDM05 gives a few seconds per actor, CMU a few standing starts and ends.",
         "- The leg estimate starts from the first frames: a stream that starts crouched reads its crouch as upright until the person stands once.",
