@@ -37,10 +37,10 @@ from .augment import Augmentation, augment
 CACHE_LAYOUT = 8  # bump when what a cached take or clip holds changes (or the features do, before a version ships)
 MODEL_UNITS = "body"  # the models read body units (gaitrt.FeatureConfig(units="body"))
 # Contact from an ankle joint or a foot body: with the extractor's defaults (0.5 m/s, 4 cm)
-# the shared recordings' walks showed 11 to 27% flight and no double support (the ankle
+# Bandai's and CMU's walks showed 11 and 16% flight and 3 and 0% double support (the ankle
 # moves faster than 0.5 m/s and rises more than 4 cm while the foot still bears weight,
-# at heel strike and push-off); at 1.5 m/s and 8 cm their walks have 0 to 2% flight and 11
-# to 24% double support, their jogs 25 to 73% flight, as gait does. A gradient-boosted
+# at heel strike and push-off); at 1.5 m/s and 8 cm those walks have 0 and 1% flight and 26
+# and 17% double support, the jogs 26 to 80% flight, as gait does. A gradient-boosted
 # probe on window statistics scored 0.78 -> 0.83 leave-one-group-out macro-F1 with them.
 TRAINING_FEATURE_SETTINGS = {"contact_speed": 1.5, "contact_height": 0.08}
 # The extractor settings every training clip is computed with (those above, the defaults

@@ -69,8 +69,8 @@ def _settings_line() -> str:
     said = ", ".join(f"`{k}={v}`" for k, v in TRAINING_FEATURE_SETTINGS.items())
     return (f"{said} (recorded in the file; the runtime computes them unless told otherwise). The defaults (0.5 m/s, 4 cm) "
             "suit a foot body that stays still in stance; an ankle joint moves faster and rises higher while the foot still bears weight, "
-            "so the training recordings' walks read as 11 to 27% flight and no double support with them, and 0 to 2% flight and 11 to 24% "
-            "double support with these (jogs: 25 to 73% flight).")
+            "so Bandai's and CMU's walks read as 11 and 16% flight and 3 and 0% double support with them, and 0 and 1% flight and 26 and 17% "
+            "double support with these (jogs: 26 to 80% flight).")
 
 
 def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None) -> str:
