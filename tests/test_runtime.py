@@ -21,11 +21,14 @@ from gaitrt.window import RingBuffer, edge_pad, window_ending_at
 from conftest import HDM05_JOG, data_path
 
 
-def offline_features(rec):
-    """The model-rate features of a recording from its first valid frame, in the models'
-    body units: what an engine sees."""
+def offline_features(rec, engine="streaming"):
+    """The model-rate features of a recording from its first valid frame, in the model's
+    body units and extractor settings: what an engine sees."""
+    from gaitrt.features import config_for_model
+
     on_clock, _ = resample_recording(rec, 120.0)
-    f, v = gaitrt.recording_features(on_clock, gaitrt.config_for(on_clock, units="body"))
+    recorded = load_model(bundled_model_path(f"gaitrt-{engine}.onnx")).info.feature_config
+    f, v = gaitrt.recording_features(on_clock, config_for_model(recorded, gaitrt.config_for(on_clock, units="body")))
     first = int(np.argmax(v))
     return f[first:], v[first:]
 
@@ -51,7 +54,7 @@ def test_the_streaming_engine_equals_the_offline_stepper(bandai_walk):
 def test_the_window_engine_equals_the_offline_windows(hdm05_jog):
     hop = 7
     c, preds = run(hdm05_jog, "window", hop=hop)
-    f, _ = offline_features(hdm05_jog)
+    f, _ = offline_features(hdm05_jog, "window")
     session = load_model(bundled_model_path("gaitrt-window.onnx")).window_session()
     answered = [p.probabilities for p in preds if p.probabilities is not None]
     m = c.info.min_context
