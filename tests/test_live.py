@@ -319,7 +319,9 @@ def test_the_replay_server_keeps_serving_through_a_flood_of_malformed_datagrams(
             junk = (rng.bytes(int(rng.integers(0, 8))) if kind == 0 else real[: int(rng.integers(0, len(real)))] if kind == 1
                     else b"\x00\x00\xff\xff" + rng.bytes(60000) if kind == 2 else bytes(rng.integers(0, 256, 300, dtype=np.uint8)))
             s.sendto(junk, ("127.0.0.1", server.port))
-    client = NatNetSource("127.0.0.1", server.port, multicast=None, local="127.0.0.1", idle_s=0.3, timeout_s=10.0)
+    # The server works through the flood before it answers the client's request: on a loaded
+    # machine that took over 10 s once, so the client waits longer (a bound, not a timing).
+    client = NatNetSource("127.0.0.1", server.port, multicast=None, local="127.0.0.1", idle_s=0.3, timeout_s=60.0)
     frames = _served(server, client, 0.0005)
     assert len(frames) == len(hdm05_jog) and server.counts["malformed"] > 100
 
