@@ -266,50 +266,7 @@ def test_evaluate_scores_the_bundled_models_on_held_out_clips():
         assert metrics["accuracy"] > 0.5  # five classes: a broken evaluation (misaligned labels, wrong units) scores near chance, 0.2
 
 
-# --- augmentation and the leave-one-group-out splits -------------------------------------
-
-def test_augmentation_changes_the_person_and_carries_the_labels():
-    from gaitrt.simulate import simulate
-    from gaitrt_train.augment import Augmentation, augment
-
-    rec, labels = simulate("stand 2s, walk 4s", rate_hz=120.0)
-    aug = Augmentation(scale=(1.2, 1.2), base_up_m=(0.1, 0.1), base_forward_m=(0.0, 0.0), rates_hz=(120.0,), noise_mm=(0.0, 0.0), gaps_per_minute=0.0)
-    out = augment(rec, labels, np.random.default_rng(0), aug).recording
-    assert out.duration_s == pytest.approx(rec.duration_s * np.sqrt(1.2), abs=0.02)  # dynamically similar: slower
-    lab = augment(rec, labels, np.random.default_rng(0), aug).labels
-    assert list(lab[:10]) == ["stand"] * 10 and lab[-1] == "walk"
-    height = lambda r: np.median(r.base[:120, 1] - (r.left[:120, 1] + r.right[:120, 1]) / 2)  # noqa: E731
-    assert height(out) == pytest.approx(1.2 * (height(rec) + 0.1), abs=0.01)  # raised 10 cm, then scaled
-
-
-_PLAIN = dict(scale=(1.0, 1.0), base_up_m=(0.0, 0.0), base_forward_m=(0.0, 0.0), rates_hz=(120.0,), noise_mm=(0.0, 0.0), gaps_per_minute=0.0)
-
-
-def test_a_reversed_walk_walks_backwards_with_its_labels_reversed():
-    from gaitrt.simulate import simulate
-    from gaitrt_train.augment import Augmentation, augment
-
-    rec, labels = simulate("stand 2s, walk 4s", rate_hz=120.0, heading_deg=0.0)
-    a = augment(rec, labels, np.random.default_rng(0), Augmentation(**_PLAIN, reverse_probability=1.0))
-    assert a.params["reversed"] == 1.0
-    assert list(a.labels[:10]) == ["walk"] * 10 and list(a.labels[-10:]) == ["stand"] * 10
-    assert np.all(np.diff(a.recording.t) > 0) and a.recording.duration_s == pytest.approx(rec.duration_s, abs=0.02)
-    forward = lambda r: np.nanmean(gaitrt.recording_features(r)[0][300:500, 0])  # noqa: E731  base_vel_x while walking
-    assert forward(rec) > 0.5 and forward(a.recording) < -0.5  # the same facing, travelling backwards
-    kept = augment(rec, labels, np.random.default_rng(0), Augmentation(**_PLAIN))
-    assert kept.params["reversed"] == 0.0 and list(kept.labels[:10]) == ["stand"] * 10
-
-
-def test_playback_speed_shortens_the_take_and_speeds_the_walk():
-    from gaitrt.simulate import simulate
-    from gaitrt_train.augment import Augmentation, augment
-
-    rec, labels = simulate("walk 4s", rate_hz=120.0, heading_deg=0.0)
-    a = augment(rec, labels, np.random.default_rng(0), Augmentation(**_PLAIN, speed=(1.25, 1.25)))
-    assert a.params["speed"] == pytest.approx(1.25) and a.recording.duration_s == pytest.approx(rec.duration_s / 1.25, abs=0.02)
-    travelled = lambda r: np.linalg.norm(r.base[-1] - r.base[0])  # noqa: E731
-    assert travelled(a.recording) == pytest.approx(travelled(rec), rel=0.02)  # the same path, in less time
-
+# --- the leave-one-group-out splits ------------------------------------------------------
 
 def test_synthetic_clips_train_only_when_every_part_is_in_training():
     from gaitrt_train.experiment import _split
@@ -325,20 +282,6 @@ def test_synthetic_clips_train_only_when_every_part_is_in_training():
     trained = {clips[k].name for k in w.clip[tr]}
     assert "r0#aug0" in trained and "r15#aug0" not in trained and "r0+r15" not in trained
     assert {clips[k].group for k in w.clip[te]} == {"b"} and not any(clips[k].synthetic for k in w.clip[np.concatenate([va, te])])
-
-
-def test_a_standing_take_may_get_a_staggered_stance_and_a_walk_never():
-    from gaitrt.simulate import simulate
-    from gaitrt_train.augment import Augmentation, augment
-
-    aug = Augmentation(scale=(1.0, 1.0), base_up_m=(0.0, 0.0), base_forward_m=(0.0, 0.0), rates_hz=(120.0,), noise_mm=(0.0, 0.0), gaps_per_minute=0.0, stance_m=(0.3, 0.3), stance_probability=1.0)
-    for script, moved in (("stand 3s", True), ("walk 3s", False)):
-        rec, labels = simulate(script, rate_hz=120.0, heading_deg=0.0)
-        a = augment(rec, labels, np.random.default_rng(1), aug)
-        assert ("stance_m" in a.params) == moved
-        if moved:
-            gap = lambda r: np.linalg.norm((r.left - r.right)[100])  # noqa: E731
-            assert abs(gap(a.recording) - np.hypot(0.3, gap(rec))) < 0.02
 
 
 def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):

@@ -26,7 +26,7 @@ import numpy as np
 from tqdm import tqdm
 
 import gaitrt
-from gaitrt.features import model_feature_config
+from gaitrt.features import INPUT_AXES, model_feature_config
 from gaitrt.frames import resample_recording
 from gaitrt.labelling import ManifestEntry, label_frames, read_entry, read_manifest
 from gaitrt.labels import UNLABELLED, read_labels
@@ -100,8 +100,13 @@ def feature_settings(units: str, settings: dict | None = None) -> dict:
     model's recorded ones, axes and heading aside), else the training's (body units) or
     the defaults (the classical strides, SI, record none)."""
     if settings is not None:
-        return {k: v for k, v in settings.items() if k not in ("heading", "units", "up", "forward_axis")}
+        return {k: v for k, v in settings.items() if k not in ("heading", "units", *INPUT_AXES)}
     return dict(TRAINING_FEATURE_SETTINGS) if units == MODEL_UNITS else {}
+
+
+def _settings_tag(settings: dict) -> str:
+    """A cache name's part for the extractor settings (empty for the defaults)."""
+    return "-" + hashlib.sha1(json.dumps(settings, sort_keys=True).encode()).hexdigest()[:10] if settings else ""
 
 
 def clip_of_take(take: Take, units: str = MODEL_UNITS, synthetic: bool = False, name: str | None = None, settings: dict | None = None) -> Clip:
@@ -165,8 +170,7 @@ def shared_clips(data_dir: str | Path, rate_hz: float, use_cache: bool = True, l
     build = lambda: [clip_of_take(t, units, settings=chosen) for t in tqdm(takes, desc=f"features ({units})", unit="clip", leave=False)]  # noqa: E731
     if not use_cache:
         return build()
-    tag = "" if chosen == feature_settings(units) else "-" + hashlib.sha1(json.dumps(chosen, sort_keys=True).encode()).hexdigest()[:10]
-    return _cache(f"shared-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{len(takes)}-{units}{tag}", build)
+    return _cache(f"shared-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{len(takes)}-{units}{_settings_tag(chosen)}", build)
 
 
 def stair_takes(takes: list[Take], stairs: int, steps: int, rng: np.random.Generator) -> list[Take]:
@@ -211,7 +215,7 @@ def synthetic_clips(takes: list[Take], aug: Augmentation, joins: int, seed: int,
         return build()
     keys = [sorted(t.name for t in takes), repr(aug), joins, seed] + ([stairs, steps] if stairs or steps else [])  # older material keeps its name
     digest = hashlib.sha1(json.dumps(keys).encode()).hexdigest()[:12]
-    return _cache(f"synthetic-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{digest}", build)
+    return _cache(f"synthetic-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{digest}{_settings_tag(feature_settings(MODEL_UNITS))}", build)
 
 
 def user_takes(pairs: list[tuple[Path, Path]], rate_hz: float) -> list[Take]:
