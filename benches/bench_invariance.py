@@ -13,7 +13,8 @@
    - the take resampled to 30, 60, 100, 120, 240 and 360 Hz (frames compared at the same
      times).
 2. **Build sweep** on the SIMULATED walker: pelvis heights 0.75 to 1.05 m for every class
-   it can script (stand, walk, jog, squat = quasi-static), share of answered frames right.
+   it can script (stand, walk, jog, squat = quasi-static; stairs up and down for a model that
+   knows them), share of answered frames right.
 3. **Scripts**: the demo script with the demo walker, and with random builds (seeds 0 to 9),
    share of answered frames that agree with the script.
 
@@ -131,7 +132,8 @@ def scored(rec: gaitrt.Recording, labels: np.ndarray, model) -> tuple[int, int, 
 def build_sweep(model, quick: bool) -> dict:
     heights = (0.75, 0.9, 1.05) if quick else (0.75, 0.80, 0.85, 0.90, 0.95, 1.00, 1.05)
     out = {}
-    for script in ("stand 8s", "walk 8s", "jog 8s", "squat 8s"):
+    climbs = [f"{c} 8s" for c in ("stairs-up", "stairs-down") if c in model.info.classes]  # a model that knows them
+    for script in ("stand 8s", "walk 8s", "jog 8s", "squat 8s", *climbs):
         row = {}
         for h in heights:
             rec, labels = simulate(script, rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=1), heading_deg=None, body=Body(pelvis_height=h))
@@ -166,7 +168,7 @@ def main() -> None:
         print(f"  {k:18s} agreement {v['agreement']:.3f} over {v['frames']} frames")
     result["build_sweep"] = build_sweep(model, args.quick)
     for cls, row in result["build_sweep"].items():
-        print(f"  sweep {cls:6s} " + "  ".join(f"{h}: {v:.2f}" for h, v in row.items()))
+        print(f"  sweep {cls:11s} " + "  ".join(f"{h}: {v:.2f}" for h, v in row.items()))
     result["scripts"] = scripts(model, args.quick)
     for name, r in result["scripts"].items():
         print(f"  {name:24s} pelvis {r['pelvis_height_m']:.2f} m  agreement {r['agreement']:.3f}  {r['per_class']}")

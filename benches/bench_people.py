@@ -5,7 +5,9 @@ line's hysteresis), and scored per frame against the rule-based labels: per-clas
 macro-F1 over the classes the fold's test set holds, the confusion matrix (also as a
 figure). Also scored on the frames with a full window (200 model frames, 1.67 s) of the
 recording behind them: many HDM05 clips are shorter than a window, so most of their frames
-are a stream's cold start, which a live stream meets only once. Writes results/people.json,
+are a stream's cold start, which a live stream meets only once. A model that knows the
+stairs classes is also scored on how many real frames it reads as stairs (none climb; the
+stairs themselves: bench_stairs.py). Writes results/people.json,
 results/people.md and results/people/*.png.
 
     python benches/bench_people.py RUNS [--quick] [--hop 10] [--runs-matching 'group-*/*']
@@ -32,14 +34,20 @@ from gaitrt.runtime import Classifier
 from gaitrt.runtime.events import DEFAULT_HOLD
 
 HOLD = DEFAULT_HOLD  # the command line's hysteresis
+STAIRS = ("stairs-up", "stairs-down", "step-up", "step-down")
+
+
+def recording_modes(rec, model, hop: int) -> np.ndarray:
+    """The runtime's mode at every frame of a recording on the model's clock."""
+    c = Classifier.for_recording(rec, model, hop=hop, hold=HOLD)
+    return np.array([c.push_frame(f).mode for f in recording_frames(rec)], dtype=object)
 
 
 def frame_modes(entry, model, hop: int, n_labels: int) -> np.ndarray:
     """The runtime's mode at every model-rate frame of a recording, aligned with its clip
     (clips start at their first valid frame)."""
     rec, _ = resample_recording(read_entry(entry), model.info.rate_hz)
-    c = Classifier.for_recording(rec, model, hop=hop, hold=HOLD)
-    modes = np.array([c.push_frame(f).mode for f in recording_frames(rec)], dtype=object)
+    modes = recording_modes(rec, model, hop)
     return modes[len(modes) - n_labels :]
 
 
@@ -122,10 +130,13 @@ def main() -> None:
         r = score(truth, pred, classes)
         r["with_a_full_window"] = {k: v for k, v in score(truth[warm], pred[warm], classes).items() if k != "confusion"}
         r.update(model=m["model"], split=m["split"], recordings=len(test), window_macro_f1=m.get("f1"))
+        if stairs := [c for c in STAIRS if c in classes]:  # no real recording climbs: every such answer is wrong
+            r["read_as_stairs"] = float(np.isin(pred, stairs).mean())
         r["figure"] = str(figure(f"{m['split']} {m['model']}", r, classes, out))
         results[f"{m['split']}/{m['model']}"] = r
         f1 = "  ".join(f"{c} {v:.2f}" for c, v in r["per_class_f1"].items())
-        print(f"{m['split']:40s} {m['model']:24s} frame macro-F1 {r['macro_f1']:.3f} (reachable {r['macro_f1_if_every_answer_were_right']:.3f})  ({r['frames']} frames, {len(test)} recordings)  {f1}")
+        stairs_share = f"  read as stairs {r['read_as_stairs']:.2%}" if "read_as_stairs" in r else ""
+        print(f"{m['split']:40s} {m['model']:24s} frame macro-F1 {r['macro_f1']:.3f} (reachable {r['macro_f1_if_every_answer_were_right']:.3f})  ({r['frames']} frames, {len(test)} recordings)  {f1}{stairs_share}")
     lines = ["| held out | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " | macro-F1 with a full window (frames) | reachable (every answer right) |", "|---|---|---|---|---|" + "---|" * len(classes) + "---|---|"]
     for r in results.values():
         w = r["with_a_full_window"]

@@ -69,6 +69,28 @@ def test_features_without_output_writes_the_csv_to_stdout_and_the_summary_to_std
     assert "195 frames" in result.stderr and "kinematic" in result.stderr and "195 frames" not in result.stdout
 
 
+def test_features_for_a_model_are_computed_with_its_units_and_settings(tmp_path):
+    import gaitrt
+    from gaitrt.features import config_for_model
+    from gaitrt.model import bundled_model_path, load_model
+
+    path = bundled_model_path()
+    info = load_model(path).info
+    rec = gaitrt.read_recording(data_path(BANDAI_WALK))
+    want, _ = gaitrt.recording_features(rec, config_for_model(info.feature_config, gaitrt.config_for(rec, units=info.units)))
+    out = tmp_path / "f.csv"
+    r = CliRunner().invoke(main, ["features", str(data_path(BANDAI_WALK)), "--model", str(path), "-o", str(out)])
+    assert r.exit_code == 0, r.output
+    got = np.loadtxt(out, delimiter=",", skiprows=1)[:, 2:]
+    assert np.allclose(got, want, rtol=1e-5, atol=1e-5, equal_nan=True)
+    si = gaitrt.recording_features(rec, gaitrt.config_for(rec, units="si"))[0]
+    assert not np.allclose(got, si, equal_nan=True)  # the model's units, not the default SI
+    clash = CliRunner().invoke(main, ["features", str(data_path(BANDAI_WALK)), "--model", str(path), "--units", "si" if info.units == "body" else "body"])
+    assert clash.exit_code == 2 and f"reads {info.units} units" in clash.output
+    missing = CliRunner().invoke(main, ["features", str(data_path(BANDAI_WALK)), "--model", str(tmp_path / "none.onnx")])
+    assert missing.exit_code != 0 and "no such model file" in missing.output and "Traceback" not in missing.output
+
+
 def _scripted_take(tmp_path):
     take = tmp_path / "take.csv"
     r = CliRunner().invoke(main, ["simulate", "stand 2s, walk 4s, stand 2s", "-o", str(take), "--seed", "1"])

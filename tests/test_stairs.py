@@ -58,6 +58,11 @@ def test_a_staircase_from_a_real_walk_has_the_gait_of_stairs(walk, direction):
     a, b = on[0], on[-1]
     assert np.array_equal(on, np.arange(a, b + 1))  # one run of stairs
     assert set(st.labels[a - 24 : a]) == {UNLABELLED} and set(st.labels[b + 1 : b + 25]) == {UNLABELLED}
+    # The first landing on a tread, which a detection delay counts from: the first stance
+    # one riser off the floor starts then (found here by speed alone, the ankle slowing
+    # under 1 m/s; the synthesis also wants it near its stance height: about 0.1 s later).
+    first_tread = next(z for z in falls if abs(z[3] - ground) > spec.riser / 2)
+    assert 0 <= out.metadata["first_tread_s"] - out.t[first_tread[0]] < 0.15
     inside = [z for z in falls if a <= z[0] <= b]
     flat = lambda p: p - (p @ up) * up  # noqa: E731
     steps = [np.linalg.norm(flat(q[4] - p[4])) for p, q in zip(inside, inside[1:-1])]
@@ -114,3 +119,21 @@ def test_stair_takes_come_from_walks_only_and_keep_their_walker(walk):
     kinds = {str(x) for t in made for x in t.labels} - {"walk", UNLABELLED}
     assert kinds and kinds <= {"stairs-up", "stairs-down", "step-up", "step-down"}
     assert stair_takes([walker], 0, 0, np.random.default_rng(0)) == []
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_the_features_show_a_climbed_or_descended_step_soon_after_the_landing(walk, direction):
+    import gaitrt
+    from gaitrt.features import FEATURE_NAMES
+    from gaitrt_train.data import TRAINING_FEATURE_SETTINGS
+
+    rec, labels = walk
+    spec = StairSpec(direction, 5, 0.17, 0.28, slow=1.2, approach_s=1.0)
+    out = make_stairs(rec, labels, spec).recording
+    land = int(np.searchsorted(out.t, out.metadata["first_tread_s"]))
+    f, _ = gaitrt.recording_features(out, gaitrt.config_for(out, units="si", **TRAINING_FEATURE_SETTINGS))
+    step = f[:, FEATURE_NAMES.index("step_height")]
+    assert np.all(np.abs(step[land - 48 : land]) < 0.03)  # level walking before the stairs
+    shown = land + np.flatnonzero(direction * step[land:] > spec.riser * 0.8)[0]  # the first footprint on a tread
+    assert (shown - land) * DT < 0.4
+    assert direction * np.median(step[shown : shown + 120]) == pytest.approx(spec.riser, abs=0.03)  # one riser a step

@@ -284,6 +284,31 @@ def test_synthetic_clips_train_only_when_every_part_is_in_training():
     assert {clips[k].group for k in w.clip[te]} == {"b"} and not any(clips[k].synthetic for k in w.clip[np.concatenate([va, te])])
 
 
+def test_stairs_made_from_held_out_walks_are_validated_and_tested_never_trained():
+    from gaitrt_train.experiment import _split
+
+    def clip(name, group, parts=(), synthetic=False, stairs=False):
+        c = Clip(name, "s", group, np.zeros((60, 34), np.float32), np.ones(60, bool), np.array(["walk"] * 60, dtype=object), parts, synthetic)
+        c.stairs = stairs
+        return c
+
+    real = [clip(f"r{i}", "a" if i < 10 else "b") for i in range(20)]
+    made = [clip(f"r{i}#stairs-up0", "a" if i < 10 else "b", (f"r{i}",), True, True) for i in range(20)]
+    copies = [clip(f"r{i}#stairs-up0#aug0", "a" if i < 10 else "b", (f"r{i}",), True) for i in range(20)]
+    clips = real + made + copies
+    w = make_windows(clips, ["walk"], length=50, stride=50, min_context=30)
+    tr, va, te = _split("group:b", clips, w, 0)
+    names = [{clips[k].name for k in w.clip[part]} for part in (tr, va, te)]
+    real_names = [{n for n in part if "#" not in n} for part in names]
+    for part, own in zip(names, real_names):
+        made_here = {n.split("#")[0] for n in part if n.endswith("#stairs-up0")}
+        assert made_here <= own  # a walk's stairs sit beside the walk
+    assert {n.split("#")[0] for n in names[2] if "#" in n} == real_names[2]  # every held-out walk's stairs tested
+    assert any(n.endswith("#stairs-up0") for n in names[1])  # the classes only stairs have are validated on
+    assert not any(n.endswith("#aug0") for n in names[1] | names[2])  # augmented copies: training only
+    assert not {n.split("#")[0] for n in names[0] if "#" in n} & (real_names[1] | real_names[2])
+
+
 def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):
     from gaitrt_train.config import load_experiment_config
 
@@ -343,3 +368,27 @@ def test_an_older_streaming_file_gets_its_offline_graph_from_its_run_and_only_fr
     other = export_step_model(model("streaming", context=200, kernel=5), tmp_path / "other.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {}, offline=False)
     with pytest.raises(SystemExit, match="not the weights of"):
         add_offline_graph(run, other)
+
+
+# --- the model card ------------------------------------------------------------------------
+
+@pytest.mark.parametrize("classes", [["stand", "walk"], ["stand", "walk", "stairs-up", "stairs-down", "step-up", "step-down"]])
+def test_the_model_card_says_whether_stairs_were_learned_and_from_what(tmp_path, classes):
+    from gaitrt_train.ship import card
+
+    arch = {"channels": [8, 16], "kernel": 7, "context": 200}
+    run = {"model": "TCN", "split": "recording", "leaky": False, **dict.fromkeys(("train_loss", "val_loss", "accuracy", "precision", "recall", "f1", "mcc"), 0.5),
+           "per_class_f1": dict.fromkeys(classes, 0.5), "architecture": arch, "parameters": 10}
+    for name in ("tcn", "streaming"):
+        (tmp_path / "recording" / name).mkdir(parents=True)
+        (tmp_path / "recording" / name / "metrics.json").write_text(json.dumps(run))
+    (tmp_path / "table.json").write_text(json.dumps({"recording/tcn": run}))
+    delay = {"takes": 3, "median": 0.4, "p90": 0.6, "missed": 1}
+    stairs = {"simulated": {"model": "/x/gaitrt-streaming.onnx", "takes": 40, "per_class_f1": {c: 0.95 for c in classes}, "first_step_delay_s": {c: delay for c in classes if "-" in c}}}
+    (tmp_path / "stairs.json").write_text(json.dumps(stairs))
+    text = card(tmp_path, None, "streaming", None, tmp_path / "stairs.json")
+    if "stairs-up" in classes:
+        assert "no real stairs recording was in training" in text and "| SIMULATED walker, random builds | gaitrt-streaming.onnx | 40 | 0.950 |" in text
+        assert "0.40 (1)" in text and "No stairs or steps in the label set" not in text
+    else:
+        assert "No stairs or steps in the label set" in text and "Stairs and steps (made" not in text

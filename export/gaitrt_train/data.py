@@ -59,6 +59,9 @@ class Clip:
     labels: np.ndarray  # (T,) str, "" unlabelled
     parts: tuple[str, ...] = ()  # the real recordings it is made of (its own name for a real clip)
     synthetic: bool = False  # an augmented copy or a joined take: training only
+    # A staircase or single step made from a walk (not an augmented copy of one): there are
+    # no real stairs, so a held-out walker's ones are validated and tested on as well.
+    stairs: bool = False
 
     def __post_init__(self) -> None:
         if not self.parts:
@@ -201,8 +204,11 @@ def synthetic_clips(takes: list[Take], aug: Augmentation, joins: int, seed: int,
     def build() -> list[Clip]:
         rng = np.random.default_rng(seed)
         joined = joined_takes(takes, joins, rng)
-        joined += stair_takes(takes, stairs, steps, rng)
+        climbed = stair_takes(takes, stairs, steps, rng)
+        joined += climbed
         out = [clip_of_take(t, synthetic=True) for t in joined]
+        for clip in out[len(joined) - len(climbed) :]:
+            clip.stairs = True
         for take in tqdm(takes + joined, desc="augmenting", unit="take", leave=False):
             for k in range(aug.copies):
                 a = augment(take.recording, take.labels, rng, aug, take.toes)

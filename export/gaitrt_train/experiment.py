@@ -15,9 +15,10 @@
     [train]   TrainSettings fields
     [export]  onnx (true/false): the ONNX file of every run, with a parity check
 
-Test sets hold real recordings only. Synthetic clips (augmented copies, joined takes) are
-trained on only when every real recording they are made of is in the training part, so
-nothing of a held-out person or recording reaches training.
+Test sets hold real recordings, and the stairs and steps made from their walks (no real
+stairs recording exists to test on: `Clip.stairs`). Synthetic clips (augmented copies,
+joined takes, stairs) are trained on only when every real recording they are made of is in
+the training part, so nothing of a held-out person or recording reaches training.
 
 Every (split, model) pair is a run with its own folder (`<out>/<split>/<model>/`):
 metrics.json, loss curves and confusion matrix as PNG, checkpoint.pt (resumable), the ONNX
@@ -102,8 +103,10 @@ def _split(kind: str, clips: list[Clip], windows: Windows, seed: int) -> tuple[n
     real = [clips[k] for k in real_index]
     parts = real_split(kind, real, seed)
     tr, va, te = ([real_index[i] for i in p] for p in parts)
-    train_names = {clips[k].name for k in tr}
-    tr += [k for k, c in enumerate(clips) if c.synthetic and set(c.parts) <= train_names]
+    names = [{clips[k].name for k in part} for part in (tr, va, te)]
+    tr += [k for k, c in enumerate(clips) if c.synthetic and set(c.parts) <= names[0]]
+    va += [k for k, c in enumerate(clips) if c.stairs and set(c.parts) <= names[1]]
+    te += [k for k, c in enumerate(clips) if c.stairs and set(c.parts) <= names[2]]
     return tuple(np.flatnonzero(np.isin(windows.clip, p)) for p in (tr, va, te))  # type: ignore[return-value]
 
 

@@ -73,7 +73,39 @@ def _settings_line() -> str:
             "double support with these (jogs: 26 to 80% flight).")
 
 
-def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None) -> str:
+STAIRS = ("stairs-up", "stairs-down", "step-up", "step-down")
+STAIRS_METHOD = (
+    "No real stairs recording was in training (none public could be obtained). The stairs and steps were made from the real level walks of "
+    "the shared recordings (`gaitrt_train/stairs.py`, issue 15): each footfall after a level approach of 0.8 to 2 s lands on the next tread "
+    "(risers 0.15 to 0.20 m, treads 0.25 to 0.32 m, 3 to 15 steps, a third step-to-step), the swing foot lifted over the nosing or lowered "
+    "onto the tread, the pelvis carried with the feet, the footfalls pressed to one tread apart, the time on the stairs 1.1 to 1.35 times "
+    "slower; single steps 0.15 to 0.25 m onto or off a platform. Two staircases and one step per level walk (295 takes: Bandai's and CMU's "
+    "straight walks; HDM05's are too short or curved), then augmented like every take. Checked against published stair gait "
+    "(`tests/test_stairs.py`: cadence 70 to 110 steps/min, stance 55 to 80% of the cycle, one riser per tread, the pelvis rising with them)."
+)
+
+
+def _stairs_lines(stairs: dict) -> list[str]:
+    """The stairs section: the held-out walkers' made stairs and the simulated ones (benches/bench_stairs.py)."""
+    lines = ["## Stairs and steps (made from real walks: no real stairs recording in training)", "", STAIRS_METHOD, "",
+             "Scored frame by frame through the runtime (`benches/bench_stairs.py`): stairs made with another seed from the walks of the people "
+             "each fold held out, and the SIMULATED walker's scripted stairs and steps for 10 random builds. F1 over every frame of those takes "
+             "(the walking before and after included); the delay runs from the first foot landing on a tread (simulated: from the script's switch) "
+             "to the first frame reporting the class.", "",
+             "| takes of | model | takes | " + " | ".join(f"F1 {c}" for c in STAIRS) + " | " + " | ".join(f"delay {c} (median s, missed)" for c in STAIRS) + " |",
+             "|---|---|---|" + "---|" * 2 * len(STAIRS)]
+    rows = [(f"held-out walkers ({r['split']})", r) for r in stairs.get("held_out_walkers", {}).values()]
+    if "simulated" in stairs:
+        rows.append(("SIMULATED walker, random builds", {**stairs["simulated"], "model": Path(stairs["simulated"]["model"]).name}))
+    for name, r in rows:
+        f1 = " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in STAIRS)
+        d = r["first_step_delay_s"]
+        delay = " | ".join((f"{d[c]['median']:.2f} ({d[c]['missed']})" if d[c]["median"] is not None else f"- ({d[c]['missed']})") if c in d else "-" for c in STAIRS)
+        lines.append(f"| {name} | {r['model']} | {r['takes']} | {f1} | {delay} |")
+    return lines + [""]
+
+
+def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None) -> str:
     table = json.loads((runs / "table.json").read_text())
     honest = [m for m in table.values() if not m["leaky"]]
     leaky = [m for m in table.values() if m["leaky"]]
@@ -82,6 +114,10 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
     classes = list(window["per_class_f1"]) if window.get("per_class_f1") else []
     row = lambda m: f"| {m['model']} | {m['split']}{' (LEAKY)' if m['leaky'] else ''} | {m['train_loss']:.3f} | {m['val_loss']:.3f} | {m['accuracy']:.3f} | {m['precision']:.3f} | {m['recall']:.3f} | {m['f1']:.3f} | {m['mcc']:.3f} |"  # noqa: E731
     folds = json.loads(people.read_text())["folds"] if people is not None and people.exists() else {}
+    climbs = set(STAIRS) <= set(classes)
+    stairs_result = json.loads(stairs.read_text()) if climbs and stairs is not None and stairs.exists() else {}
+    label_set = (f"Label set: {', '.join(classes)} (the four stairs classes learned from stairs made from real level walks: **no real stairs recording was in training**, below). "
+                 if climbs else f"Label set: {', '.join(classes)} (what the shared recordings support: no stairs or steps were available). ")
     lines = [
         "# gaitrt bundled models", "",
         "| file | engine | architecture | parameters |", "|---|---|---|---|",
@@ -92,8 +128,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
     if classical is not None:
         lines.append("| gaitrt-classical.npz | classical | weighted KNN (k=10, 1/d^2) on GA-selected stride parameters | - |")
     lines += [
-        "", f"Label set: {', '.join(classes)} (what the shared recordings support: no stairs or steps were available). "
-        "Model rate 120 Hz (any input rate is resampled), window 200 frames (1.67 s), answers from 30 frames (0.25 s) of valid input. "
+        "", label_set + "Model rate 120 Hz (any input rate is resampled), window 200 frames (1.67 s), answers from 30 frames (0.25 s) of valid input. "
         f"Feature version {gaitrt.FEATURE_VERSION}, in **body units** (`FeatureConfig(units=\"body\")`, recorded in the file and applied by the runtime): "
         "lengths over a leg length that the stream itself gives (the pelvis height over the feet, followed up fast and down only slowly while upright), "
         "speeds over sqrt(g L), rates times sqrt(L / g), accelerations over g, the feet's height below the base as a share of that leg and their "
@@ -106,6 +141,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "macro-F1 over the classes each test set holds (a '-' is a class it does not hold: CMU has no quasi-static work, Bandai no jumps).", "",
         *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
         _verdict(folds), "Confusion matrices per fold: `docs/figures/` in the repository.", "",
+        *(_stairs_lines(stairs_result) if climbs else []),
         "## Training data and licences", "", SOURCES, "",
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
         "(CMU's `mixed` trials are left out; kicks too; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`; "
@@ -139,7 +175,9 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "- Standing is mostly Bandai's performers gesturing; HDM05 gives a few seconds per actor, CMU a few standing starts and ends.",
         "- The leg estimate starts from the first frames: a stream that starts crouched reads its crouch as upright until the person stands once.",
         "- Body units scale lengths and speeds, not the window: a 200-frame window is 1.67 s for everyone (a taller person's slower cadence is left to the augmentation).",
-        "- No stairs or steps in the label set (no public recordings of them were available).", "",
+        ("- Stairs and steps were learned from stairs made from level walks (above), never from a real climb: real stairs (a handrail, a landing "
+         "turn, a child's or an older person's gait, a foot body that hides the riser) may read otherwise until real recordings are trained on."
+         if climbs else "- No stairs or steps in the label set (no public recordings of them were available)."), "",
         "## Why these", "",
         "The streaming TCN is the default engine: it meets the per-frame budget at 240 Hz input with one new column per layer per frame "
         "(see the README's runtime figures). Widths 32/64/128 (not the paper's 128/256/512) keep training on this 2-core machine to minutes per "
@@ -154,6 +192,7 @@ def main() -> None:
     ap.add_argument("--classical", type=Path)
     ap.add_argument("--streaming", default="streaming", help="the streaming run's folder under RUNS/recording")
     ap.add_argument("--people", type=Path, help="benches/results/people.json: the frame-level leave-one-group-out figures")
+    ap.add_argument("--stairs", type=Path, help="benches/results/stairs.json: the stairs classes' figures (a model that knows them)")
     args = ap.parse_args()
     PACKAGE_MODELS.mkdir(parents=True, exist_ok=True)
     shutil.copy(args.runs / "recording" / "tcn" / "gaitrt-tcn.onnx", PACKAGE_MODELS / "gaitrt-window.onnx")
@@ -167,7 +206,7 @@ def main() -> None:
         add_offline_graph(stream_run, PACKAGE_MODELS / "gaitrt-streaming.onnx")
     if args.classical:
         shutil.copy(args.classical / "gaitrt-classical.npz", PACKAGE_MODELS / "gaitrt-classical.npz")
-    (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical, args.streaming, args.people))
+    (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical, args.streaming, args.people, args.stairs))
     print(f"shipped to {PACKAGE_MODELS}")
 
 

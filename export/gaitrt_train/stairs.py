@@ -27,7 +27,9 @@ turned into a climb or a descent of the same person, footfall by footfall:
 Per-frame labels: the walk's own labels before the first foot leaves the floor for the
 first tread and after the first foot lands on the far landing; in between `stairs-up` /
 `stairs-down` (`step-up` / `step-down` for a single step); `MARGIN_S` on each side of the
-switch undecided, as the labeller leaves a mode change.
+switch undecided, as the labeller leaves a mode change. The recording's metadata names the
+class (`stairs`) and the time the first foot lands on a tread (`first_tread_s`), from which
+a detection delay is measured.
 
 Parameters (`StairSpec`, drawn per take by `draw_spec`): risers 0.15 to 0.20 m (single
 steps 0.15 to 0.25 m), treads 0.25 to 0.32 m, 3 to 15 steps, step-over-step or
@@ -200,7 +202,7 @@ def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes:
     stretched = Recording(
         t=t, base=base, left=left, right=right, base_quat=recording.base_quat, valid=recording.valid, rate_hz=recording.rate_hz,
         up=recording.up, forward_axis=recording.forward_axis, source=recording.source, format=recording.format,
-        metadata={**recording.metadata, "stairs": spec.label},
+        metadata={**recording.metadata, "stairs": spec.label, "first_tread_s": float(t[falls[first][0]])},
     )
     on_clock, carried = resample_recording(stretched, recording.rate_hz, out_labels)
     if new_toes is not None:  # the toes ride along on the same clock

@@ -18,16 +18,22 @@ from .options import _output_file, reader_options
 @main.command()
 @click.argument("recording", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("-o", "--output", type=click.Path(dir_okay=False, path_type=Path), callback=_output_file, help="Write the per-frame features as CSV here (default: to standard output).")
-@click.option("--units", type=click.Choice(["si", "body"]), default="si", show_default=True, help="SI units, or the body units the models read.")
+@click.option("--units", type=click.Choice(["si", "body"]), help="SI units, or the body units the models read (default: si, or the --model's).")
+@click.option("--model", type=click.Path(dir_okay=False, path_type=Path), help="Compute the features as this exported model reads them: its units and recorded extractor settings (contact thresholds and the like).")
 @reader_options
-def features(recording: Path, output: Path | None, units: str, **read) -> None:
+def features(recording: Path, output: Path | None, units: str | None, model: Path | None, **read) -> None:
     """Read RECORDING (Motive CSV, BVH, AMC, TRC or C3D) and compute its 34 features per frame:
     a CSV (t, valid, the features) on standard output or in --output, a summary on stderr."""
     from .. import FEATURE_NAMES, read_recording, recording_features
-    from ..features import config_for
+    from ..features import config_for, config_for_model
+    from ..model import load_model
 
+    info = load_model(model).info if model is not None else None  # before reading: a bad model file costs nothing
+    if info is not None and units is not None and units != info.units:
+        raise click.UsageError(f"--units {units}: {model} reads {info.units} units")
     rec = read_recording(recording, **reader_options_for(recording, read))
-    f, valid = recording_features(rec, config_for(rec, units=units))
+    config = config_for(rec, units=units or (info.units if info else "si"))
+    f, valid = recording_features(rec, config_for_model(info.feature_config, config) if info else config)
     say = lambda text: click.echo(text, err=True)  # noqa: E731
     say(f"{recording}: {len(rec)} frames, {rec.duration_s:.2f} s at {rec.rate_hz:g} Hz ({rec.format}); {int(valid.sum())} valid")
     if valid.any():

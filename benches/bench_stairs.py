@@ -1,0 +1,149 @@
+"""Stairs and single steps (issue 15), frame by frame through the runtime, as `gaitrt
+classify` reports them (the command line's hysteresis):
+
+1. **Held-out walkers.** For every run of a `gaitrt train` folder whose model knows the
+   stairs classes: staircases and single steps made from the level walks of the people its
+   fold held out (`gaitrt_train.data.stair_takes` with this benchmark's own seed: other
+   stairs than any the training made, of people it never saw). Per-class F1 over every
+   frame of those takes (the level walking before and after included), and the first-step
+   delay: from the first foot landing on a tread to the first frame the runtime reports the
+   class (a miss when it never does while the take is on the stairs or within a second).
+2. **Simulated.** The simulator's scripted stairs-up/down and step-up/down, with 2 s of
+   walking before and after, for random builds (seeds 0 to 9), the same scores; the delay
+   counts from the script's switch (the walker's first stair step starts then).
+
+    python benches/bench_stairs.py [RUNS] [--runs-matching 'group-*/*'] [--model FILE] [--quick]
+
+RUNS is a training folder (e.g. after `gaitrt train --config configs/people_stairs_logo.toml`);
+without it only part 2 runs, on --model or the bundled default. Writes results/stairs*.json.
+Real stairs recordings were not available: part 1 is stairs made from real walks, part 2
+SIMULATED.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+import numpy as np
+
+from _common import DATA, write
+from bench_people import STAIRS, recording_modes, score
+from gaitrt.labels import UNLABELLED
+from gaitrt.model import bundled_model_path, load_model
+from gaitrt.runtime.engines import DEFAULT_HOP
+from gaitrt.simulate import Body, Realism, simulate
+
+SEED = 2026  # not the training's: other staircases than any trained on
+LATE_S = 1.0  # a detection this long after the take leaves the stairs is a miss
+SCRIPTS = {c: f"walk 2s, {c} {6 if c.startswith('stairs') else 2}s, walk 2s" for c in STAIRS}
+
+
+def first_detection(modes: np.ndarray, labels: np.ndarray, t: np.ndarray, cls: str, start_s: float) -> float | None:
+    """Seconds from `start_s` to the first frame reporting `cls`, searched from the first
+    frame labelled `cls` (less the labeller's undecided margin) to LATE_S after the last."""
+    on = np.flatnonzero(labels == cls)
+    if not len(on):
+        return None
+    t0, t1 = t[on[0]] - 0.25, t[on[-1]] + LATE_S
+    hit = np.flatnonzero((modes == cls) & (t >= t0) & (t <= t1))
+    return float(t[hit[0]] - start_s) if len(hit) else None
+
+
+def scored_takes(takes: list[tuple], model, hop: int) -> dict:
+    """`takes`: (recording, labels, class, start_s). Frame scores and per-class delays."""
+    classes = model.info.classes
+    truth, pred, delays = [], [], {c: [] for c in STAIRS}
+    misses = {c: 0 for c in STAIRS}
+    for rec, labels, cls, start_s in takes:
+        labels = np.asarray(labels, dtype=object)
+        modes = recording_modes(rec, model, hop)
+        keep = (labels != UNLABELLED) & np.isin(labels, classes)
+        truth.append(labels[keep]), pred.append(modes[keep])
+        d = first_detection(modes, labels, rec.t, cls, start_s)
+        if d is None:
+            misses[cls] += 1
+        else:
+            delays[cls].append(d)
+    r = score(np.concatenate(truth), np.concatenate(pred), classes)
+    r["takes"] = len(takes)
+    r["first_step_delay_s"] = {
+        c: {"takes": len(delays[c]) + misses[c], "median": float(np.median(delays[c])) if delays[c] else None, "p90": float(np.percentile(delays[c], 90)) if delays[c] else None, "missed": misses[c]}
+        for c in STAIRS if delays[c] or misses[c]
+    }
+    return r
+
+
+def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool) -> dict:
+    from gaitrt_train.data import shared_clips, shared_takes, stair_takes
+    from gaitrt_train.experiment import real_split
+
+    clips = shared_clips(DATA, 120.0)
+    takes = {t.name: t for t in shared_takes(DATA, 120.0)}
+    out = {}
+    for metrics_path in sorted(runs.glob(f"{pattern}/metrics.json")):
+        m = json.loads(metrics_path.read_text())
+        if m.get("leaky") or "onnx" not in m:
+            continue
+        model = load_model(metrics_path.parent / Path(m["onnx"]).name)
+        if not set(STAIRS) <= set(model.info.classes):
+            continue
+        held = [takes[clips[k].name] for k in real_split(m["split"], clips, 0)[2]]
+        made = stair_takes(held, 2, 1, np.random.default_rng(SEED))
+        if quick:
+            made = made[::5]
+        if not made:
+            print(f"{m['split']:40s} {m['model']:24s} no level walk of the held-out people can carry stairs")
+            continue
+        r = scored_takes([(t.recording, t.labels, t.recording.metadata["stairs"], t.recording.metadata["first_tread_s"]) for t in made], model, hop)
+        r.update(model=m["model"], split=m["split"], walkers=sorted({t.group for t in made}))
+        out[f"{m['split']}/{m['model']}"] = r
+        report(f"{m['split']} {m['model']}", r)
+    return out
+
+
+def simulated(model, seeds: int) -> dict:
+    takes = []
+    for seed in range(seeds):
+        body = Body.random(seed)
+        for cls, script in SCRIPTS.items():
+            rec, labels = simulate(script, rate_hz=model.info.rate_hz, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
+            labels = np.asarray(labels, dtype=object)
+            takes.append((rec, labels, cls, float(rec.t[np.argmax(labels == cls)])))
+    r = scored_takes(takes, model, DEFAULT_HOP)
+    r["builds"] = seeds
+    return r
+
+
+def report(name: str, r: dict) -> None:
+    f1 = "  ".join(f"{c} {r['per_class_f1'][c]:.2f}" for c in r["per_class_f1"])
+    delay = "  ".join(f"{c} {d['median']:.2f} s ({d['missed']} missed of {d['takes']})" if d["median"] is not None else f"{c} all {d['missed']} missed" for c, d in r["first_step_delay_s"].items())
+    print(f"{name:60s} {r['takes']} takes  macro-F1 {r['macro_f1']:.3f}  {f1}\n{'':60s} first-step delay (median): {delay}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("runs", type=Path, nargs="?", help="a training folder: its runs' held-out walkers")
+    ap.add_argument("--runs-matching", default="*/*", help="which runs under RUNS (a glob of SPLIT/MODEL folders)")
+    ap.add_argument("--model", type=Path, help="the model for the simulated takes (default: the bundled one)")
+    ap.add_argument("--hop", type=int, default=DEFAULT_HOP, help="window engine: frames between window runs")
+    ap.add_argument("--quick", action="store_true", help="every 5th made take, 2 simulated builds")
+    args = ap.parse_args()
+    result = {"seed": SEED, "scripts": SCRIPTS}
+    if args.runs is not None:
+        result["runs"] = str(args.runs)
+        result["held_out_walkers"] = held_out_walkers(args.runs, args.runs_matching, args.hop, args.quick)
+    path = args.model or bundled_model_path()
+    model = load_model(path)
+    if set(STAIRS) <= set(model.info.classes):
+        result["simulated"] = {"model": str(path), **simulated(model, 2 if args.quick else 10)}
+        report(f"SIMULATED, {path.name}", result["simulated"])
+    else:
+        print(f"{path}: no stairs classes ({', '.join(model.info.classes)}): no simulated stairs scored")
+    name = "stairs" + ("-quick" if args.quick else "") + ("" if args.runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in args.runs_matching))
+    print(f"wrote {write(name, result)}")
+
+
+if __name__ == "__main__":
+    main()
