@@ -39,6 +39,21 @@ def test_a_reversed_walk_walks_backwards_with_its_labels_reversed():
     assert kept.params["reversed"] == 0.0 and list(kept.labels[:10]) == ["stand"] * 10
 
 
+def test_a_reversed_climb_is_labelled_a_descent():
+    from gaitrt.joins import up_vector
+    from gaitrt_train.augment import reversed_take
+
+    rec, labels = simulate("walk 2s, stairs-up 5s, walk 2s", rate_hz=120.0, heading_deg=0.0)
+    back, back_labels, _ = reversed_take(rec, labels)
+    up = up_vector(rec)
+    on = back_labels == "stairs-down"
+    assert on.sum() == (labels == "stairs-up").sum() and "stairs-up" not in set(back_labels.tolist())
+    height = back.base @ up
+    assert height[np.flatnonzero(on)[-1]] < height[np.flatnonzero(on)[0]] - 0.3  # the pelvis goes down where it says so
+    _, swapped, _ = reversed_take(rec, np.array(["step-down"] * len(rec), dtype=object))
+    assert set(swapped.tolist()) == {"step-up"}
+
+
 def test_playback_speed_shortens_the_take_and_speeds_the_walk():
     rec, labels = simulate("walk 4s", rate_hz=120.0, heading_deg=0.0)
     a = augment(rec, labels, np.random.default_rng(0), Augmentation(**_PLAIN, speed=(1.25, 1.25)))

@@ -22,7 +22,8 @@ a stream of that person would give), each augmented copy draws, per recording:
 - **time reversal** (with probability `reverse_probability`): the take played backwards, a
   forward walk becoming a backward walk (the sources' only backward walks are Bandai's, and
   held out they were read as quasi-static work); a squat, a stand or a hop reversed is still
-  one, and the labels are reversed with the frames;
+  one, and the labels are reversed with the frames; a climb reversed is a descent (walked
+  backwards), so the stairs and step labels swap up and down (`REVERSED_LABELS`);
 - **input rate** (`rates_hz`): the take resampled to one of these before the model clock;
 - **noise** (`noise_mm`, standard deviation per coordinate) and **occlusion gaps**
   (`gaps_per_minute`, each `gap_s` long on one random body; under the extractor's 0.1 s
@@ -89,13 +90,18 @@ def _gaps(valid: np.ndarray, rate_hz: float, rng: np.random.Generator, per_minut
     return valid
 
 
+REVERSED_LABELS = {"stairs-up": "stairs-down", "stairs-down": "stairs-up", "step-up": "step-down", "step-down": "step-up"}
+
+
 def reversed_take(recording: Recording, labels: np.ndarray, toes: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[Recording, np.ndarray, tuple[np.ndarray, np.ndarray] | None]:
-    """The take played backwards from its first time on, labels and toes alike."""
+    """The take played backwards from its first time on, labels and toes alike (a climb's
+    label becoming a descent's)."""
     back = lambda x: np.ascontiguousarray(x[::-1])  # noqa: E731
     t = recording.t[0] + (recording.t[-1] - recording.t[::-1])
     quat = back(recording.base_quat) if recording.base_quat is not None else None
     rec = replace(recording, t=t, base=back(recording.base), left=back(recording.left), right=back(recording.right), base_quat=quat, valid=back(recording.valid))
-    return rec, back(np.asarray(labels)), (back(toes[0]), back(toes[1])) if toes is not None else None
+    swapped = np.array([REVERSED_LABELS.get(x, x) for x in np.asarray(labels).tolist()], dtype=object)
+    return rec, back(swapped), (back(toes[0]), back(toes[1])) if toes is not None else None
 
 
 def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, aug: Augmentation, toes: tuple[np.ndarray, np.ndarray] | None = None) -> Augmented:
