@@ -137,3 +137,36 @@ def test_the_features_show_a_climbed_or_descended_step_soon_after_the_landing(wa
     shown = land + np.flatnonzero(direction * step[land:] > spec.riser * 0.8)[0]  # the first footprint on a tread
     assert (shown - land) * DT < 0.4
     assert direction * np.median(step[shown : shown + 120]) == pytest.approx(spec.riser, abs=0.03)  # one riser a step
+
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_the_swing_foot_goes_over_every_nosing_not_through_the_riser(walk, direction):
+    """Foot clearance, step over step: as the swinging ankle crosses a tread's front edge
+    (the treads one `tread` apart from half way between the last level footfall and the
+    first on a tread) it is at its stance height over the higher of the two treads, or
+    above (within 3 cm: an ankle joint, not the sole, and the walk's own swing height). A
+    climbing foot passing the tread its other foot stands on was 8 to 10 cm below that
+    before the synthesis took the nosings into account."""
+    rec, labels = walk
+    spec = StairSpec(direction, 6, 0.18, 0.28, slow=1.2, approach_s=1.0)
+    out = make_stairs(rec, labels, spec).recording
+    falls, up = _footfalls(out)
+    ground = falls[0][3]
+    tread = [round((z[3] - ground) / (direction * spec.riser)) for z in falls]
+    flat = lambda p: p - np.multiply.outer(p @ up, up)  # noqa: E731
+    travel = flat(out.base[-1] - out.base[0])
+    d = travel / np.linalg.norm(travel)
+    first = tread.index(1)
+    start = (flat(falls[first - 1][4]) @ d + flat(falls[first][4]) @ d) / 2
+    level = lambda k: direction * k * spec.riser  # noqa: E731
+    clearances = []
+    for foot, position in enumerate((out.left, out.right)):
+        u, height = flat(position) @ d, position @ up - ground
+        stance = np.median([z[3] - ground for z, k in zip(falls, tread) if z[2] == foot and k == 0])
+        for k in range(1, spec.steps + 1):
+            edge = start + (k - 1) * spec.tread
+            for c in np.flatnonzero((u[:-1] < edge) & (u[1:] >= edge)):
+                clearances.append(height[c] - stance - max(level(k - 1), level(k)))
+    assert len(clearances) >= 2 * spec.steps - 2  # every foot over (nearly) every edge
+    assert min(clearances) > -0.03

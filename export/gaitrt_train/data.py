@@ -219,7 +219,9 @@ def synthetic_clips(takes: list[Take], aug: Augmentation, joins: int, seed: int,
 
     if not use_cache:
         return build()
-    keys = [sorted(t.name for t in takes), repr(aug), joins, seed] + ([stairs, steps] if stairs or steps else [])  # older material keeps its name
+    from .stairs import MATERIAL_VERSION
+
+    keys = [sorted(t.name for t in takes), repr(aug), joins, seed] + ([stairs, steps, MATERIAL_VERSION] if stairs or steps else [])  # older material keeps its name
     digest = hashlib.sha1(json.dumps(keys).encode()).hexdigest()[:12]
     return _cache(f"synthetic-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{digest}{_settings_tag(feature_settings(MODEL_UNITS))}", build)
 

@@ -13,8 +13,12 @@ turned into a climb or a descent of the same person, footfall by footfall:
    landing. A single step onto or off a platform is one tread, stepped over.
 3. **Feet.** A foot in stance stands exactly on its tread (its own height motion kept: the
    heel rises at push-off as it did). Between two stances its level changes with a
-   smoothstep over the swing: climbing it is lifted in the first 70% of the swing (the toe
-   clears the nosing before it moves over it), descending it is lowered in the last 70%.
+   smoothstep over the swing: climbing it is lifted in the first 70% of the swing,
+   descending it is lowered in the last 70%; and it is raised wherever that would leave it
+   below the stairs' surface (`_surface`: the treads one `tread` apart from the first
+   riser's edge, a tread's level reached `NOSING_LEAD_M` before its edge when climbing and
+   kept as far past it when descending), so the foot goes over every nosing, not through a
+   riser (climbing past the tread its other foot stands on it was 8 to 10 cm low without).
 4. **Pelvis.** It is carried with the feet: the mean of the two feet's tread levels,
    smoothed over `PELVIS_SMOOTH_S` (zero phase: this is synthesis, not a stream).
 5. **Treads are short.** Along the walk's direction every position in the stairs is pressed
@@ -51,6 +55,9 @@ from gaitrt.labelling import true_runs
 from gaitrt.labels import UNLABELLED
 from gaitrt.recording import Recording
 
+# In the cache name of the material made with stairs: 2 = the nosings cleared and reversed
+# climbs labelled descents (`augment.REVERSED_LABELS`).
+MATERIAL_VERSION = 2
 STANCE_SPEED = 1.0
 STANCE_HEIGHT = 0.08
 MIN_STANCE_S = 0.1
@@ -58,6 +65,9 @@ PELVIS_SMOOTH_S = 0.25
 RAMP_S = 0.5
 MARGIN_S = 0.2
 MIN_STRAIGHTNESS = 0.9  # displacement over path length: the pressing works along one line
+NOSING_LEAD_M = 0.03  # a swinging foot is at a tread's level this far before its edge (climbing) or past it (descending)
+NOSING_RAMP_M = 0.08  # ... reached over this distance (lead and ramp under half the shortest tread)
+SWING_FADE = 0.15  # share of a swing at each end over which that requirement fades in and out
 
 
 @dataclass(frozen=True)
@@ -114,6 +124,33 @@ def _levels(n: int, runs: list[tuple[int, int]], level_of: list[float], climbing
     return out
 
 
+def _surface(u: np.ndarray, nosings: np.ndarray, spec: StairSpec) -> np.ndarray:
+    """The lowest level a swinging foot at pressed positions `u` may have (module doc, step
+    3): climbing, a tread's level from NOSING_LEAD_M before its edge (reached over
+    NOSING_RAMP_M before that); descending, the tread's level until NOSING_LEAD_M past
+    its edge."""
+    out = np.zeros_like(u)
+    for x in nosings:
+        begin = x - NOSING_LEAD_M - NOSING_RAMP_M if spec.direction > 0 else x + NOSING_LEAD_M
+        out += spec.direction * spec.riser * _smoothstep((u - begin) / NOSING_RAMP_M)
+    return out
+
+
+def _clear_nosings(timed: np.ndarray, u: np.ndarray, runs: list[tuple[int, int]], nosings: np.ndarray, spec: StairSpec) -> np.ndarray:
+    """A foot's timed levels raised, in every swing, to the stairs' surface under it: the
+    foot goes over each nosing, not through the riser. Faded in and out over the swing's
+    first and last SWING_FADE share so that a foot standing near an edge does not jump."""
+    out = timed.copy()
+    for (_, b0), (a1, _) in zip(runs, runs[1:]):
+        if a1 <= b0:
+            continue
+        tau = (np.arange(b0, a1) - b0 + 0.5) / (a1 - b0)
+        fade = _smoothstep(tau / SWING_FADE) * _smoothstep((1 - tau) / SWING_FADE)
+        need = np.maximum(_surface(u[b0:a1], nosings, spec) - timed[b0:a1], 0.0)
+        out[b0:a1] += fade * need
+    return out
+
+
 def _smooth(x: np.ndarray, frames: int) -> np.ndarray:
     """Zero-phase moving average (edges held)."""
     if frames < 2:
@@ -162,11 +199,6 @@ def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes:
     tread = [0 if j < first else min((j - first) // per_tread + 1, spec.steps) for j in range(len(falls))]
     level = [spec.direction * spec.riser * k for k in tread]
     climbing = spec.direction > 0
-    offsets = []
-    for k in (0, 1):
-        mine = [(j, a, b) for j, (a, b, foot) in enumerate(falls) if foot == k]
-        offsets.append(_levels(len(recording), [(a, b) for _, a, b in mine], [level[j] for j, _, _ in mine], climbing))
-    pelvis = _smooth((offsets[0] + offsets[1]) / 2, max(1, int(round(PELVIS_SMOOTH_S / dt))))
     # Pressing along the walk (step 5): from the first riser's edge (between the last level
     # footfall and the first on a tread) to the landing's, a footfall advances one tread
     # (step-over-step) or half of one (step-to-step: two footfalls a tread).
@@ -177,10 +209,23 @@ def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes:
     level_step = (where(top) - where(first - 1)) / max(top - first + 1, 1)
     press = min(1.0, spec.tread / per_tread / max(level_step, 1e-3))
 
-    def moved(p: np.ndarray, offset: np.ndarray) -> np.ndarray:
+    def along(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Positions along the walk, as walked and pressed."""
         u = flat(p) @ d
-        mapped = np.where(u < start, u, np.where(u < end, start + press * (u - start), u - (1 - press) * (end - start)))
+        return u, np.where(u < start, u, np.where(u < end, start + press * (u - start), u - (1 - press) * (end - start)))
+
+    def moved(p: np.ndarray, offset: np.ndarray) -> np.ndarray:
+        u, mapped = along(p)
         return p + np.outer(mapped - u, d) + np.outer(offset, up)
+
+    nosings = start + spec.tread * np.arange(spec.steps)  # tread k's front edge, pressed (k = 1 at `start`)
+    offsets = []
+    for k in (0, 1):
+        mine = [(j, a, b) for j, (a, b, foot) in enumerate(falls) if foot == k]
+        runs = [(a, b) for _, a, b in mine]
+        timed = _levels(len(recording), runs, [level[j] for j, _, _ in mine], climbing)
+        offsets.append(_clear_nosings(timed, along(feet[k])[1], runs, nosings, spec))
+    pelvis = _smooth((offsets[0] + offsets[1]) / 2, max(1, int(round(PELVIS_SMOOTH_S / dt))))
 
     left, right = moved(feet[0], offsets[0]), moved(feet[1], offsets[1])
     base = moved(recording.base, pelvis)
