@@ -10,7 +10,7 @@ stairs classes is also scored on how many real frames it reads as stairs (none c
 stairs themselves: bench_stairs.py). Writes results/people.json,
 results/people.md and results/people/*.png.
 
-    python benches/bench_people.py RUNS [--quick] [--hop 10] [--runs-matching 'group-*/*']
+    python benches/bench_people.py RUNS [--quick] [--hop 10] [--runs-matching 'group-*/*'] [--name NAME]
 
 RUNS is e.g. export/runs-people after `gaitrt train --config configs/people.toml` and
 `configs/people_logo.toml`. Needs gaitrt-train (the splits are its own).
@@ -105,6 +105,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="every 5th test recording")
     ap.add_argument("--hop", type=int, default=DEFAULT_HOP, help="window engine: frames between window runs")
     ap.add_argument("--runs-matching", default="*/*", help="which runs under RUNS (a glob of SPLIT/MODEL folders, e.g. 'recording/streaming*')")
+    ap.add_argument("--name", help="results/NAME.json and .md (default: people, with the pattern when one is given)")
     args = ap.parse_args()
     entries = entries_by_name(DATA)
     clips = shared_clips(DATA, 120.0)
@@ -142,7 +143,7 @@ def main() -> None:
         w = r["with_a_full_window"]
         warm = f"{w['macro_f1']:.3f} ({w['frames']})" if w["macro_f1"] is not None else "-"
         lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + f" | {warm} | {r['macro_f1_if_every_answer_were_right']:.3f} |")
-    name = ("people-quick" if args.quick else "people") + ("" if args.runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in args.runs_matching))
+    name = args.name or ("people-quick" if args.quick else "people") + ("" if args.runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in args.runs_matching))
     (RESULTS / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     print(f"wrote {write(name, {'runs': str(args.runs), 'hold': HOLD, 'hop': args.hop, 'folds': results})}")

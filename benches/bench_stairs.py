@@ -12,7 +12,7 @@ classify` reports them (the command line's hysteresis):
    walking before and after, for random builds (seeds 0 to 9), the same scores; the delay
    counts from the script's switch (the walker's first stair step starts then).
 
-    python benches/bench_stairs.py [RUNS] [--runs-matching 'group-*/*'] [--model FILE] [--quick]
+    python benches/bench_stairs.py [RUNS] [--runs-matching 'group-*/*'] [--model FILE] [--quick] [--name NAME]
 
 RUNS is a training folder (e.g. after `gaitrt train --config configs/people_stairs_logo.toml`);
 without it only part 2 runs, on --model or the bundled default. Writes results/stairs*.json.
@@ -129,6 +129,7 @@ def main() -> None:
     ap.add_argument("--model", type=Path, help="the model for the simulated takes (default: the bundled one)")
     ap.add_argument("--hop", type=int, default=DEFAULT_HOP, help="window engine: frames between window runs")
     ap.add_argument("--quick", action="store_true", help="every 5th made take, 2 simulated builds")
+    ap.add_argument("--name", help="results/NAME.json (default: stairs, with the pattern when one is given)")
     args = ap.parse_args()
     result = {"seed": SEED, "scripts": SCRIPTS}
     if args.runs is not None:
@@ -141,7 +142,7 @@ def main() -> None:
         report(f"SIMULATED, {path.name}", result["simulated"])
     else:
         print(f"{path}: no stairs classes ({', '.join(model.info.classes)}): no simulated stairs scored")
-    name = "stairs" + ("-quick" if args.quick else "") + ("" if args.runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in args.runs_matching))
+    name = args.name or "stairs" + ("-quick" if args.quick else "") + ("" if args.runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in args.runs_matching))
     print(f"wrote {write(name, result)}")
 
 

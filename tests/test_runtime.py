@@ -246,3 +246,35 @@ def test_settings_left_at_their_defaults_follow_the_model_and_changed_ones_are_c
         classifier = Classifier(engine=engine)
         given = classifier.config.to_dict()
         assert all(given[k] == v for k, v in classifier.info.feature_config.items() if k != "heading")
+
+
+def test_a_bundled_model_is_chosen_by_label_set_and_engine():
+    from gaitrt.errors import ModelError
+    from gaitrt.model import BUNDLED, LABEL_SETS, bundled_model_for, bundled_model_path, select_model
+
+    assert bundled_model_for() == bundled_model_path(BUNDLED["streaming"])
+    assert bundled_model_for("gait", "window") == bundled_model_path(BUNDLED["window"])
+    for name, files in LABEL_SETS.items():
+        for engine, file in files.items():
+            assert bundled_model_for(name, engine).name == file
+            model = select_model(None, engine, label_set=name)
+            assert model.info.kind == engine and model.path.name == file
+            if name == "stairs":
+                assert {"stairs-up", "stairs-down", "step-up", "step-down"} <= set(model.info.classes)
+    with pytest.raises(ModelError, match="unknown label set 'stair'"):
+        bundled_model_for("stair")
+    with pytest.raises(ModelError, match="no bundled classical model"):
+        bundled_model_for("stairs", "classical")
+    with pytest.raises(ModelError, match="not both"):
+        select_model("m.onnx", label_set="stairs")
+
+
+def test_the_command_line_takes_a_label_set_or_a_model_file():
+    from click.testing import CliRunner
+
+    from gaitrt.cli import main
+
+    r = CliRunner().invoke(main, ["stream", "--demo", "--fast", "--label-set", "gait", "--model", "x.onnx"])
+    assert r.exit_code == 2 and "give --model or --label-set, not both" in r.output
+    r = CliRunner().invoke(main, ["stream", "--demo", "--fast", "--label-set", "stairs", "--engine", "classical"])
+    assert r.exit_code != 0 and "no bundled classical model" in r.output and "Traceback" not in r.output

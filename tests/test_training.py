@@ -392,3 +392,21 @@ def test_the_model_card_says_whether_stairs_were_learned_and_from_what(tmp_path,
         assert "0.40 (1)" in text and "No stairs or steps in the label set" not in text
     else:
         assert "No stairs or steps in the label set" in text and "Stairs and steps (made" not in text
+
+
+def test_the_model_card_of_a_stairs_set_shipped_beside_compares_it_with_the_default(tmp_path):
+    from gaitrt_train.ship import card
+
+    arch = {"channels": [8, 16], "kernel": 7, "context": 200}
+    run = {"model": "TCN", "split": "recording", "leaky": False, **dict.fromkeys(("train_loss", "val_loss", "accuracy", "precision", "recall", "f1", "mcc"), 0.5),
+           "per_class_f1": {"stand": 0.5, "walk": 0.5}, "architecture": arch, "parameters": 10}
+    for name in ("tcn", "streaming"):
+        (tmp_path / "recording" / name).mkdir(parents=True)
+        (tmp_path / "recording" / name / "metrics.json").write_text(json.dumps(run))
+    (tmp_path / "table.json").write_text(json.dumps({"recording/tcn": run}))
+    fold = lambda f1, **more: {"split": "group:bd", "model": "TCN", "recordings": 3, "frames": 100, "macro_f1": f1, "per_class_f1": {"stand": f1}, "window_macro_f1": f1, **more}  # noqa: E731
+    (tmp_path / "people.json").write_text(json.dumps({"folds": {"group:bd/TCN": fold(0.70)}}))
+    (tmp_path / "people-stairs.json").write_text(json.dumps({"folds": {"group:bd/TCN": fold(0.60, read_as_stairs=0.05)}}))
+    text = card(tmp_path, None, "streaming", tmp_path / "people.json", None, tmp_path, tmp_path / "people-stairs.json")
+    assert "--label-set stairs" in text and "no real stairs recording was in training" in text
+    assert "| group:bd | 0.700 | 0.600 | 5.0% |" in text and "**0.600** macro-F1 on average against the default's **0.700**" in text

@@ -15,7 +15,7 @@ from pathlib import Path
 
 import gaitrt
 
-from gaitrt.model import offline_path
+from gaitrt.model import LABEL_SETS, offline_path
 
 from .offline_graph import add_offline_graph
 from .onnx_export import stamp_feature_config
@@ -105,7 +105,26 @@ def _stairs_lines(stairs: dict) -> list[str]:
     return lines + [""]
 
 
-def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None) -> str:
+def _beside_lines(folds: dict, stairs_folds: dict, stairs_result: dict) -> list[str]:
+    """The stairs label set shipped beside the default: why, the comparison on the classes
+    both know (leave-one-group-out, frame level), and the stairs figures."""
+    by_split = {r["split"]: r for r in stairs_folds.values()}
+    pairs = [(g, by_split[g["split"]]) for g in folds.values() if g["split"] != "recording" and g["split"] in by_split]
+    mean = lambda rs: sum(r["macro_f1"] for r in rs) / len(rs) if rs else float("nan")  # noqa: E731
+    gait, stairs = mean([g for g, _ in pairs]), mean([s for _, s in pairs])
+    lines = ["## The stairs label set (`--label-set stairs`), beside the default", "",
+             f"`gaitrt-stairs-streaming.onnx` and `gaitrt-stairs-window.onnx` know the default's classes and stairs-up, stairs-down, step-up, step-down. "
+             f"On the classes both know, people never seen (leave-one-group-out, frame level as above) they score **{stairs:.3f}** macro-F1 on average "
+             f"against the default's **{gait:.3f}**; the default would change only at no loss (within 0.01 on average), so they ship beside it. "
+             "Choose them with `--label-set stairs` (`gaitrt stream`, `classify`, `serve`) or `Classifier(label_set=\"stairs\")`.", "",
+             "| held out | default macro-F1 | stairs model macro-F1 | real frames the stairs model reads as stairs |", "|---|---|---|---|"]
+    for g, s in sorted(pairs, key=lambda p: p[0]["split"]):
+        lines.append(f"| {g['split']} | {g['macro_f1']:.3f} | {s['macro_f1']:.3f} | {s.get('read_as_stairs', float('nan')):.1%} |")
+    return lines + [""] + _stairs_lines(stairs_result)
+
+
+def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None,
+         stairs_runs: Path | None = None, stairs_people: Path | None = None) -> str:
     table = json.loads((runs / "table.json").read_text())
     honest = [m for m in table.values() if not m["leaky"]]
     leaky = [m for m in table.values() if m["leaky"]]
@@ -115,9 +134,16 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
     row = lambda m: f"| {m['model']} | {m['split']}{' (LEAKY)' if m['leaky'] else ''} | {m['train_loss']:.3f} | {m['val_loss']:.3f} | {m['accuracy']:.3f} | {m['precision']:.3f} | {m['recall']:.3f} | {m['f1']:.3f} | {m['mcc']:.3f} |"  # noqa: E731
     folds = json.loads(people.read_text())["folds"] if people is not None and people.exists() else {}
     climbs = set(STAIRS) <= set(classes)
-    stairs_result = json.loads(stairs.read_text()) if climbs and stairs is not None and stairs.exists() else {}
-    label_set = (f"Label set: {', '.join(classes)} (the four stairs classes learned from stairs made from real level walks: **no real stairs recording was in training**, below). "
-                 if climbs else f"Label set: {', '.join(classes)} (what the shared recordings support: no stairs or steps were available). ")
+    beside = stairs_runs is not None
+    stairs_result = json.loads(stairs.read_text()) if (climbs or beside) and stairs is not None and stairs.exists() else {}
+    stairs_folds = json.loads(stairs_people.read_text())["folds"] if beside and stairs_people is not None and stairs_people.exists() else {}
+    if climbs:
+        label_set = f"Label set: {', '.join(classes)} (the four stairs classes learned from stairs made from real level walks: **no real stairs recording was in training**, below). "
+    elif beside:
+        label_set = (f"Label set: {', '.join(classes)}; the `stairs` label set beside it adds stairs-up, stairs-down, step-up and step-down, learned from stairs made "
+                     "from real level walks: **no real stairs recording was in training** (below). ")
+    else:
+        label_set = f"Label set: {', '.join(classes)} (what the shared recordings support: no stairs or steps were available). "
     lines = [
         "# gaitrt bundled models", "",
         "| file | engine | architecture | parameters |", "|---|---|---|---|",
@@ -125,6 +151,9 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "| gaitrt-streaming.offline.onnx | (the streaming model's offline graph: `Classifier.classify`, `gaitrt classify`) | the same weights over many frames per call, its state carried across calls; tied to the streaming file by the weights' SHA-256 | (the same) |",
         f"| gaitrt-window.onnx | window | the paper's TCN, channels {window['architecture']['channels']}, kernel {window['architecture']['kernel']}, window {window['architecture']['context']} | {window['parameters']:,} |",
     ]
+    if beside:
+        lines += ["| gaitrt-stairs-streaming.onnx (+ .offline.onnx) | streaming, `--label-set stairs` | the streaming TCN above, with the stairs classes | (about the same) |",
+                  "| gaitrt-stairs-window.onnx | window, `--label-set stairs --engine window` | the window TCN above, with the stairs classes | (about the same) |"]
     if classical is not None:
         lines.append("| gaitrt-classical.npz | classical | weighted KNN (k=10, 1/d^2) on GA-selected stride parameters | - |")
     lines += [
@@ -141,7 +170,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "macro-F1 over the classes each test set holds (a '-' is a class it does not hold: CMU has no quasi-static work, Bandai no jumps).", "",
         *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
         _verdict(folds), "Confusion matrices per fold: `docs/figures/` in the repository.", "",
-        *(_stairs_lines(stairs_result) if climbs else []),
+        *(_stairs_lines(stairs_result) if climbs else _beside_lines(folds, stairs_folds, stairs_result) if beside else []),
         "## Training data and licences", "", SOURCES, "",
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
         "(CMU's `mixed` trials are left out; kicks too; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`; "
@@ -177,7 +206,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "- Body units scale lengths and speeds, not the window: a 200-frame window is 1.67 s for everyone (a taller person's slower cadence is left to the augmentation).",
         ("- Stairs and steps were learned from stairs made from level walks (above), never from a real climb: real stairs (a handrail, a landing "
          "turn, a child's or an older person's gait, a foot body that hides the riser) may read otherwise until real recordings are trained on."
-         if climbs else "- No stairs or steps in the label set (no public recordings of them were available)."), "",
+         if climbs or beside else "- No stairs or steps in the label set (no public recordings of them were available)."), "",
         "## Why these", "",
         "The streaming TCN is the default engine: it meets the per-frame budget at 240 Hz input with one new column per layer per frame "
         "(see the README's runtime figures). Widths 32/64/128 (not the paper's 128/256/512) keep training on this 2-core machine to minutes per "
@@ -193,21 +222,31 @@ def main() -> None:
     ap.add_argument("--streaming", default="streaming", help="the streaming run's folder under RUNS/recording")
     ap.add_argument("--people", type=Path, help="benches/results/people.json: the frame-level leave-one-group-out figures")
     ap.add_argument("--stairs", type=Path, help="benches/results/stairs.json: the stairs classes' figures (a model that knows them)")
+    ap.add_argument("--stairs-runs", type=Path, help="a training folder of stairs models shipped beside the default (the stairs label set)")
+    ap.add_argument("--stairs-people", type=Path, help="bench_people's results for --stairs-runs (the comparison on the classes both know)")
     args = ap.parse_args()
     PACKAGE_MODELS.mkdir(parents=True, exist_ok=True)
-    shutil.copy(args.runs / "recording" / "tcn" / "gaitrt-tcn.onnx", PACKAGE_MODELS / "gaitrt-window.onnx")
-    stream_run = args.runs / "recording" / args.streaming
-    shutil.copy(stream_run / "gaitrt-streaming.onnx", PACKAGE_MODELS / "gaitrt-streaming.onnx")
-    for name in ("gaitrt-window.onnx", "gaitrt-streaming.onnx"):
-        stamp_feature_config(PACKAGE_MODELS / name)  # runs exported before the settings were recorded
-    if offline_path(stream_run / "gaitrt-streaming.onnx").is_file():
-        shutil.copy(offline_path(stream_run / "gaitrt-streaming.onnx"), offline_path(PACKAGE_MODELS / "gaitrt-streaming.onnx"))
-    else:  # a run exported before offline graphs: made from its checkpoint, checked against the file
-        add_offline_graph(stream_run, PACKAGE_MODELS / "gaitrt-streaming.onnx")
+    _ship_pair(args.runs, args.streaming, LABEL_SETS["gait"])
+    if args.stairs_runs:
+        _ship_pair(args.stairs_runs, args.streaming, LABEL_SETS["stairs"])
     if args.classical:
         shutil.copy(args.classical / "gaitrt-classical.npz", PACKAGE_MODELS / "gaitrt-classical.npz")
-    (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical, args.streaming, args.people, args.stairs))
+    (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical, args.streaming, args.people, args.stairs, args.stairs_runs, args.stairs_people))
     print(f"shipped to {PACKAGE_MODELS}")
+
+
+def _ship_pair(runs: Path, streaming_run: str, files: dict) -> None:
+    """A training folder's recording-split window TCN and streaming TCN (with its offline
+    graph) into the package under a label set's file names."""
+    shutil.copy(runs / "recording" / "tcn" / "gaitrt-tcn.onnx", PACKAGE_MODELS / files["window"])
+    stream_run = runs / "recording" / streaming_run
+    shutil.copy(stream_run / "gaitrt-streaming.onnx", PACKAGE_MODELS / files["streaming"])
+    for name in (files["window"], files["streaming"]):
+        stamp_feature_config(PACKAGE_MODELS / name)  # runs exported before the settings were recorded
+    if offline_path(stream_run / "gaitrt-streaming.onnx").is_file():
+        shutil.copy(offline_path(stream_run / "gaitrt-streaming.onnx"), offline_path(PACKAGE_MODELS / files["streaming"]))
+    else:  # a run exported before offline graphs: made from its checkpoint, checked against the file
+        add_offline_graph(stream_run, PACKAGE_MODELS / files["streaming"])
 
 
 if __name__ == "__main__":

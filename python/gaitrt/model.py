@@ -22,6 +22,9 @@ from .features import FEATURE_NAMES, FEATURE_VERSION
 
 BUNDLED = {"streaming": "gaitrt-streaming.onnx", "window": "gaitrt-window.onnx", "classical": "gaitrt-classical.npz"}  # engine -> file
 DEFAULT_MODEL = BUNDLED["streaming"]
+# The bundled models by label set: "gait" (the default: stand, walk, jog, quasi-static, jump)
+# and "stairs" (those and stairs-up, stairs-down, step-up, step-down; see the model card).
+LABEL_SETS = {"gait": BUNDLED, "stairs": {"streaming": "gaitrt-stairs-streaming.onnx", "window": "gaitrt-stairs-window.onnx"}}
 
 
 @dataclass(frozen=True)
@@ -214,12 +217,24 @@ Model = LoadedModel | ClassicalModel  # what `load_model` gives: an ONNX model w
 ENGINES = tuple(BUNDLED)  # "streaming", "window", "classical": the engine of each kind of model
 
 
-def select_model(model: str | Path | None = None, engine: str | None = None, *, threads: int = 1, spinning: bool = False) -> Model:
-    """The model to run: `model` when given (which must be of kind `engine` when both are),
-    else the bundled model of `engine` (default streaming)."""
+def bundled_model_for(label_set: str = "gait", engine: str | None = None) -> Path:
+    """The bundled model file of a label set (`LABEL_SETS`) and engine (default streaming)."""
+    if label_set not in LABEL_SETS:
+        raise ModelError(f"unknown label set {label_set!r} (label sets: {', '.join(LABEL_SETS)})")
     if engine is not None and engine not in BUNDLED:
         raise ModelError(f"unknown engine {engine!r} (engines: {', '.join(ENGINES)})")
-    path = Path(model) if model is not None else bundled_model_path(BUNDLED[engine or "streaming"])
+    files = LABEL_SETS[label_set]
+    if (engine or "streaming") not in files:
+        raise ModelError(f"the {label_set} label set has no bundled {engine} model (engines: {', '.join(files)})")
+    return bundled_model_path(files[engine or "streaming"])
+
+
+def select_model(model: str | Path | None = None, engine: str | None = None, *, label_set: str | None = None, threads: int = 1, spinning: bool = False) -> Model:
+    """The model to run: `model` when given (which must be of kind `engine` when both are),
+    else the bundled model of `label_set` (default "gait") and `engine` (default streaming)."""
+    if model is not None and label_set is not None:
+        raise ModelError(f"give a model file or a label set, not both ({model}, {label_set!r})")
+    path = Path(model) if model is not None else bundled_model_for(label_set or "gait", engine)
     loaded = load_model(path, threads=threads, spinning=spinning)
     if engine is not None and loaded.kind != engine:
         raise ModelError(f"{path}: a {loaded.kind} model cannot run the {engine} engine")

@@ -3,11 +3,12 @@
 
 from __future__ import annotations
 
+import functools
 from pathlib import Path
 
 import click
 
-from ..model import ENGINES
+from ..model import ENGINES, LABEL_SETS, bundled_model_for
 from ..runtime.engines import DEFAULT_HOP
 from ..runtime.events import DEFAULT_HOLD
 
@@ -42,6 +43,7 @@ def reader_options(f):
 
 _engine_options = [
     click.option("--model", type=click.Path(dir_okay=False, path_type=Path), help="An exported gaitrt ONNX model (default: the bundled one)."),
+    click.option("--label-set", type=click.Choice(list(LABEL_SETS)), help="Bundled model of this label set: gait (the default: stand, walk, jog, quasi-static, jump) or stairs (those and stairs-up, stairs-down, step-up, step-down; see the model card)."),
     click.option("--engine", type=click.Choice(list(ENGINES)), help="Bundled model to use; default streaming."),
     click.option("--threads", type=int, default=1, show_default=True, help="onnxruntime intra-op threads."),
     click.option("--hold", type=int, default=DEFAULT_HOLD, show_default=True, help="Model frames a new mode must lead before it is reported (hysteresis: the reported mode follows the probabilities by this much)."),
@@ -50,9 +52,20 @@ _engine_options = [
 
 
 def engine_options(f):
+    """--model, --label-set, --engine, --threads, --hold, --hop. The command sees `model`:
+    a --label-set becomes its bundled file (`gaitrt.model.bundled_model_for`)."""
+
+    @functools.wraps(f)
+    def command(*args, label_set: str | None = None, **kwargs):
+        if label_set is not None:
+            if kwargs.get("model") is not None:
+                raise click.UsageError("give --model or --label-set, not both")
+            kwargs["model"] = bundled_model_for(label_set, kwargs.get("engine"))
+        return f(*args, **kwargs)
+
     for option in reversed(_engine_options):
-        f = option(f)
-    return f
+        command = option(command)
+    return command
 
 
 

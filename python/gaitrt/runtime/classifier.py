@@ -107,6 +107,7 @@ class Classifier:
         model: Model | str | Path | None = None,
         *,
         engine: str | None = None,
+        label_set: str | None = None,
         config: FeatureConfig | None = None,
         input_rate_hz: float | None = None,
         budget_s: float | None = None,
@@ -115,7 +116,7 @@ class Classifier:
         threads: int = 1,
         spinning: bool = False,
     ):
-        self.model = select_model(model, engine, threads=threads, spinning=spinning) if model is None or isinstance(model, (str, Path)) else model
+        self.model = select_model(model, engine, label_set=label_set, threads=threads, spinning=spinning) if model is None or isinstance(model, (str, Path)) else model
         self.info = self.model.info
         self.classes = self.info.classes
         # The axes come from the caller; the units are the model's (body units for the
