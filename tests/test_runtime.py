@@ -261,6 +261,7 @@ def test_a_bundled_model_is_chosen_by_label_set_and_engine():
             assert model.info.kind == engine and model.path.name == file
             if name == "stairs":
                 assert {"stairs-up", "stairs-down", "step-up", "step-down"} <= set(model.info.classes)
+    assert "stairs-up" in Classifier(label_set="stairs").classes and "stairs-up" not in Classifier().classes
     with pytest.raises(ModelError, match="unknown label set 'stair'"):
         bundled_model_for("stair")
     with pytest.raises(ModelError, match="no bundled classical model"):
