@@ -15,7 +15,8 @@ classify` reports them (the command line's hysteresis):
     python benches/bench_stairs.py [RUNS] [--runs-matching 'group-*/*'] [--model FILE] [--quick] [--name NAME]
 
 RUNS is a training folder (e.g. after `gaitrt train --config configs/people_stairs_logo.toml`);
-without it only part 2 runs, on --model or the bundled default. Writes results/stairs*.json.
+without it only part 2 runs, on --model or the bundled `stairs` label set's streaming model.
+Writes results/stairs*.json.
 Real stairs recordings were not available: part 1 is stairs made from real walks, part 2
 SIMULATED.
 """
@@ -31,7 +32,7 @@ import numpy as np
 from _common import DATA, write
 from bench_people import STAIRS, recording_modes, score
 from gaitrt.labels import UNLABELLED
-from gaitrt.model import bundled_model_path, load_model
+from gaitrt.model import bundled_model_for, load_model
 from gaitrt.runtime.engines import DEFAULT_HOP
 from gaitrt.simulate import Body, Realism, simulate
 
@@ -126,7 +127,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", type=Path, nargs="?", help="a training folder: its runs' held-out walkers")
     ap.add_argument("--runs-matching", default="*/*", help="which runs under RUNS (a glob of SPLIT/MODEL folders)")
-    ap.add_argument("--model", type=Path, help="the model for the simulated takes (default: the bundled one)")
+    ap.add_argument("--model", type=Path, help="the model for the simulated takes (default: the bundled stairs label set's streaming model)")
     ap.add_argument("--hop", type=int, default=DEFAULT_HOP, help="window engine: frames between window runs")
     ap.add_argument("--quick", action="store_true", help="every 5th made take, 2 simulated builds")
     ap.add_argument("--name", help="results/NAME.json (default: stairs, with the pattern when one is given)")
@@ -135,7 +136,7 @@ def main() -> None:
     if args.runs is not None:
         result["runs"] = str(args.runs)
         result["held_out_walkers"] = held_out_walkers(args.runs, args.runs_matching, args.hop, args.quick)
-    path = args.model or bundled_model_path()
+    path = args.model or bundled_model_for("stairs")
     model = load_model(path)
     if set(STAIRS) <= set(model.info.classes):
         result["simulated"] = {"model": str(path), **simulated(model, 2 if args.quick else 10)}
