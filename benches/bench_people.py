@@ -27,14 +27,13 @@ import numpy as np
 from _common import DATA, RESULTS, write
 from gaitrt.frames import recording_frames, resample_recording
 from gaitrt.labelling import entries_by_name, read_entry
-from gaitrt.labels import UNLABELLED
+from gaitrt.labels import STAIRS_CLASSES as STAIRS, UNLABELLED
 from gaitrt.model import load_model
 from gaitrt.runtime.engines import DEFAULT_HOP
 from gaitrt.runtime import Classifier
 from gaitrt.runtime.events import DEFAULT_HOLD
 
 HOLD = DEFAULT_HOLD  # the command line's hysteresis
-STAIRS = ("stairs-up", "stairs-down", "step-up", "step-down")
 
 
 def recording_modes(rec, model, hop: int) -> np.ndarray:

@@ -30,8 +30,8 @@ from pathlib import Path
 import numpy as np
 
 from _common import DATA, write
-from bench_people import STAIRS, recording_modes, score
-from gaitrt.labels import UNLABELLED
+from bench_people import recording_modes, score
+from gaitrt.labels import STAIRS_CLASSES as STAIRS, UNLABELLED
 from gaitrt.model import bundled_model_for, load_model
 from gaitrt.runtime.engines import DEFAULT_HOP
 from gaitrt.simulate import Body, Realism, simulate

@@ -15,6 +15,7 @@ from pathlib import Path
 
 import gaitrt
 
+from gaitrt.labels import STAIRS_CLASSES as STAIRS
 from gaitrt.model import LABEL_SETS, offline_path
 
 from .offline_graph import add_offline_graph
@@ -73,7 +74,6 @@ def _settings_line() -> str:
             "double support with these (jogs: 26 to 80% flight).")
 
 
-STAIRS = ("stairs-up", "stairs-down", "step-up", "step-down")
 STAIRS_METHOD = (
     "No real stairs recording was in training (none public could be obtained). The stairs and steps were made from the real level walks of "
     "the shared recordings (`gaitrt_train/stairs.py`, issue 15): each footfall after a level approach of 0.8 to 2 s lands on the next tread "

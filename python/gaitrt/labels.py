@@ -25,6 +25,7 @@ import numpy as np
 from .errors import ReadError
 
 UNLABELLED = ""
+STAIRS_CLASSES = ("stairs-up", "stairs-down", "step-up", "step-down")  # the stairs label set's classes beyond the gait ones
 EPS = 1e-7  # s
 LABEL_WORD = re.compile(r"^[A-Za-z0-9_\-]+$")
 
