@@ -88,13 +88,14 @@ STAIRS_METHOD = (
 def _stairs_lines(stairs: dict) -> list[str]:
     """The stairs section: the held-out walkers' made stairs and the simulated ones (benches/bench_stairs.py)."""
     lines = ["## Stairs and steps (made from real walks: no real stairs recording in training)", "", STAIRS_METHOD, "",
-             "Scored frame by frame through the runtime (`benches/bench_stairs.py`): stairs made with another seed from the walks of the people "
-             "each fold held out, and the SIMULATED walker's scripted stairs and steps for 10 random builds. F1 over every frame of those takes "
+             "Scored frame by frame through the runtime (`benches/bench_stairs.py`): stairs made with another seed from the walks each fold held out "
+             "(people never seen in the leave-one-group-out folds; beside them the recording split, whose walkers may be in training), and the SIMULATED walker's scripted stairs and steps for 10 random builds. F1 over every frame of those takes "
              "(the walking before and after included); the delay runs from the first foot landing on a tread (simulated: from the script's switch) "
              "to the first frame reporting the class.", "",
              "| takes of | model | takes | " + " | ".join(f"F1 {c}" for c in STAIRS) + " | " + " | ".join(f"delay {c} (median s, missed)" for c in STAIRS) + " |",
              "|---|---|---|" + "---|" * 2 * len(STAIRS)]
-    rows = [(f"held-out walkers ({r['split']})", r) for r in stairs.get("held_out_walkers", {}).values()]
+    folds = sorted(stairs.get("held_out_walkers", {}).values(), key=lambda r: r["split"] == "recording")  # people never seen first
+    rows = [("held-out recordings (recording split: people on both sides)" if r["split"] == "recording" else f"people never seen ({r['split']})", r) for r in folds]
     if "simulated" in stairs:
         rows.append(("SIMULATED walker, random builds", {**stairs["simulated"], "model": Path(stairs["simulated"]["model"]).name}))
     for name, r in rows:
