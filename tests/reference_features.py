@@ -12,6 +12,7 @@ D = dict(
     still_speed=0.2, still_acceleration=2.0, still_acceleration_width=0.5, contact_height=0.04, contact_height_width=0.01,
     ground_time_constant_s=0.05, max_height_horizon_s=1.0, settle_s=0.25, step_rest_s=0.6,
     units="si", leg_rise_s=0.5, leg_fall_s=30.0, upright_fraction=0.9, leg_min_m=0.45, leg_max_m=1.5, posture_s=4.0,
+    leg_m=0.0,
 )
 G = 9.81
 
@@ -169,7 +170,7 @@ def reference_features(rec, **settings) -> tuple[np.ndarray, np.ndarray]:
         for k in range(len(t)):
             h = -midpoint[k, 2]
             if k == 0:
-                est = h
+                est = c["leg_m"] if c["leg_m"] > 0 else h  # a calibrated leg, else the first height
             elif h > leg[k - 1]:
                 est = leg[k - 1] + rise[k] * (h - leg[k - 1])
             elif h > c["upright_fraction"] * leg[k - 1]:

@@ -62,6 +62,17 @@ def test_playback_speed_shortens_the_take_and_speeds_the_walk():
     assert travelled(a.recording) == pytest.approx(travelled(rec), rel=0.02)  # the same path, in less time
 
 
+def test_still_takes_take_their_own_playback_speed():
+    """`still_speed`: a squat played at half its pace (people squat slower than HDM05's
+    one-second repetitions); a walk keeps `speed`."""
+    aug = Augmentation(**_PLAIN, speed=(1.1, 1.1), still_speed=(0.5, 0.5))
+    for script, labels_of, speed in (("squat 4s", "quasi-static", 0.5), ("walk 4s", None, 1.1)):
+        rec, labels = simulate(script, rate_hz=120.0, heading_deg=0.0)
+        labels = np.array([labels_of] * len(rec), dtype=object) if labels_of else labels
+        a = augment(rec, labels, np.random.default_rng(0), aug)
+        assert a.params["speed"] == pytest.approx(speed) and a.recording.duration_s == pytest.approx(rec.duration_s / speed, abs=0.02)
+
+
 def test_a_standing_take_may_get_a_staggered_stance_and_a_walk_never():
     aug = Augmentation(scale=(1.0, 1.0), base_up_m=(0.0, 0.0), base_forward_m=(0.0, 0.0), rates_hz=(120.0,), noise_mm=(0.0, 0.0), gaps_per_minute=0.0, stance_m=(0.3, 0.3), stance_probability=1.0)
     for script, moved in (("stand 3s", True), ("walk 3s", False)):

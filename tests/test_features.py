@@ -25,11 +25,14 @@ def push_all(rec: Recording, config: FeatureConfig) -> tuple[np.ndarray, np.ndar
     return np.array(rows), np.array(flags)
 
 
-@pytest.mark.parametrize("units", ["si", "body"])
+UNITS = [("si", {}), ("body", {}), ("body", {"leg_m": 0.85})]  # the last: a calibrated leg
+
+
+@pytest.mark.parametrize("units, calibration", UNITS)
 @pytest.mark.parametrize("which", ["bandai_walk", "hdm05_jog"])
-def test_batch_and_push_agree_on_a_real_recording(which, units, request):
+def test_batch_and_push_agree_on_a_real_recording(which, units, calibration, request):
     rec = request.getfixturevalue(which)
-    config = config_for(rec, units=units)
+    config = config_for(rec, units=units, **calibration)
     batch, valid = recording_features(rec, config)
     pushed, pushed_valid = push_all(rec, config)
     assert batch.shape == (len(rec), 34) and batch.dtype == np.float32
@@ -37,16 +40,40 @@ def test_batch_and_push_agree_on_a_real_recording(which, units, request):
     assert np.array_equal(valid, pushed_valid)
 
 
-@pytest.mark.parametrize("units", ["si", "body"])
+@pytest.mark.parametrize("units, calibration", UNITS)
 @pytest.mark.parametrize("which", ["bandai_walk", "hdm05_jog"])
-def test_an_independent_numpy_reference_agrees(which, units, request):
+def test_an_independent_numpy_reference_agrees(which, units, calibration, request):
     rec = request.getfixturevalue(which)
-    features, valid = recording_features(rec, config_for(rec, units=units))
-    expected, expected_valid = reference_features(rec, units=units)
+    features, valid = recording_features(rec, config_for(rec, units=units, **calibration))
+    expected, expected_valid = reference_features(rec, units=units, **calibration)
     assert np.array_equal(valid, expected_valid)
     worst = np.abs(features - expected).max(axis=0)
     bad = {FEATURE_NAMES[k]: float(worst[k]) for k in np.flatnonzero(worst > 1e-4)}
     assert not bad, f"features off the reference by more than 1e-4: {bad}"
+
+
+def test_a_calibrated_leg_reads_a_stream_that_starts_crouched_as_crouched():
+    """Uncalibrated, the leg estimate starts at the first frame's height, so a stream that
+    starts 0.3 m down reads upright until the person stands; with `leg_m` it reads 0.3 m
+    down from the first frame, and both agree once the person has stood."""
+    from dataclasses import replace
+
+    from gaitrt.simulate import simulate
+
+    rec, _ = simulate("stand 4s", rate_hz=120.0)
+    standing = float(np.median(rec.base[:, 1] - (rec.left[:, 1] + rec.right[:, 1]) / 2))
+    base = rec.base.copy()
+    base[:120, 1] -= 0.3  # crouched for the first second
+    crouched = replace(rec, base=base)
+    z = FEATURE_NAMES.index("left_rel_z")
+    plain, valid = recording_features(crouched, config_for(crouched, units="body"))
+    calibrated, _ = recording_features(crouched, config_for(crouched, units="body", leg_m=standing))
+    first = np.flatnonzero(valid)[:30]
+    assert np.all(np.abs(plain[first, z]) < 0.03)  # reads upright
+    assert np.allclose(calibrated[first, z], 0.3 / standing, atol=0.03)  # reads 0.3 m down (the feet 0.3 m nearer)
+    assert np.allclose(plain[-60:, z], calibrated[-60:, z], atol=0.01)  # within 1% of the leg once stood
+    with pytest.raises(FeatureError, match="leg_m"):
+        FeatureConfig(units="body", leg_m=3.0)
 
 
 def rotate_about_vertical(rec: Recording, angle: float) -> Recording:

@@ -279,3 +279,41 @@ def test_the_command_line_takes_a_label_set_or_a_model_file():
     assert r.exit_code == 2 and "give --model or --label-set, not both" in r.output
     r = CliRunner().invoke(main, ["stream", "--demo", "--fast", "--label-set", "stairs", "--engine", "classical"])
     assert r.exit_code != 0 and "no bundled classical model" in r.output and "Traceback" not in r.output
+
+
+def test_a_calibrated_classifier_reads_a_crouched_start_as_crouched_and_the_model_accepts_it(tmp_path):
+    """`Classifier.calibrate`: a leg length given (or measured from a standing take) makes
+    the body units start there; the model's recorded settings never hold the person's leg,
+    so a calibration is never refused as "other than trained"."""
+    from dataclasses import replace
+
+    from gaitrt.features import check_feature_config, model_feature_config, standing_height_m
+
+    stand, _ = simulate("stand 3s", rate_hz=120.0)
+    leg = standing_height_m(stand)
+    assert 0.8 < leg < 1.0
+    base = stand.base.copy()
+    base[:120, 1] -= 0.3  # starts 0.3 m down
+    crouched = replace(stand, base=base)
+    c = Classifier.for_recording(crouched)
+    assert c.calibrate(standing=stand) == pytest.approx(leg) and c.config.leg_m == pytest.approx(leg)
+    check_feature_config(c.info.feature_config, c.config, "bundled")  # not refused
+    assert "leg_m" not in model_feature_config(c.config)
+    feet = c.extractor  # the calibrated extractor is the one that runs
+    z = gaitrt.FEATURE_NAMES.index("left_rel_z")
+    first = [feet.push(crouched.t[i], crouched.base[i], crouched.left[i], crouched.right[i], crouched.base_quat[i])[0][z] for i in range(60)]
+    assert np.allclose(first[-10:], 0.3 / leg, atol=0.03)
+    with pytest.raises(gaitrt.errors.FeatureError, match="leg_m"):
+        c.calibrate(4.0)
+    with pytest.raises(TypeError):
+        c.calibrate()
+    out = tmp_path / "m.csv"
+    write_motive_csv(crouched, tmp_path / "crouched.csv")
+    r = CliRunner().invoke(main, ["classify", str(tmp_path / "crouched.csv"), "-o", str(out), "--leg-length", f"{leg:.3f}"])
+    assert r.exit_code == 0, r.output
+    r = CliRunner().invoke(main, ["classify", str(tmp_path / "crouched.csv"), "-o", str(out), "--leg-length", "4"])
+    assert r.exit_code == 2 and "--leg-length" in r.output and "leg_m must be" in r.output and "Traceback" not in r.output
+    r = CliRunner().invoke(main, ["classify", str(tmp_path / "crouched.csv"), str(tmp_path / "crouched.csv"), "-o", str(tmp_path / "many"), "--leg-length", "0.9"])
+    assert r.exit_code == 2 and "one PATH" in r.output
+    r = CliRunner().invoke(main, ["stream", "--demo", "--fast", "--leg-length", "0.9"])
+    assert r.exit_code == 0, r.output

@@ -15,9 +15,9 @@ GAIT = ["stand", "walk"]
 STAIRS = ["stairs-up", "stairs-down", "step-up", "step-down"]
 
 
-def _runs(folder, classes):
+def _runs(folder, classes, **more):
     """A training folder as `card` reads it: the recording split's window and streaming runs."""
-    run = {"model": "TCN", "split": "recording", "leaky": False, **dict.fromkeys(("train_loss", "val_loss", "accuracy", "precision", "recall", "f1", "mcc"), 0.5),
+    run = {**more, "model": "TCN", "split": "recording", "leaky": False, **dict.fromkeys(("train_loss", "val_loss", "accuracy", "precision", "recall", "f1", "mcc"), 0.5),
            "per_class_f1": dict.fromkeys(classes, 0.5), "architecture": {"channels": [8, 16], "kernel": 7, "context": 200}, "parameters": 10}
     for name in ("tcn", "streaming"):
         (folder / "recording" / name).mkdir(parents=True)
@@ -48,3 +48,30 @@ def test_the_model_card_of_a_stairs_set_shipped_beside_compares_it_with_the_defa
     text = card(runs, None, "streaming", tmp_path / "people.json", None, runs, tmp_path / "people-stairs.json")
     assert "--label-set stairs" in text and "no real stairs recording was in training" in text
     assert "| group:bd | 0.700 | 0.600 | 5.0% |" in text and "**0.600** macro-F1 on average against the default's **0.700**" in text
+
+
+def test_the_model_card_says_what_the_head_sees_and_how_the_inputs_are_normalised(tmp_path):
+    text = card(_runs(tmp_path / "a", GAIT), None, "streaming", None, None)
+    assert "inputs: min-max" in text and "last frame's encoding" not in text
+    runs = _runs(tmp_path / "b", GAIT, normalisation={"kind": "robust", "clip": 8.0})
+    for name in ("tcn", "streaming"):  # the runs of a model with the last frame's encoding in its head
+        path = runs / "recording" / name / "metrics.json"
+        m = json.loads(path.read_text())
+        m["architecture"]["now"] = True
+        path.write_text(json.dumps(m))
+    text = card(runs, None, "streaming", None, None)
+    assert text.count("the head also sees the last frame's encoding (not in the reference); inputs: median and robust spread, clipped at ±8") == 2
+
+
+def test_the_model_cards_delays_and_simulator_figures_come_from_the_benchmarks_results(tmp_path):
+    runs = _runs(tmp_path / "runs", GAIT)
+    text = card(runs, None, "streaming", None, None)
+    assert "- Detection delay: not measured for this build." in text and "- The SIMULATED walker: not measured for this build." in text
+    switch = lambda median, p90: {"switches": 40, "detected": 38, "median_ms": median, "p90_ms": p90, "false_switches_per_min": 0.5}  # noqa: E731
+    (tmp_path / "delay.json").write_text(json.dumps({"delay": {"streaming, joined real clips": switch(400, 900), "streaming, SIMULATED switches": switch(1200, 2500)}}))
+    (tmp_path / "delay-model.json").write_text(json.dumps({"model": "/r/source-x/tcn/gaitrt-tcn.onnx", "delay": {"window, joined real clips": switch(800, 1700)}}))
+    scripts = {"demo walker": {"agreement": 0.7}, **{f"random build, seed {k}": {"agreement": 0.6 + k / 100} for k in range(10)}}
+    (tmp_path / "invariance.json").write_text(json.dumps({"build_sweep": {"stand": {"0.75": 1.0, "1.05": 1.0}, "squat": {"0.75": 0.1, "1.05": 0.3}}, "scripts": scripts}))
+    text = card(runs, None, "streaming", None, None, delay=tmp_path / "delay.json", delay_model=tmp_path / "delay-model.json", invariance=tmp_path / "invariance.json")
+    assert "fold `source-x` (people never seen) 0.80 / 1.70 s" in text and "0.40 / 0.90 s and 0.50 false switches" in text and "1.20 / 2.50 s (38 of 40 detected)" in text
+    assert "stand 100%, squat 10% to 30%" in text and "agrees on 70% of answered frames, random builds (seeds 0 to 9) 60% to 69%" in text

@@ -69,6 +69,23 @@ def test_only_the_streaming_tcn_is_causal_end_to_end():
             assert torch.allclose(net.encode(x)[..., :80], net.encode(y)[..., :80], atol=1e-6) == causal
 
 
+def test_the_now_head_sees_the_last_frames_encoding_beside_the_pooled_ones():
+    """`Architecture(now=True)`: the head's input is the window's mean, its maximum and the
+    last frame's encoding (where the reference head has the first two only); the streaming
+    model's per-frame head the same at every frame."""
+    x = torch.randn(2, 34, 200)
+    with torch.no_grad():
+        net = model("tcn", now=True).model
+        h = net.encode(x)
+        assert torch.allclose(net(x), net.head(torch.cat([h.mean(-1), h.amax(-1), h[..., -1]], 1)), atol=1e-6)
+        stream = model("streaming", now=True, context=50).model
+        h = stream.encode(x)
+        t = 120
+        pooled = torch.cat([h[..., t - 49 : t + 1].mean(-1), h[..., t - 49 : t + 1].amax(-1), h[..., t]], 1)
+        assert torch.allclose(stream.per_frame(h)[:, t], stream.head(pooled), atol=1e-5)
+    assert net.head[0].in_features == 3 * SMALL["channels"][-1] and model("tcn").model.head[0].in_features == 2 * SMALL["channels"][-1]
+
+
 def test_causal_pooling_over_the_available_frames():
     x = torch.randn(2, 3, 50)
     for t in (0, 5, 20, 49):
@@ -123,14 +140,16 @@ def real_features(frames: int) -> np.ndarray:
     return np.concatenate(parts)[:frames]
 
 
-def test_streaming_onnx_stepped_over_10000_real_frames_equals_the_offline_torch_pass(tmp_path):
-    net = model("streaming", context=200)
+@pytest.mark.parametrize("now", [False, True])
+def test_streaming_onnx_stepped_over_10000_real_frames_equals_the_offline_torch_pass(tmp_path, now):
+    net = model("streaming", context=200, now=now)
     path = export_step_model(net, tmp_path / "s.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {})
-    assert parity(net, path, real_features(10_000)) <= 1e-4
+    assert parity(net, path, real_features(10_000 if not now else 3000)) <= 1e-4
 
 
-def test_the_streaming_export_writes_its_offline_graph_and_it_equals_stepping(tmp_path):
-    net = model("streaming", context=200)
+@pytest.mark.parametrize("now", [False, True])
+def test_the_streaming_export_writes_its_offline_graph_and_it_equals_stepping(tmp_path, now):
+    net = model("streaming", context=200, now=now)
     path = export_step_model(net, tmp_path / "s.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {})
     loaded = gaitrt.model.load_model(path)
     rows = real_features(3000).astype(np.float32)
@@ -147,13 +166,38 @@ def test_window_onnx_equals_torch_on_real_windows(tmp_path):
 
     f = real_features(3000)
     windows = np.stack([window_ending_at(f, end, 200) for end in range(40, 3000, 97)])
-    for kind in ("tcn", "bitcn", "cnn"):
-        net = model(kind)
-        path = export_window_model(net, tmp_path / f"{kind}.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {"note": "test"})
+    for kind, now in (("tcn", False), ("tcn", True), ("bitcn", False), ("cnn", False)):
+        net = model(kind, now=now)
+        path = export_window_model(net, tmp_path / f"{kind}{'-now' if now else ''}.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {"note": "test"})
         assert parity(net, path, windows) <= 1e-4
         info = gaitrt.model.load_model(path).info
         assert info.kind == "window" and info.classes == ["a", "b", "c", "d"] and info.rate_hz == 120.0
         assert info.metadata["gaitrt.note"] == "test"
+
+
+def test_robust_normalisation_spreads_every_feature_alike_and_bounds_outliers(tmp_path):
+    from gaitrt_train.train import ROBUST_CLIP, build_model, fit_normalisation
+    from gaitrt_train.windows import Windows
+
+    rng = np.random.default_rng(0)
+    scales = np.geomspace(0.01, 100.0, 34)[None, :, None]
+    x = (rng.normal(size=(60, 34, 200)) * scales + 3.0).astype(np.float32)
+    x[0, :, 5] = 1e4 * scales[0, :, 0]  # one outlier per feature: it sets a min-max span
+    w = Windows(x, np.zeros(60, int), np.zeros(60, int), np.full(60, 200), np.full(60, 200))
+    lo, hi, clip = fit_normalisation(w, "robust")
+    assert clip == ROBUST_CLIP and np.allclose(lo, 3.0, atol=0.05 * scales[0, :, 0])
+    m = build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), lo, hi, clip).eval()
+    z = m.normalise(torch.from_numpy(x)).numpy()
+    assert np.allclose(z[1:].std((0, 2)), 1.0, atol=0.1)  # every feature's spread about one
+    assert z.max() == ROBUST_CLIP  # the outlier clipped
+    lo, hi, clip = fit_normalisation(w, "minmax")
+    assert clip is None and np.allclose(hi, x.max((0, 2)))
+    with pytest.raises(gaitrt.errors.ConfigError, match="normalisation"):
+        fit_normalisation(w, "zscore")
+    # The clip is in the exported graph: an outlier gives the same answer in onnxruntime.
+    m = build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), *fit_normalisation(w, "robust")).eval()
+    path = export_window_model(m, tmp_path / "robust.onnx", ["a", "b"], 120.0, 200, 30, {})
+    assert parity(m, path, x[:4].transpose(0, 2, 1).copy()) <= 1e-4
 
 
 def test_a_model_of_another_feature_version_is_refused(tmp_path):
@@ -188,6 +232,16 @@ def test_the_smoke_experiment_runs_the_whole_path_and_resumes(tmp_path):
         assert {"accuracy", "precision", "recall", "f1", "sensitivity", "specificity", "auc", "mcc", "confusion"} <= set(metrics)
         assert (run / "loss.png").exists() and (run / "confusion.png").exists() and (run / f"gaitrt-{kind}.onnx").exists()
     assert "| recording | TCN |" in (tmp_path / "runs" / "table.md").read_text()
+    # A run read back (as shipping and the offline graph do) is the model its ONNX file holds,
+    # input clipping and the head's last-frame encoding included.
+    from gaitrt_train.runs import load_run
+    from gaitrt_train.train import ROBUST_CLIP
+
+    run = tmp_path / "runs" / "recording" / "tcn"
+    back, _ = load_run(run)
+    assert back.clip == ROBUST_CLIP and back.model.arch.now
+    windows = np.random.default_rng(0).normal(0.0, 3.0, (4, 200, back.lo.numel())).astype(np.float32)
+    assert parity(back, run / "gaitrt-tcn.onnx", windows) <= 1e-4
     # One more epoch from the checkpoint: the history continues instead of restarting.
     config.write_text(text.replace("epochs = 1", "epochs = 2"))
     r = CliRunner().invoke(main, ["train", "--config", str(config), "-o", str(tmp_path / "runs"), "--resume"])

@@ -18,7 +18,10 @@ a stream of that person would give), each augmented copy draws, per recording:
 - **heading**: the whole take turned about the vertical;
 - **playback speed** (`speed`): time divided by `k`, the same person's gait at another
   cadence and speed (Hof's scaling keeps the Froude number; this changes it, so that speed
-  alone does not tell a brisk walk from a slow jog: the pattern of support has to);
+  alone does not tell a brisk walk from a slow jog: the pattern of support has to); takes
+  whose labelled frames are all standing or quasi-static draw from `still_speed` instead
+  when it is set: HDM05's squats last about 1 s a repetition, and people also squat,
+  bend and reach at half that pace;
 - **time reversal** (with probability `reverse_probability`): the take played backwards, a
   forward walk becoming a backward walk (the sources' only backward walks are Bandai's, and
   held out they were read as quasi-static work); a squat, a stand or a hop reversed is still
@@ -61,6 +64,7 @@ class Augmentation:
     stance_m: tuple[float, float] = (-0.4, 0.4)
     stance_probability: float = 0.5
     speed: tuple[float, float] = (1.0, 1.0)
+    still_speed: tuple[float, float] | None = None  # playback speed of standing and quasi-static takes (None: `speed`)
     reverse_probability: float = 0.0
 
 
@@ -110,7 +114,8 @@ def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, 
     reverse = aug.reverse_probability > 0 and rng.uniform() < aug.reverse_probability  # no draw when off: older configs draw as before
     if reverse:
         recording, labels, toes = reversed_take(recording, labels, toes)
-    speed = float(np.exp(rng.uniform(*np.log(aug.speed)))) if aug.speed != (1.0, 1.0) else 1.0
+    speeds = aug.still_speed if aug.still_speed is not None and _still_take(labels) else aug.speed
+    speed = float(np.exp(rng.uniform(*np.log(speeds)))) if speeds != (1.0, 1.0) else 1.0
     s = float(np.exp(rng.uniform(*np.log(aug.scale))))
     p = {"reversed": float(reverse), "speed": speed, "scale": s, "base_up_m": rng.uniform(*aug.base_up_m), "base_forward_m": rng.uniform(*aug.base_forward_m)}
     left, right = recording.left, recording.right

@@ -43,7 +43,7 @@ from .config import ExperimentConfig, load_experiment_config
 from .data import Clip, shared_clips, shared_takes, synthetic_clips, user_takes, clip_of_take
 from .metrics import scores
 from .models import Architecture
-from .train import StreamingBatches, TrainSettings, build_model, fit, fit_minmax, predict
+from .train import StreamingBatches, TrainSettings, build_model, fit, fit_normalisation, predict
 from .windows import Windows, make_windows, split_by_recording, split_leave_group_out, split_random_windows
 
 MODEL_NAMES = {"cnn": "CNN", "bitcn": "Bi-TCN", "tcn": "TCN", "streaming": "Streaming TCN"}
@@ -156,12 +156,12 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
         train_w, val_w, test_w = windows.subset(tr), windows.subset(va), windows.subset(te)
         if not (len(train_w) and len(val_w) and len(test_w)):
             raise ConfigError(f"split {split!r}: {len(train_w)} training, {len(val_w)} validation and {len(test_w)} test windows; every part needs some")
-        lo, hi = fit_minmax(train_w)
+        lo, hi, clip = fit_normalisation(train_w, settings.normalisation)
         for kind in kinds:
             arch = Architecture(kind=kind, context=length, **cfg.model.architecture)
             run_dir = out / split.replace(":", "-").replace("/", "-") / (f"{kind}-{tag}" if tag else kind)
             torch.manual_seed(settings.seed)
-            model = build_model(windows.x.shape[1], classes, arch, lo, hi)
+            model = build_model(windows.x.shape[1], classes, arch, lo, hi, clip)
             if init_from:
                 # The streaming TCN has the window TCN's layers exactly (only SE and pooling
                 # are made causal), so it can start from its trained weights.
@@ -181,7 +181,7 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
                 model=MODEL_NAMES[kind] + (f" ({tag})" if tag else ""), split=split, leaky=split == "random", train_windows=len(train_w), val_windows=len(val_w),
                 test_windows=len(test_w), train_loss=history["train_loss"][history["best_epoch"]], val_loss=history["val_loss"][history["best_epoch"]],
                 best_epoch=history["best_epoch"] + 1, epochs_run=len(history["train_loss"]), train_seconds=time.perf_counter() - t0,
-                architecture=asdict(arch), parameters=sum(p.numel() for p in model.parameters()),
+                architecture=asdict(arch), parameters=sum(p.numel() for p in model.parameters()), normalisation={"kind": settings.normalisation, "clip": clip},
             )
             title = f"{MODEL_NAMES[kind]}, split: {split}{' (LEAKY: overlapping windows on both sides)' if split == 'random' else ''}"
             _figures(run_dir, history, metrics, classes, title)

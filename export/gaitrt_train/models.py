@@ -8,6 +8,12 @@ dropout commute); squeeze-and-excitation (reduction 16) after the second convolu
 max pooling over time, concatenated, and a head of 2048 units (batch norm, ReLU, dropout)
 before one logit per class.
 
+`Architecture(now=True)` (not the reference) also gives the head the last frame's encoding
+beside the pooled ones. Pooled over the whole window (1.67 s), the reference head cannot
+tell "jumped a second ago, standing now" from "jumping now", nor where in the window a
+switch happened; the last frame's encoding describes the last receptive field (85 frames,
+0.7 s) alone. It costs no state in the streaming step (the column is the one just made).
+
 - `padding="causal"`: (k-1)*d on both sides, the right side chomped: each output sees only
   the past. `"centred"`: the Bi-TCN baseline, (k-1)*d/2 on each side. The CNN baseline is
   centred with dilation 1 in every block.
@@ -36,6 +42,7 @@ class Architecture:
     dropout: float = 0.15
     se_reduction: int = 16
     context: int = 200  # the window, in model frames
+    now: bool = False  # the head also sees the last frame's encoding (module doc)
     extra: dict = field(default_factory=dict)
 
     def dilation(self, i: int) -> int:
@@ -142,7 +149,7 @@ class GaitTCN(nn.Module):
             blocks.append(TemporalBlock(cin, cout, arch.kernel, arch.dilation(i), arch.padding, arch.dropout, arch.se_reduction, arch.context if streaming else None))
             cin = cout
         self.blocks = nn.Sequential(*blocks)
-        self.head = nn.Sequential(nn.Linear(2 * cin, arch.head), nn.BatchNorm1d(arch.head), nn.ReLU(), nn.Dropout(arch.dropout), nn.Linear(arch.head, n_classes))
+        self.head = nn.Sequential(nn.Linear((3 if arch.now else 2) * cin, arch.head), nn.BatchNorm1d(arch.head), nn.ReLU(), nn.Dropout(arch.dropout), nn.Linear(arch.head, n_classes))
 
     def encode(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
         h = self.input(x)
@@ -154,12 +161,12 @@ class GaitTCN(nn.Module):
         h = self.encode(x)
         if self.arch.kind == "streaming":
             return self.per_frame(h, torch.tensor([h.shape[-1] - 1]))[:, -1]  # a window's answer is its last frame's
-        return self.head(torch.cat([h.mean(-1), h.amax(-1)], dim=1))
+        return self.head(torch.cat([h.mean(-1), h.amax(-1)] + ([h[..., -1]] if self.arch.now else []), dim=1))
 
     def per_frame(self, h: torch.Tensor, frames: torch.Tensor | None = None, mask: torch.Tensor | None = None) -> torch.Tensor:
         """Streaming: (B, C, T) encodings -> (B, T', classes), pooled causally, at `frames`
         (indices into T; all by default: the head at every frame is costly in training)."""
-        pooled = torch.cat([causal_mean(h, self.arch.context, mask), causal_max(h, self.arch.context, mask)], dim=1)  # (B, 2C, T)
+        pooled = torch.cat([causal_mean(h, self.arch.context, mask), causal_max(h, self.arch.context, mask)] + ([h] if self.arch.now else []), dim=1)  # (B, 2C or 3C, T)
         if frames is not None:
             pooled = pooled[..., frames]
         b, c, t = pooled.shape
@@ -177,17 +184,22 @@ def receptive_field(arch: Architecture) -> int:
 
 
 class Normalised(nn.Module):
-    """Min-max normalisation (fitted on the training split) as the first graph nodes."""
+    """The input normalisation (fitted on the training split) as the first graph nodes:
+    (x - lo) / (hi - lo), then, with `clip`, clamped to [-clip, clip]. Min-max (lo, hi the
+    training extremes, no clip) or robust (lo the median, hi - lo a robust spread, a clip:
+    `train.fit_normalisation`)."""
 
-    def __init__(self, model: nn.Module, lo: torch.Tensor, hi: torch.Tensor):
+    def __init__(self, model: nn.Module, lo: torch.Tensor, hi: torch.Tensor, clip: float | None = None):
         super().__init__()
         self.model = model
+        self.clip = clip
         self.register_buffer("lo", lo.float().reshape(1, -1, 1))
         span = (hi - lo).float()
         self.register_buffer("inv_span", (1.0 / torch.where(span > 1e-12, span, torch.ones_like(span))).reshape(1, -1, 1))
 
     def normalise(self, x: torch.Tensor) -> torch.Tensor:
-        return (x - self.lo) * self.inv_span
+        z = (x - self.lo) * self.inv_span
+        return z if self.clip is None else torch.clamp(z, -self.clip, self.clip)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.model(self.normalise(x))

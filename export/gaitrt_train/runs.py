@@ -20,6 +20,7 @@ def load_run(run: Path, kind: str | None = None) -> tuple[Normalised, dict]:
     arch = Architecture(**{**arch_fields, "kind": kind or arch_fields["kind"], "channels": tuple(arch_fields["channels"])})
     state = torch.load(run / "checkpoint.pt", weights_only=False)["best"]["state"]
     n_features = state["lo"].numel()
-    model = build_model(n_features, list(metrics["support"]), arch, np.zeros(n_features, np.float32), np.ones(n_features, np.float32))
+    clip = metrics.get("normalisation", {}).get("clip")  # runs before robust normalisation: min-max, no clip
+    model = build_model(n_features, list(metrics["support"]), arch, np.zeros(n_features, np.float32), np.ones(n_features, np.float32), clip)
     model.load_state_dict(state)
     return model.eval(), metrics

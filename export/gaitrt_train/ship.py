@@ -64,6 +64,49 @@ def _range_line(folds: dict) -> str:
     return f"- People never seen: frame macro-F1 {values[0]:.2f} to {values[-1]:.2f} per leave-one-group-out fold (above)."
 
 
+def _read(path: Path | None) -> dict:
+    return json.loads(path.read_text()) if path is not None and path.exists() else {}
+
+
+def _delay_line(delay: dict, delay_model: dict) -> str:
+    """The detection delays of `benches/suite.py --delay-only` (the shipped models) and with
+    `--delay-model` (a fold's model, whose held-out people the joined clips are)."""
+    if not delay:
+        return "- Detection delay: not measured for this build."
+    d = delay["delay"]
+    s = lambda k: f"{d[k]['median_ms'] / 1000:.2f} / {d[k]['p90_ms'] / 1000:.2f} s"  # noqa: E731
+    line = "- Detection delay (`benches/suite.py --delay-only`, median / p90) on joined real Bandai clips: "
+    if delay_model:
+        m = delay_model["delay"]["window, joined real clips"]
+        fold = Path(delay_model["model"]).parent.parent.name
+        line += (f"with the window model of the fold `{fold}` (people never seen) {m['median_ms'] / 1000:.2f} / {m['p90_ms'] / 1000:.2f} s, "
+                 f"{m['false_switches_per_min']:.1f} false switches per minute; ")
+    real, simulated = "streaming, joined real clips", "streaming, SIMULATED switches"
+    return line + (f"the shipped streaming model, which trained on most of those recordings, {s(real)} and {d[real]['false_switches_per_min']:.2f} "
+                   f"false switches per minute; on SIMULATED switches {s(simulated)} ({d[simulated]['detected']} of {d[simulated]['switches']} detected).")
+
+
+def _simulator_line(invariance: dict) -> str:
+    """The SIMULATED walker's build sweep and scripts (`benches/bench_invariance.py`)."""
+    if not invariance:
+        return "- The SIMULATED walker: not measured for this build."
+    span = lambda lo, hi: f"{lo:.0%}" if f"{lo:.0%}" == f"{hi:.0%}" else f"{lo:.0%} to {hi:.0%}"  # noqa: E731
+    sweep = ", ".join(f"{c} {span(min(v.values()), max(v.values()))}" for c, v in invariance["build_sweep"].items())
+    scripts = invariance["scripts"]
+    builds = [v["agreement"] for k, v in scripts.items() if k.startswith("random build")]
+    demo = scripts.get("demo walker", {}).get("agreement")
+    return (f"- The SIMULATED walker (`benches/bench_invariance.py`), frames read as scripted at pelvis heights 0.75 to 1.05 m: {sweep}; "
+            f"the demo script agrees on {demo:.0%} of answered frames, random builds (seeds 0 to 9) {span(min(builds), max(builds))}.")
+
+
+def _head_and_inputs(m: dict) -> str:
+    """What a run's head sees beyond the reference's pooled encodings, and its input normalisation."""
+    now = "; the head also sees the last frame's encoding (not in the reference)" if m["architecture"].get("now") else ""
+    norm = m.get("normalisation") or {"kind": "minmax"}
+    inputs = f"; inputs: median and robust spread, clipped at ±{norm['clip']:g}" if norm["kind"] == "robust" else "; inputs: min-max"
+    return now + inputs
+
+
 def _settings_line() -> str:
     from .data import TRAINING_FEATURE_SETTINGS
 
@@ -125,7 +168,8 @@ def _beside_lines(folds: dict, stairs_folds: dict, stairs_result: dict) -> list[
 
 
 def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None,
-         stairs_runs: Path | None = None, stairs_people: Path | None = None) -> str:
+         stairs_runs: Path | None = None, stairs_people: Path | None = None, *, delay: Path | None = None, delay_model: Path | None = None,
+         invariance: Path | None = None) -> str:
     table = json.loads((runs / "table.json").read_text())
     honest = [m for m in table.values() if not m["leaky"]]
     leaky = [m for m in table.values() if m["leaky"]]
@@ -148,9 +192,9 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
     lines = [
         "# gaitrt bundled models", "",
         "| file | engine | architecture | parameters |", "|---|---|---|---|",
-        f"| gaitrt-streaming.onnx | streaming (default) | causal TCN, channels {stream['architecture']['channels']}, kernel {stream['architecture']['kernel']}, causal SE and pooling over the last {stream['architecture']['context']} frames | {stream['parameters']:,} |",
+        f"| gaitrt-streaming.onnx | streaming (default) | causal TCN, channels {stream['architecture']['channels']}, kernel {stream['architecture']['kernel']}, causal SE and pooling over the last {stream['architecture']['context']} frames{_head_and_inputs(stream)} | {stream['parameters']:,} |",
         "| gaitrt-streaming.offline.onnx | (the streaming model's offline graph: `Classifier.classify`, `gaitrt classify`) | the same weights over many frames per call, its state carried across calls; tied to the streaming file by the weights' SHA-256 | (the same) |",
-        f"| gaitrt-window.onnx | window | the paper's TCN, channels {window['architecture']['channels']}, kernel {window['architecture']['kernel']}, window {window['architecture']['context']} | {window['parameters']:,} |",
+        f"| gaitrt-window.onnx | window | the paper's TCN, channels {window['architecture']['channels']}, kernel {window['architecture']['kernel']}, window {window['architecture']['context']}{_head_and_inputs(window)} | {window['parameters']:,} |",
     ]
     if beside:
         lines += ["| gaitrt-stairs-streaming.onnx (+ .offline.onnx) | streaming, `--label-set stairs` | the streaming TCN above, with the stairs classes | (about the same) |",
@@ -195,15 +239,12 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "shown only as such.", "",
         "## Known limitations", "",
         _range_line(folds),
-        "- Detection delay (`benches/suite.py --delay-only`) on joined real Bandai clips: with the Bandai-held-out fold's window model (people never seen) "
-        "median 0.87 s, p90 1.82 s, 5.3 false switches per minute; the shipped streaming model, which trained on most of those recordings, 0.47 / 0.97 s "
-        "and 0.64 per minute; on SIMULATED switches 1.43 / 3.51 s.",
-        "- The SIMULATED walker's squat is read as standing and as jumping (quasi-static on 2% of its frames), and the demo script agrees on 60% "
-        "of answered frames; HDM05's quasi-static work is read as standing on about 13% of its frames when its actor is held out, and CMU's standing "
-        "around jumps as `jump` in one fold.",
+        _delay_line(_read(delay), _read(delay_model)),
+        _simulator_line(_read(invariance)),
         "- Jumping is scarce (0.3 minutes of labelled frames, HDM05's single hops and a few CMU jumps): its F1 is the weakest and varies most between folds.",
         "- Standing is mostly Bandai's performers gesturing; HDM05 gives a few seconds per actor, CMU a few standing starts and ends.",
-        "- The leg estimate starts from the first frames: a stream that starts crouched reads its crouch as upright until the person stands once.",
+        "- The leg estimate starts from the first frames: a stream that starts crouched reads its crouch as upright until the person stands once, "
+        "unless the person's leg is given (`--leg-length`, `Classifier.calibrate`).",
         "- Body units scale lengths and speeds, not the window: a 200-frame window is 1.67 s for everyone (a taller person's slower cadence is left to the augmentation).",
         ("- Stairs and steps were learned from stairs made from level walks (above), never from a real climb: real stairs (a handrail, a landing "
          "turn, a child's or an older person's gait, a foot body that hides the riser) may read otherwise until real recordings are trained on."
@@ -225,6 +266,9 @@ def main() -> None:
     ap.add_argument("--stairs", type=Path, help="benches/results/stairs.json: the stairs classes' figures (a model that knows them)")
     ap.add_argument("--stairs-runs", type=Path, help="a training folder of stairs models shipped beside the default (the stairs label set)")
     ap.add_argument("--stairs-people", type=Path, help="bench_people's results for --stairs-runs (the comparison on the classes both know)")
+    ap.add_argument("--delay", type=Path, help="benches/results/delay.json (suite.py --delay-only: the shipped models)")
+    ap.add_argument("--delay-model", type=Path, help="benches/results/delay-model.json (suite.py --delay-only --delay-model: a fold's model)")
+    ap.add_argument("--invariance", type=Path, help="benches/results/invariance.json (bench_invariance.py: the shipped streaming model)")
     args = ap.parse_args()
     PACKAGE_MODELS.mkdir(parents=True, exist_ok=True)
     _ship_pair(args.runs, args.streaming, LABEL_SETS["gait"])
@@ -232,7 +276,8 @@ def main() -> None:
         _ship_pair(args.stairs_runs, args.streaming, LABEL_SETS["stairs"])
     if args.classical:
         shutil.copy(args.classical / "gaitrt-classical.npz", PACKAGE_MODELS / "gaitrt-classical.npz")
-    (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical, args.streaming, args.people, args.stairs, args.stairs_runs, args.stairs_people))
+    (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical, args.streaming, args.people, args.stairs, args.stairs_runs, args.stairs_people,
+                                                        delay=args.delay, delay_model=args.delay_model, invariance=args.invariance))
     print(f"shipped to {PACKAGE_MODELS}")
 
 

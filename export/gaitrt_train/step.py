@@ -91,7 +91,7 @@ class StepModel(nn.Module):
         pool = _push(state[k], h)
         avg = pool.sum(-1) / count
         peak = pool.amax(-1)
-        logits = self.net.head(torch.cat([avg, peak], dim=1))
+        logits = self.net.head(torch.cat([avg, peak] + ([h[..., -1]] if self.net.arch.now else []), dim=1))
         return (torch.softmax(logits, dim=1), count, *new_state, pool)
 
 
@@ -139,7 +139,8 @@ class ChunkModel(StepModel):
         full = torch.cat([state[k], h], dim=-1)
         avg = self._window_sum(full) / n
         peak = F.max_pool1d(full, self.context, stride=1)[..., 1:]  # the window ending at each chunk frame
-        logits = self.head(torch.cat([avg, peak], dim=1)[0].transpose(0, 1))  # (frames, classes)
+        pooled = torch.cat([avg, peak] + ([h] if self.net.arch.now else []), dim=1)
+        logits = self.head(pooled[0].transpose(0, 1))  # (frames, classes)
         count_out = torch.clamp(count + frames, max=float(self.context))
         return (torch.softmax(logits, dim=-1).unsqueeze(0), count_out, *new_state, full[..., full.shape[-1] - self.context :])
 

@@ -45,6 +45,10 @@ class TrainSettings:
     # "loss", or "macro_f1" (a few confidently wrong windows of a noisy class can raise the
     # loss while every class gets better).
     monitor: str = "loss"
+    # The inputs' normalisation, the model's first nodes: "minmax" (the reference: the
+    # training extremes to [0, 1]) or "robust" (median and central spread, clipped; module
+    # doc of `fit_normalisation`).
+    normalisation: str = "minmax"
     extra: dict = field(default_factory=dict)
 
 
@@ -254,14 +258,30 @@ def predict(model, windows: Windows, stream: StreamingBatches | None = None) -> 
     return np.concatenate(out) if out else np.zeros((0, 0))
 
 
-def build_model(n_features: int, classes: list[str], arch: Architecture, lo: np.ndarray, hi: np.ndarray):
+def build_model(n_features: int, classes: list[str], arch: Architecture, lo: np.ndarray, hi: np.ndarray, clip: float | None = None):
     from .models import Normalised
 
-    return Normalised(GaitTCN(n_features, len(classes), arch), torch.from_numpy(lo), torch.from_numpy(hi))
+    return Normalised(GaitTCN(n_features, len(classes), arch), torch.from_numpy(lo), torch.from_numpy(hi), clip)
 
 
-def fit_minmax(train: Windows) -> tuple[np.ndarray, np.ndarray]:
-    """Min and max of every feature over the training windows' real frames."""
-    real = [train.x[i, :, -train.real[i] :] for i in range(len(train))]
-    stacked = np.concatenate(real, axis=1)
-    return stacked.min(1).astype(np.float32), stacked.max(1).astype(np.float32)
+ROBUST_CLIP = 8.0  # robust spreads: a walk's values lie within about 3, a jump's landing within 8
+
+
+def fit_normalisation(train: Windows, kind: str) -> tuple[np.ndarray, np.ndarray, float | None]:
+    """`(lo, hi, clip)` for `Normalised`, from the training windows' real frames.
+
+    "minmax": the extremes, no clip. One outlier then sets a feature's span (the augmented
+    takes reach a step length of 28 leg lengths, where the real walks' 99th percentile is
+    1.9), and the feature's usual values fill a few percent of [0, 1] (a standard deviation
+    of 2% for the step length, 45% for a contact): the input layer starts nearly deaf to it. "robust": lo the median, hi - lo the 5-95% range over 3.29 (the
+    standard deviation of a normal), so every feature's usual values span about the same,
+    and a clip at `ROBUST_CLIP` so that outliers, in training and at run time, stay bounded."""
+    real = np.concatenate([train.x[i, :, -train.real[i] :] for i in range(len(train))], axis=1)
+    if kind == "minmax":
+        return real.min(1).astype(np.float32), real.max(1).astype(np.float32), None
+    if kind != "robust":
+        raise ConfigError(f"[train] normalisation must be 'minmax' or 'robust', got {kind!r}")
+    lo, p5, p95 = np.percentile(real[:, ::5], [50, 5, 95], axis=1)  # windows overlap: a fifth of the frames is plenty
+    spread = (p95 - p5) / 3.29
+    spread = np.where(spread > 1e-6, spread, np.maximum(real.std(1), 1e-6))  # a feature constant over 90% of frames
+    return lo.astype(np.float32), (lo + spread).astype(np.float32), ROBUST_CLIP

@@ -19,6 +19,7 @@ __all__ = [
     "live_config",
     "extract",
     "recording_features",
+    "standing_height_m",
 ]
 
 
@@ -53,7 +54,22 @@ def recording_features(recording: Recording, config: FeatureConfig | None = None
     )
 
 
+def standing_height_m(recording: Recording) -> float:
+    """The waist body's height above the midpoint of the feet (m), the median over the
+    frames where all three bodies are tracked: a leg length for `leg_m` when the recording
+    is of the person standing still. A recording with no such frame is a `FeatureError`."""
+    from .errors import FeatureError
+    from .joins import up_vector
+
+    tracked = recording.valid.all(axis=1) & np.isfinite(recording.base).all(1) & np.isfinite(recording.left).all(1) & np.isfinite(recording.right).all(1)
+    if not tracked.any():
+        raise FeatureError("calibration: no frame has the waist and both feet tracked")
+    height = (recording.base[tracked] - (recording.left[tracked] + recording.right[tracked]) / 2) @ up_vector(recording)
+    return float(np.median(height))
+
+
 INPUT_AXES = ("up", "forward_axis")  # settings of the input's axes, never of a model
+PERSON_SETTINGS = ("leg_m",)  # settings of the person (a calibrated leg), never of a model
 
 
 class FeatureConfigWarning(UserWarning):
@@ -62,8 +78,9 @@ class FeatureConfigWarning(UserWarning):
 
 
 def model_feature_config(config: FeatureConfig) -> dict:
-    """What an exported model records of the settings it was trained with: all but the axes."""
-    return {k: v for k, v in config.to_dict().items() if k not in INPUT_AXES}
+    """What an exported model records of the settings it was trained with: all but the axes
+    and the person's calibration."""
+    return {k: v for k, v in config.to_dict().items() if k not in INPUT_AXES + PERSON_SETTINGS}
 
 
 def config_for_model(recorded: dict | None, config: FeatureConfig) -> FeatureConfig:
@@ -74,7 +91,7 @@ def config_for_model(recorded: dict | None, config: FeatureConfig) -> FeatureCon
     if not recorded:
         return config
     given, default = config.to_dict(), FeatureConfig().to_dict()
-    adopted = {k: v for k, v in recorded.items() if k in given and k != "heading" and k not in INPUT_AXES and given[k] == default[k]}
+    adopted = {k: v for k, v in recorded.items() if k in given and k != "heading" and k not in INPUT_AXES + PERSON_SETTINGS and given[k] == default[k]}
     return FeatureConfig(**{**given, **adopted})
 
 
@@ -89,7 +106,7 @@ def check_feature_config(recorded: dict | None, config: FeatureConfig, model: st
     if recorded is None:
         return
     given = model_feature_config(config)
-    differ = sorted(k for k in recorded if k != "heading" and given.get(k) != recorded[k])
+    differ = sorted(k for k in recorded if k != "heading" and k not in PERSON_SETTINGS and given.get(k) != recorded[k])
     if differ:
         said = ", ".join(f"{k}={given.get(k)!r} (trained with {recorded[k]!r})" for k in differ)
         raise ModelError(f"{model}: the features are set up other than this model was trained with: {said}")

@@ -69,8 +69,20 @@ def engine_options(f):
 
 
 
-def _classifier(source, model: Path | None, engine: str | None, threads: int, hold: int, hop: int):
+leg_length_option = click.option(
+    "--leg-length", "leg_m", type=float,
+    help="Metres: the person's leg, the waist body's height above the feet standing tall (a calibration; default: the stream gives it within seconds, a stream that starts crouched then reads upright until the person stands).",
+)
+
+
+def _classifier(source, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, leg_m: float | None = None):
     from ..runtime import Classifier
 
-    return Classifier.for_source(source, model, engine=engine, threads=threads, hold=hold, hop=hop)
+    classifier = Classifier.for_source(source, model, engine=engine, threads=threads, hold=hold, hop=hop)
+    if leg_m is not None:
+        try:
+            classifier.calibrate(leg_m)
+        except ValueError as e:  # FeatureError: out of the leg estimate's bounds
+            raise click.BadParameter(str(e).split(": ", 1)[-1], param_hint="'--leg-length'") from None
+    return classifier
 

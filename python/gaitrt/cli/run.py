@@ -12,7 +12,7 @@ import numpy as np
 from ..recording import UP_AXES
 from ..sources.read import reader_options_for
 from .group import EXIT_FAILED_RUN, EXIT_INTERRUPTED, main
-from .options import _classifier, _output_file, engine_options, reader_options
+from .options import _classifier, _output_file, engine_options, leg_length_option, reader_options
 
 
 @main.command()
@@ -26,9 +26,10 @@ from .options import _classifier, _output_file, engine_options, reader_options
 @click.option("--idle-s", type=float, default=5.0, show_default=True, help="natnet:// only: stop after this long without frames.")
 @click.option("--realtime/--fast", default=True, help="Pace by the recording's timestamps (default) or run as fast as possible.")
 @click.option("--json", "as_json", is_flag=True, help="One JSON object per mode change, then a summary object.")
+@leg_length_option
 @engine_options
 @reader_options
-def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast: str, data_port: int | None, interface: str, rate: float, idle_s: float, realtime: bool, as_json: bool, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
+def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast: str, data_port: int | None, interface: str, rate: float, idle_s: float, realtime: bool, as_json: bool, leg_m: float | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
     """Replay RECORDING (Motive CSV, BVH, AMC, TRC or C3D) as a live stream and print mode changes;
     or, with natnet://HOST[:PORT], classify OptiTrack's live stream."""
     from ..runtime.replay import replay
@@ -51,7 +52,7 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
     if demo and not as_json:
         pace = f"plays in real time ({source.expected_duration_s:.0f} s; --fast runs it at once)" if realtime else "run as fast as possible"
         click.echo(f"demo: a SIMULATED take ({recording}), {pace}")
-    classifier = _classifier(source, model, engine, threads, hold, hop)
+    classifier = _classifier(source, model, engine, threads, hold, hop, leg_m)
     check = classifier.warmup()
     if not check["fits"]:
         click.echo(f"gaitrt: warning: this model's measured p99 {check['p99_ms']:.2f} ms exceeds the {check['budget_ms']:.2f} ms frame budget", err=True)
@@ -87,9 +88,10 @@ def stream(recording: Path | None, demo: bool, send: tuple[str, ...], multicast:
 @click.option("--ray", "ray_address", help="Several recordings: run them as Ray tasks, on 'local' (a cluster started on this machine, loopback only) or a cluster's address ('auto', ray://HOST:10001). The output folder must be shared by every node. Needs gaitrt[ray].")
 @click.option("--resume/--no-resume", default=True, show_default=True, help="Several recordings: skip those whose output is finished and up to date.")
 @click.option("--progress/--no-progress", default=None, help="Progress bars on stderr (default: when it is a terminal).")
+@leg_length_option
 @engine_options
 @reader_options
-def classify(paths: tuple[str, ...], output: Path | None, plot: Path | None, labels_path: Path | None, jobs: int, ray_address: str | None, resume: bool, progress: bool | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
+def classify(paths: tuple[str, ...], output: Path | None, plot: Path | None, labels_path: Path | None, jobs: int, ray_address: str | None, resume: bool, progress: bool | None, leg_m: float | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, **read) -> None:
     """Classify every frame of a recording (PATH) or of many (several PATHs, folders, globs);
     write t, the reported mode, validity and the class probabilities as CSV (the mode follows
     the probabilities by --hold model frames: the hysteresis), and/or draw them (--plot).
@@ -98,16 +100,18 @@ def classify(paths: tuple[str, ...], output: Path | None, plot: Path | None, lab
     one = len(paths) == 1 and not Path(paths[0]).is_dir() and not any(ch in paths[0] for ch in "*?[")  # a file, or a missing one the reader names
     single = one and not (output is not None and (output.is_dir() or str(output).endswith("/"))) and jobs == 1 and ray_address is None
     if single:
-        _classify_one(Path(paths[0]), output, plot, labels_path, model, engine, threads, hold, hop, read)
+        _classify_one(Path(paths[0]), output, plot, labels_path, model, engine, threads, hold, hop, read, leg_m)
         return
     if output is None:
         raise click.UsageError("several recordings: give the output folder, -o FOLDER")
+    if leg_m is not None:
+        raise click.UsageError("--leg-length calibrates one person: give one PATH")
     if plot is not None or labels_path is not None:
         raise click.UsageError("--plot and --labels draw one recording; give one PATH")
     _classify_many(paths, output, jobs, ray_address, resume, sys.stderr.isatty() if progress is None else progress, model, engine, threads, hold, hop, read)
 
 
-def _classify_one(recording: Path, output: Path | None, plot: Path | None, labels_path: Path | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, read: dict) -> None:
+def _classify_one(recording: Path, output: Path | None, plot: Path | None, labels_path: Path | None, model: Path | None, engine: str | None, threads: int, hold: int, hop: int, read: dict, leg_m: float | None = None) -> None:
     from contextlib import ExitStack
     from typing import Callable
 
@@ -125,7 +129,7 @@ def _classify_one(recording: Path, output: Path | None, plot: Path | None, label
     if plot is not None:
         _pyplot()  # a missing matplotlib is said now, not after the whole classification
     source = open_file(recording, **reader_options_for(recording, read))
-    classifier = _classifier(source, model, engine, threads, hold, hop)
+    classifier = _classifier(source, model, engine, threads, hold, hop, leg_m)
     timeline = TimelineSink(classifier.classes)
     with ExitStack() as files:
         sinks: list[Callable[[Prediction], None]] = [timeline] if plot is not None else []

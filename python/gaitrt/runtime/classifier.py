@@ -34,7 +34,7 @@ from typing import TYPE_CHECKING, Iterable, Iterator
 
 import numpy as np
 
-from ..features import N_FEATURES, FeatureConfig, FeatureExtractor, check_feature_config, config_for, config_for_model
+from ..features import N_FEATURES, FeatureConfig, FeatureExtractor, check_feature_config, config_for, config_for_model, standing_height_m
 from ..frames import Frame, Resampler
 from ..frames.guard import DROP, NEW_STREAM, order, sanitize
 from ..model import Model, select_model
@@ -150,6 +150,23 @@ class Classifier:
         """A classifier set up for a source's axes and rate (`gaitrt.sources.open_source`)."""
         options.setdefault("input_rate_hz", source.rate_hz)
         return cls(model, config=source.config, **options)
+
+    def calibrate(self, leg_m: float | None = None, *, standing: Recording | None = None) -> float:
+        """Tell the classifier the person's leg length (optional: without it the stream gives
+        one within seconds): `leg_m` in metres, the waist body's height above the midpoint of
+        the feet standing tall, or measured from `standing`, a recording of the person
+        standing still (its median over the tracked frames). The body-units estimate then
+        starts there for every stream instead of at the first frame, so a stream that starts
+        crouched reads crouched; it still follows the stream afterwards. Resets the stream.
+        Returns the leg length used."""
+        if (leg_m is None) == (standing is None):
+            raise TypeError("calibrate: give leg_m or standing, not both")
+        if standing is not None:
+            leg_m = standing_height_m(standing)
+        self.config = FeatureConfig(**{**self.config.to_dict(), "leg_m": float(leg_m)})  # FeatureError when out of bounds
+        self.extractor = FeatureExtractor(self.config)
+        self.reset()
+        return float(leg_m)
 
     @property
     def engine_name(self) -> str:

@@ -57,6 +57,8 @@ pub struct LegLimits {
     pub min_m: f64,
     pub max_m: f64,
     pub upright_fraction: f64,
+    /// A calibrated leg length to start from (m; 0: the first frame's height).
+    pub start_m: f64,
 }
 
 /// What multiplies each kind of quantity this frame, and what is taken off the feet's
@@ -93,6 +95,7 @@ impl BodyScale {
     #[inline]
     pub fn update(&mut self, height: f64, midpoint: Vec3, a: &ScaleAlphas, limits: &LegLimits) -> Factors {
         let leg = match self.leg {
+            None if limits.start_m > 0.0 => limits.start_m,
             None => height,
             Some(leg) if height > leg => leg + a.rise * (height - leg),
             Some(leg) if height > limits.upright_fraction * leg => leg + a.fall * (height - leg),
@@ -120,7 +123,7 @@ fn follow(y: f64, x: f64, alpha: f64) -> f64 {
 mod tests {
     use super::*;
 
-    const LIMITS: LegLimits = LegLimits { min_m: 0.45, max_m: 1.5, upright_fraction: 0.9 };
+    const LIMITS: LegLimits = LegLimits { min_m: 0.45, max_m: 1.5, upright_fraction: 0.9, start_m: 0.0 };
     const A: ScaleAlphas = ScaleAlphas { rise: 0.1, fall: 0.001, posture: 0.01 };
 
     #[test]
@@ -141,6 +144,22 @@ mod tests {
             s.update(0.85, [0.0; 3], &A, &LIMITS); // slightly lower: followed slowly
         }
         assert!((s.leg().unwrap() - leg).abs() < 1e-12);
+    }
+
+    #[test]
+    fn a_calibrated_leg_is_where_a_stream_that_starts_crouched_starts() {
+        let calibrated = LegLimits { start_m: 0.9, ..LIMITS };
+        let mut s = BodyScale::default();
+        let f = s.update(0.6, [0.0; 3], &A, &calibrated); // crouched from the first frame
+        assert_eq!(s.leg(), Some(0.9));
+        assert!((f.length - 1.0 / 0.9).abs() < 1e-12);
+        for _ in 0..200 {
+            s.update(0.95, [0.0; 3], &A, &calibrated); // taller than calibrated: followed up
+        }
+        assert!((s.leg().unwrap() - 0.95).abs() < 1e-6);
+        let mut uncalibrated = BodyScale::default();
+        uncalibrated.update(0.6, [0.0; 3], &A, &LIMITS);
+        assert_eq!(uncalibrated.leg(), Some(0.6));
     }
 
     #[test]

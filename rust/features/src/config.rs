@@ -72,6 +72,11 @@ pub struct Config {
     pub leg_max_m: f64,
     /// Time constant (s) of the running mean of the feet midpoint relative to the base.
     pub posture_s: f64,
+    /// A calibrated leg length (m): the base's height above the feet's midpoint with the
+    /// person standing tall. The estimate starts there instead of at the first frame's
+    /// height (then follows the stream as usual), so a stream that starts crouched reads
+    /// crouched. 0: no calibration. A setting of the person, never of a model.
+    pub leg_m: f64,
 }
 
 impl Default for Config {
@@ -102,6 +107,7 @@ impl Default for Config {
             leg_min_m: 0.45,
             leg_max_m: 1.5,
             posture_s: 4.0,
+            leg_m: 0.0,
         }
     }
 }
@@ -139,6 +145,9 @@ impl Config {
         }
         if !(self.upright_fraction > 0.0 && self.upright_fraction < 1.0) {
             return Err(FeatureError::Config(format!("upright_fraction must be between 0 and 1, got {}", self.upright_fraction)));
+        }
+        if !(self.leg_m == 0.0 || (self.leg_m.is_finite() && self.leg_m >= self.leg_min_m && self.leg_m <= self.leg_max_m)) {
+            return Err(FeatureError::Config(format!("leg_m must be 0 (no calibration) or between leg_min_m and leg_max_m ({} to {} m), got {}", self.leg_min_m, self.leg_max_m, self.leg_m)));
         }
         if !(self.leg_max_m.is_finite() && self.leg_max_m > self.leg_min_m) {
             return Err(FeatureError::Config(format!("leg_max_m must be greater than leg_min_m ({}), got {}", self.leg_min_m, self.leg_max_m)));

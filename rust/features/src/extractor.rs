@@ -267,7 +267,7 @@ impl Extractor {
             let [b, l, r] = [BASE, LEFT, RIGHT].map(|i| self.points[i].position);
             let midpoint = frame.apply(sub([(l[0] + r[0]) * 0.5, (l[1] + r[1]) * 0.5, (l[2] + r[2]) * 0.5], b));
             let c = &self.config;
-            let limits = LegLimits { min_m: c.leg_min_m, max_m: c.leg_max_m, upright_fraction: c.upright_fraction };
+            let limits = LegLimits { min_m: c.leg_min_m, max_m: c.leg_max_m, upright_fraction: c.upright_fraction, start_m: c.leg_m };
             self.factors = Some(self.body.update(-midpoint[2], midpoint, &a.scale, &limits));
         }
         self.factors.expect("set above")

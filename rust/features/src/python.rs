@@ -157,6 +157,7 @@ config_class!(
     leg_min_m,
     leg_max_m,
     posture_s,
+    leg_m,
 );
 
 fn config_or_default(config: Option<PyRef<'_, PyFeatureConfig>>) -> Config {
