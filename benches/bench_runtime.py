@@ -4,7 +4,11 @@ thread spinning on and off, beside the naive run (the window model on every fram
 in the same process. Also features alone and inference alone. Prints a table and writes
 results/runtime.json.
 
-    python benches/bench_runtime.py [--quick] [--models DIR]
+    python benches/bench_runtime.py [--quick] [--models DIR] [--against DIR]
+
+`--against DIR` (another build's models, e.g. the previous release's) adds both streaming
+graphs stepped alternately frame by frame in one run: on a shared machine whose speed
+drifts by a factor of two between days, only that compares two builds.
 
 The stream is a SIMULATED walker take (stand, walk, jog, turns, stairs; 1 mm noise): timing
 does not depend on the data being real, and a long continuous stream is needed. Warm-up
@@ -59,6 +63,20 @@ def features_alone(rec) -> dict:
     return percentiles(times / 1e9)
 
 
+def stepped_side_by_side(paths: dict[str, Path], frames: int) -> dict:
+    """Inference alone of several streaming graphs, one step of each in turn per frame
+    (one thread, spinning off): the same moments of the machine for each."""
+    steppers = {name: load_model(p, threads=1).stepper() for name, p in paths.items()}
+    rows = np.random.default_rng(0).normal(size=(frames, 34)).astype(np.float32)
+    times = {name: np.empty(frames) for name in paths}
+    for k, row in enumerate(rows):
+        for name, stepper in steppers.items():
+            t0 = time.perf_counter_ns()
+            stepper.step(row)
+            times[name][k] = time.perf_counter_ns() - t0
+    return {name: percentiles(t / 1e9) for name, t in times.items()}
+
+
 def inference_alone(model_path: Path, threads: int, spinning: bool, frames: int) -> dict:
     model = load_model(model_path, threads=threads, spinning=spinning)
     rng = np.random.default_rng(0)
@@ -84,6 +102,7 @@ def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--quick", action="store_true", help="seconds: a short stream, one setting each")
     ap.add_argument("--models", type=Path, help="folder with gaitrt-window.onnx and gaitrt-streaming.onnx (default: the bundled ones)")
+    ap.add_argument("--against", type=Path, help="another build's folder of models: both streaming graphs stepped alternately in one run")
     args = ap.parse_args()
     path = lambda engine: (args.models / BUNDLED[engine]) if args.models else bundled_model_path(BUNDLED[engine])  # noqa: E731
     script = "stand 2s, walk 4s" if args.quick else SCRIPT
@@ -110,6 +129,11 @@ def main() -> None:
             r.update(what="inference", engine=engine, threads=n)
             runs.append(r)
             print(f"inference alone, {engine:9s} threads {n}: p50 {r['p50_ms']:.3f} ms, p99 {r['p99_ms']:.3f} ms")
+    if args.against:
+        pair = stepped_side_by_side({"this build": path("streaming"), str(args.against): args.against / BUNDLED["streaming"]}, WARMUP + (200 if args.quick else 3000))
+        for name, r in pair.items():
+            runs.append({"what": "inference side by side", "engine": "streaming", "models": name, "threads": 1, **r})
+            print(f"stepped side by side, {name}: p50 {r['p50_ms']:.3f} ms, p99 {r['p99_ms']:.3f} ms, max {r['max_ms']:.3f} ms")
     out = write("runtime_quick" if args.quick else "runtime", {"runs": runs, "models": {e: str(path(e)) for e in ("window", "streaming")}, "stream": "SIMULATED walker: " + script})
     print(f"wrote {out}")
 

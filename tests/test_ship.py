@@ -52,7 +52,7 @@ def test_the_model_card_of_a_stairs_set_shipped_beside_compares_it_with_the_defa
 
 def test_the_model_card_says_what_the_head_sees_and_how_the_inputs_are_normalised(tmp_path):
     text = card(_runs(tmp_path / "a", GAIT), None, "streaming", None, None)
-    assert "inputs: min-max" in text and "last frame's encoding" not in text
+    assert "inputs: min-max" in text and "last frame's encoding" not in text and "Departures from the reference" not in text
     runs = _runs(tmp_path / "b", GAIT, normalisation={"kind": "robust", "clip": 8.0})
     for name in ("tcn", "streaming"):  # the runs of a model with the last frame's encoding in its head
         path = runs / "recording" / name / "metrics.json"
@@ -61,6 +61,7 @@ def test_the_model_card_says_what_the_head_sees_and_how_the_inputs_are_normalise
         path.write_text(json.dumps(m))
     text = card(runs, None, "streaming", None, None)
     assert text.count("the head also sees the last frame's encoding (not in the reference); inputs: median and robust spread, clipped at ±8") == 2
+    assert "Departures from the reference" in text and "normalised by median and robust spread" in text
 
 
 def test_the_model_cards_delays_and_simulator_figures_come_from_the_benchmarks_results(tmp_path):

@@ -99,6 +99,16 @@ def _simulator_line(invariance: dict) -> str:
             f"the demo script agrees on {demo:.0%} of answered frames, random builds (seeds 0 to 9) {span(min(builds), max(builds))}.")
 
 
+def _departures(m: dict) -> str:
+    """Why a run departs from the reference design, where it does."""
+    said = []
+    if m["architecture"].get("now"):
+        said.append("the head also sees the last frame's encoding (pooled over the whole window, the reference head cannot tell where in the window a motion was)")
+    if (m.get("normalisation") or {}).get("kind") == "robust":
+        said.append("the inputs are normalised by median and robust spread, clipped (min-max let one outlier set a feature's span)")
+    return f" Departures from the reference, each measured on two leave-one-group-out folds before it was adopted (README): {'; '.join(said)}." if said else ""
+
+
 def _head_and_inputs(m: dict) -> str:
     """What a run's head sees beyond the reference's pooled encodings, and its input normalisation."""
     now = "; the head also sees the last frame's encoding (not in the reference)" if m["architecture"].get("now") else ""
@@ -197,8 +207,10 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         f"| gaitrt-window.onnx | window | the paper's TCN, channels {window['architecture']['channels']}, kernel {window['architecture']['kernel']}, window {window['architecture']['context']}{_head_and_inputs(window)} | {window['parameters']:,} |",
     ]
     if beside:
-        lines += ["| gaitrt-stairs-streaming.onnx (+ .offline.onnx) | streaming, `--label-set stairs` | the streaming TCN above, with the stairs classes | (about the same) |",
-                  "| gaitrt-stairs-window.onnx | window, `--label-set stairs --engine window` | the window TCN above, with the stairs classes | (about the same) |"]
+        stairs_window = json.loads((stairs_runs / "recording" / "tcn" / "metrics.json").read_text())
+        stairs_stream = json.loads((stairs_runs / "recording" / streaming_run / "metrics.json").read_text())
+        lines += [f"| gaitrt-stairs-streaming.onnx (+ .offline.onnx) | streaming, `--label-set stairs` | the streaming TCN, channels {stairs_stream['architecture']['channels']}, with the stairs classes{_head_and_inputs(stairs_stream)} | {stairs_stream['parameters']:,} |",
+                  f"| gaitrt-stairs-window.onnx | window, `--label-set stairs --engine window` | the window TCN, channels {stairs_window['architecture']['channels']}, with the stairs classes{_head_and_inputs(stairs_window)} | {stairs_window['parameters']:,} |"]
     if classical is not None:
         lines.append("| gaitrt-classical.npz | classical | weighted KNN (k=10, 1/d^2) on GA-selected stride parameters | - |")
     lines += [
@@ -227,7 +239,8 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); two augmented copies of "
         "every take, real and joined (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "
         "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, playback speed 0.85 to 1.2 (cadence "
-        "and speed, so speed alone does not make a jog), a quarter of the copies played backwards (backward walks), input rate 30 to 240 Hz, "
+        "and speed, so speed alone does not make a jog; standing and quasi-static takes 0.5 to 1.2: people squat and bend slower than HDM05's actors), "
+        "a quarter of the copies played backwards (backward walks), input rate 30 to 240 Hz, "
         "noise up to 2 mm, short occlusion gaps).", "",
         f"Extractor settings: {_settings_line()}", "",
         "## Window-level tables", "",
@@ -252,7 +265,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "## Why these", "",
         "The streaming TCN is the default engine: it meets the per-frame budget at 240 Hz input with one new column per layer per frame "
         "(see the README's runtime figures). Widths 32/64/128 (not the paper's 128/256/512) keep training on this 2-core machine to minutes per "
-        "model and a frame's inference well under 1 ms.",
+        "model and a frame's inference well under 1 ms." + _departures(stream),
     ]
     return "\n".join(lines) + "\n"
 

@@ -159,14 +159,16 @@ class Classifier:
         starts there for every stream instead of at the first frame, so a stream that starts
         crouched reads crouched; it still follows the stream afterwards. Resets the stream.
         Returns the leg length used."""
-        if (leg_m is None) == (standing is None):
-            raise TypeError("calibrate: give leg_m or standing, not both")
-        if standing is not None:
-            leg_m = standing_height_m(standing)
-        self.config = FeatureConfig(**{**self.config.to_dict(), "leg_m": float(leg_m)})  # FeatureError when out of bounds
+        if leg_m is not None and standing is None:
+            leg = float(leg_m)
+        elif standing is not None and leg_m is None:
+            leg = standing_height_m(standing)
+        else:
+            raise TypeError("calibrate: give leg_m or standing (one of them)")
+        self.config = FeatureConfig(**{**self.config.to_dict(), "leg_m": leg})  # FeatureError when out of bounds
         self.extractor = FeatureExtractor(self.config)
         self.reset()
-        return float(leg_m)
+        return leg
 
     @property
     def engine_name(self) -> str:
