@@ -1,5 +1,6 @@
-"""Training and export (gaitrt-train, needs PyTorch): the architectures, windows that never
-cross clips, the whole path to ONNX in seconds, and torch/onnxruntime parity on real data."""
+"""Training (gaitrt-train, needs PyTorch): the architectures, windows that never cross clips,
+the input normalisation, the whole path to ONNX in seconds, determinism, the splits and the
+configs. The exported graphs' parity with torch: test_export.py."""
 
 from __future__ import annotations
 
@@ -14,25 +15,15 @@ torch = pytest.importorskip("torch")
 
 from gaitrt_train.data import Clip  # noqa: E402
 from gaitrt_train.metrics import scores  # noqa: E402
-from gaitrt_train.models import Architecture, GaitTCN, Normalised, causal_max, causal_mean, receptive_field  # noqa: E402
-from gaitrt_train.onnx_export import export_step_model, export_window_model, parity  # noqa: E402
+from gaitrt_train.models import Architecture, GaitTCN, causal_max, causal_mean, receptive_field  # noqa: E402
+from gaitrt_train.onnx_export import export_window_model, parity  # noqa: E402
 from gaitrt_train.windows import make_windows, split_by_recording, window_ends  # noqa: E402
 
 import gaitrt  # noqa: E402
-from conftest import BANDAI_WALK, DATA, HDM05_JOG, data_path  # noqa: E402
+from conftest import DATA, HDM05_JOG, data_path  # noqa: E402
+from tcn_setup import SMALL, model  # noqa: E402
 
-SMALL = dict(channels=(8, 16, 16), input_channels=8, head=32)
 EXPORT = Path(__file__).resolve().parents[1] / "export"
-
-
-def model(kind, **kw):
-    torch.manual_seed(0)
-    net = GaitTCN(34, 4, Architecture(kind=kind, **{**SMALL, **kw}))
-    for m in net.modules():  # non-trivial batch-norm statistics, as after training
-        if isinstance(m, torch.nn.BatchNorm1d):
-            m.running_mean.uniform_(-0.3, 0.3)
-            m.running_var.uniform_(0.5, 2.0)
-    return Normalised(net, torch.full((34,), -2.0), torch.full((34,), 2.0)).eval()
 
 
 def test_the_paper_tcn_has_the_reference_shape():
@@ -122,59 +113,6 @@ def test_scores_on_a_known_confusion():
     assert s["specificity"] == pytest.approx((1.0 + 0.5) / 2) and s["auc"] == 1.0
 
 
-def real_features(frames: int) -> np.ndarray:
-    """At least `frames` model-rate feature frames of real recordings, clip after clip."""
-    from gaitrt.frames import resample_recording
-    from gaitrt.labelling import read_manifest
-
-    data_path(BANDAI_WALK)
-    parts, total = [], 0
-    for entry in read_manifest(DATA):
-        if entry.label in ("walk", "jog"):
-            rec, _ = resample_recording(gaitrt.read_recording(entry.path), 120.0)
-            f, _ = gaitrt.recording_features(rec)
-            parts.append(f)
-            total += len(f)
-            if total >= frames:
-                break
-    return np.concatenate(parts)[:frames]
-
-
-@pytest.mark.parametrize("now", [False, True])
-def test_streaming_onnx_stepped_over_10000_real_frames_equals_the_offline_torch_pass(tmp_path, now):
-    net = model("streaming", context=200, now=now)
-    path = export_step_model(net, tmp_path / "s.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {})
-    assert parity(net, path, real_features(10_000 if not now else 3000)) <= 1e-4
-
-
-@pytest.mark.parametrize("now", [False, True])
-def test_the_streaming_export_writes_its_offline_graph_and_it_equals_stepping(tmp_path, now):
-    net = model("streaming", context=200, now=now)
-    path = export_step_model(net, tmp_path / "s.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {})
-    loaded = gaitrt.model.load_model(path)
-    rows = real_features(3000).astype(np.float32)
-    stepper = loaded.stepper()
-    want = np.stack([stepper.step(r) for r in rows])
-    offline = loaded.offline_pass()
-    offline.chunk = 1000
-    assert np.abs(offline.run(rows) - want).max() <= 1e-4
-    assert gaitrt.model.offline_path(path).is_file()
-
-
-def test_window_onnx_equals_torch_on_real_windows(tmp_path):
-    from gaitrt.window import window_ending_at
-
-    f = real_features(3000)
-    windows = np.stack([window_ending_at(f, end, 200) for end in range(40, 3000, 97)])
-    for kind, now in (("tcn", False), ("tcn", True), ("bitcn", False), ("cnn", False)):
-        net = model(kind, now=now)
-        path = export_window_model(net, tmp_path / f"{kind}{'-now' if now else ''}.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {"note": "test"})
-        assert parity(net, path, windows) <= 1e-4
-        info = gaitrt.model.load_model(path).info
-        assert info.kind == "window" and info.classes == ["a", "b", "c", "d"] and info.rate_hz == 120.0
-        assert info.metadata["gaitrt.note"] == "test"
-
-
 def test_robust_normalisation_spreads_every_feature_alike_and_bounds_outliers(tmp_path):
     from gaitrt_train.train import ROBUST_CLIP, build_model, fit_normalisation
     from gaitrt_train.windows import Windows
@@ -198,20 +136,6 @@ def test_robust_normalisation_spreads_every_feature_alike_and_bounds_outliers(tm
     m = build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), *fit_normalisation(w, "robust")).eval()
     path = export_window_model(m, tmp_path / "robust.onnx", ["a", "b"], 120.0, 200, 30, {})
     assert parity(m, path, x[:4].transpose(0, 2, 1).copy()) <= 1e-4
-
-
-def test_a_model_of_another_feature_version_is_refused(tmp_path):
-    import onnx
-
-    net = model("tcn")
-    path = export_window_model(net, tmp_path / "m.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {})
-    proto = onnx.load(str(path))
-    for p in proto.metadata_props:
-        if p.key == "gaitrt.feature_version":
-            p.value = "999"
-    onnx.save(proto, str(path))
-    with pytest.raises(gaitrt.model.ModelError, match="features version 999"):
-        gaitrt.model.load_model(path)
 
 
 def test_the_smoke_experiment_runs_the_whole_path_and_resumes(tmp_path):
@@ -400,26 +324,3 @@ def test_gaitrt_train_with_a_bad_config_is_one_line_and_exit_2(tmp_path):
     (tmp_path / "typo.toml").write_text('[train]\nepoch = 5\n')
     result = CliRunner().invoke(main, ["train", "--config", str(tmp_path / "typo.toml"), "-o", str(tmp_path / "runs")])
     assert result.exit_code == 2 and "no setting 'epoch'" in result.output and "Traceback" not in result.output
-
-
-def test_an_older_streaming_file_gets_its_offline_graph_from_its_run_and_only_from_it(tmp_path):
-    from dataclasses import asdict
-
-    from gaitrt_train.offline_graph import add_offline_graph
-
-    net = model("streaming", context=200)
-    run = tmp_path / "run"
-    run.mkdir()
-    (run / "metrics.json").write_text(json.dumps({"architecture": asdict(net.model.arch), "support": {c: 1 for c in "abcd"}}))
-    torch.save({"best": {"state": net.state_dict()}}, run / "checkpoint.pt")
-    path = export_step_model(net, tmp_path / "s.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {}, offline=False)
-    assert gaitrt.model.load_model(path).offline_pass() is None
-    add_offline_graph(run, path)
-    loaded = gaitrt.model.load_model(path)
-    rows = real_features(500).astype(np.float32)
-    stepper = loaded.stepper()
-    assert np.abs(loaded.offline_pass().run(rows) - np.stack([stepper.step(r) for r in rows])).max() <= 1e-4
-    other = export_step_model(model("streaming", context=200, kernel=5), tmp_path / "other.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {}, offline=False)
-    with pytest.raises(SystemExit, match="not the weights of"):
-        add_offline_graph(run, other)
-

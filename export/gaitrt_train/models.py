@@ -161,12 +161,17 @@ class GaitTCN(nn.Module):
         h = self.encode(x)
         if self.arch.kind == "streaming":
             return self.per_frame(h, torch.tensor([h.shape[-1] - 1]))[:, -1]  # a window's answer is its last frame's
-        return self.head(torch.cat([h.mean(-1), h.amax(-1)] + ([h[..., -1]] if self.arch.now else []), dim=1))
+        return self.head(self.head_input(h.mean(-1), h.amax(-1), h[..., -1]))
+
+    def head_input(self, mean: torch.Tensor, peak: torch.Tensor, last: torch.Tensor) -> torch.Tensor:
+        """The head's input from the pooled encodings and the last frame's (channels on dim
+        1): mean and max, and with `now` the last frame's encoding too."""
+        return torch.cat([mean, peak, last] if self.arch.now else [mean, peak], dim=1)
 
     def per_frame(self, h: torch.Tensor, frames: torch.Tensor | None = None, mask: torch.Tensor | None = None) -> torch.Tensor:
         """Streaming: (B, C, T) encodings -> (B, T', classes), pooled causally, at `frames`
         (indices into T; all by default: the head at every frame is costly in training)."""
-        pooled = torch.cat([causal_mean(h, self.arch.context, mask), causal_max(h, self.arch.context, mask)] + ([h] if self.arch.now else []), dim=1)  # (B, 2C or 3C, T)
+        pooled = self.head_input(causal_mean(h, self.arch.context, mask), causal_max(h, self.arch.context, mask), h)  # (B, 2C or 3C, T)
         if frames is not None:
             pooled = pooled[..., frames]
         b, c, t = pooled.shape

@@ -91,7 +91,7 @@ class StepModel(nn.Module):
         pool = _push(state[k], h)
         avg = pool.sum(-1) / count
         peak = pool.amax(-1)
-        logits = self.net.head(torch.cat([avg, peak] + ([h[..., -1]] if self.net.arch.now else []), dim=1))
+        logits = self.net.head(self.net.head_input(avg, peak, h[..., -1]))
         return (torch.softmax(logits, dim=1), count, *new_state, pool)
 
 
@@ -139,8 +139,7 @@ class ChunkModel(StepModel):
         full = torch.cat([state[k], h], dim=-1)
         avg = self._window_sum(full) / n
         peak = F.max_pool1d(full, self.context, stride=1)[..., 1:]  # the window ending at each chunk frame
-        pooled = torch.cat([avg, peak] + ([h] if self.net.arch.now else []), dim=1)
-        logits = self.head(pooled[0].transpose(0, 1))  # (frames, classes)
+        logits = self.head(self.net.head_input(avg, peak, h)[0].transpose(0, 1))  # (frames, classes)
         count_out = torch.clamp(count + frames, max=float(self.context))
         return (torch.softmax(logits, dim=-1).unsqueeze(0), count_out, *new_state, full[..., full.shape[-1] - self.context :])
 

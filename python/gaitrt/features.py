@@ -70,6 +70,7 @@ def standing_height_m(recording: Recording) -> float:
 
 INPUT_AXES = ("up", "forward_axis")  # settings of the input's axes, never of a model
 PERSON_SETTINGS = ("leg_m",)  # settings of the person (a calibrated leg), never of a model
+NOT_OF_A_MODEL = INPUT_AXES + PERSON_SETTINGS
 
 
 class FeatureConfigWarning(UserWarning):
@@ -80,7 +81,7 @@ class FeatureConfigWarning(UserWarning):
 def model_feature_config(config: FeatureConfig) -> dict:
     """What an exported model records of the settings it was trained with: all but the axes
     and the person's calibration."""
-    return {k: v for k, v in config.to_dict().items() if k not in INPUT_AXES + PERSON_SETTINGS}
+    return {k: v for k, v in config.to_dict().items() if k not in NOT_OF_A_MODEL}
 
 
 def config_for_model(recorded: dict | None, config: FeatureConfig) -> FeatureConfig:
@@ -91,7 +92,7 @@ def config_for_model(recorded: dict | None, config: FeatureConfig) -> FeatureCon
     if not recorded:
         return config
     given, default = config.to_dict(), FeatureConfig().to_dict()
-    adopted = {k: v for k, v in recorded.items() if k in given and k != "heading" and k not in INPUT_AXES + PERSON_SETTINGS and given[k] == default[k]}
+    adopted = {k: v for k, v in recorded.items() if k in given and k != "heading" and k not in NOT_OF_A_MODEL and given[k] == default[k]}
     return FeatureConfig(**{**given, **adopted})
 
 
