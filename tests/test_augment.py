@@ -82,3 +82,68 @@ def test_a_standing_take_may_get_a_staggered_stance_and_a_walk_never():
         if moved:
             gap = lambda r: np.linalg.norm((r.left - r.right)[100])  # noqa: E731
             assert abs(gap(a.recording) - np.hypot(0.3, gap(rec))) < 0.02
+
+
+def _mirror_expected(features: np.ndarray) -> np.ndarray:
+    """A take's features as its mirror image should give them: the feet swapped, the lateral
+    components (y) and the rotations about the forward and vertical axes (roll, yaw) negated."""
+    names = list(gaitrt.FEATURE_NAMES)
+    swap = [names.index(n.replace("left_", "@").replace("right_", "left_").replace("@", "right_")) for n in names]
+    negate = np.array([n.endswith("_y") and n != "base_angvel_y" or n in ("base_angvel_x", "base_angvel_z") for n in names])
+    return features[:, swap] * np.where(negate, -1.0, 1.0)
+
+
+def test_a_mirror_image_gives_the_mirrored_features_and_mirrors_back():
+    from gaitrt_train.augment import mirrored_take
+
+    rec, labels = simulate("stand 2s, walk 4s, jog 3s, walk 3s", rate_hz=120.0, heading_deg=30.0)
+    image, _ = mirrored_take(rec)
+    (f0, v0), (f1, v1) = gaitrt.recording_features(rec), gaitrt.recording_features(image)
+    assert np.array_equal(v0, v1)
+    np.testing.assert_allclose(f1[v1], _mirror_expected(f0)[v0], atol=1e-5)
+    back, _ = mirrored_take(image)
+    np.testing.assert_allclose(back.left, rec.left, atol=1e-12)
+    np.testing.assert_allclose(back.base_quat, rec.base_quat, atol=1e-12)
+
+
+def test_a_real_take_with_its_pelvis_rolling_mirrors_too():
+    """A Bandai walk turning left (the base rolls and pitches as people do): every feature
+    but the step metrics (below) is the mirror of the original's."""
+    from gaitrt_train.augment import mirrored_take
+
+    from conftest import data_path
+
+    rec = gaitrt.read_recording(data_path("bandai_namco_motiondataset/dataset-2/data/dataset-2_walk-turn-left_active_001.bvh"))
+    (f0, v0), (f1, v1) = gaitrt.recording_features(rec), gaitrt.recording_features(mirrored_take(rec)[0])
+    names = list(gaitrt.FEATURE_NAMES)
+    steps = [names.index(n) for n in ("step_length", "step_height")]
+    other = [k for k in range(len(names)) if k not in steps]
+    assert np.array_equal(v0, v1) and np.abs(f0[v0][:, names.index("base_angvel_x")]).max() > 0.5  # it does roll
+    np.testing.assert_allclose(f1[v1][:, other], _mirror_expected(f0)[v0][:, other], atol=2e-4)
+
+
+@pytest.mark.xfail(strict=True, reason="known: when both feet come to rest in the same frame the right foot's step wins (extractor.rs), so a mirror image can keep the other foot's step; fixing it changes the features (a FEATURE_VERSION)")
+def test_the_step_metrics_of_a_mirror_image_are_the_mirrored_ones():
+    from gaitrt_train.augment import mirrored_take
+
+    from conftest import data_path
+
+    rec = gaitrt.read_recording(data_path("bandai_namco_motiondataset/dataset-2/data/dataset-2_walk-turn-left_active_001.bvh"))
+    (f0, v0), (f1, v1) = gaitrt.recording_features(rec), gaitrt.recording_features(mirrored_take(rec)[0])
+    np.testing.assert_allclose(f1[v1], _mirror_expected(f0)[v0], atol=2e-4)
+
+
+def test_augmentation_may_mirror_a_take_and_keeps_its_labels():
+    rec, labels = simulate("stand 2s, walk 4s", rate_hz=120.0, heading_deg=0.0)
+    a = augment(rec, labels, np.random.default_rng(0), Augmentation(**_PLAIN, mirror_probability=1.0))
+    assert a.params["mirrored"] == 1.0 and list(a.labels) == list(labels)
+    a_heading = a.params["heading_rad"]
+    kept = augment(rec, labels, np.random.default_rng(0), Augmentation(**_PLAIN))
+    assert kept.params["mirrored"] == 0.0
+    # the image's left foot walks where the original's right foot's image does (same turn)
+    from gaitrt.joins import up_vector, yaw_quat
+    from gaitrt.sources.rotations import quat_rotate
+
+    turn = yaw_quat(up_vector(rec), a_heading)
+    image_of_right = quat_rotate(turn, rec.right * np.array([-1.0, 1.0, 1.0]))
+    np.testing.assert_allclose(a.recording.left, image_of_right, atol=1e-9)

@@ -192,6 +192,47 @@ def test_training_is_deterministic(tmp_path):
     assert losses[0] == losses[1]
 
 
+def test_the_weight_average_follows_its_decay_and_is_what_training_keeps(tmp_path):
+    from gaitrt.errors import ConfigError
+    from gaitrt_train.train import TrainSettings, build_model, fit, weight_average
+    from gaitrt_train.windows import Windows
+
+    lin = torch.nn.Linear(1, 1, bias=False)
+    avg = weight_average(lin, 0.9)
+    seen = []
+    for value in (1.0, 3.0, 5.0, 7.0):
+        with torch.no_grad():
+            lin.weight.fill_(value)
+        avg.update_parameters(lin)
+        seen.append(float(avg.module.weight))
+    # the first copies; then the decay (1 + n) / (10 + n) while below 0.9
+    expect = [1.0]
+    for n, value in enumerate((3.0, 5.0, 7.0), start=1):
+        d = min(0.9, (1 + n) / (10 + n))
+        expect.append(expect[-1] * d + value * (1 - d))
+    assert seen == pytest.approx(expect)
+    for bad in (0.0, 1.0, 1.5):
+        with pytest.raises(ConfigError, match="weight_average"):
+            weight_average(lin, bad)
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(40, 34, 60)).astype(np.float32)
+    y = rng.integers(0, 2, 40)
+    w = Windows(x, y, np.zeros(40, int), np.full(40, 60), np.full(40, 60))
+    trained = {}
+    for decay in (None, 0.9):
+        torch.manual_seed(0)
+        m = build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), x.min((0, 2)), x.max((0, 2)))
+        fit(m, w, w, 2, TrainSettings(epochs=2, batch=8, threads=1, weight_average=decay), tmp_path / str(decay))
+        trained[decay] = m.state_dict()
+        saved = torch.load(tmp_path / str(decay) / "checkpoint.pt", weights_only=False)
+        assert (saved["average"] is None) == (decay is None)
+    # the same batches, so the averaged run's kept weights are not its last ones
+    last = torch.load(tmp_path / "0.9" / "checkpoint.pt", weights_only=False)["model"]
+    name = next(k for k, _ in m.named_parameters())
+    assert not torch.allclose(trained[0.9][name], last[name])
+
+
 def test_validation_builds_no_autograd_graph():
     # evaluate_loss once ran with gradients on: a graph per validation batch, and a warning.
     import warnings

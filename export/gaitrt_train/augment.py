@@ -27,6 +27,11 @@ a stream of that person would give), each augmented copy draws, per recording:
   held out they were read as quasi-static work); a squat, a stand or a hop reversed is still
   one, and the labels are reversed with the frames; a climb reversed is a descent (walked
   backwards), so the stairs and step labels swap up and down (`REVERSED_LABELS`);
+- **mirror image** (with probability `mirror_probability`): the take reflected through a
+  vertical plane, the left foot becoming the right (`mirrored_take`): a person is nearly
+  left-right symmetric and no class depends on the side, but the sources are not (held out,
+  Bandai's side steps to the right were read as quasi-static work on 70% of frames, its
+  side steps to the left on none; its turns to the left on 20%, to the right on 1%);
 - **input rate** (`rates_hz`): the take resampled to one of these before the model clock;
 - **noise** (`noise_mm`, standard deviation per coordinate) and **occlusion gaps**
   (`gaps_per_minute`, each `gap_s` long on one random body; under the extractor's 0.1 s
@@ -66,6 +71,7 @@ class Augmentation:
     speed: tuple[float, float] = (1.0, 1.0)
     still_speed: tuple[float, float] | None = None  # playback speed of standing and quasi-static takes (None: `speed`)
     reverse_probability: float = 0.0
+    mirror_probability: float = 0.0
 
 
 @dataclass
@@ -108,16 +114,41 @@ def reversed_take(recording: Recording, labels: np.ndarray, toes: tuple[np.ndarr
     return rec, back(swapped), (back(toes[0]), back(toes[1])) if toes is not None else None
 
 
+def mirrored_take(recording: Recording, toes: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[Recording, tuple[np.ndarray, np.ndarray] | None]:
+    """The take's mirror image: every position reflected through the vertical plane across
+    the world's x axis, and the feet (bodies, validity and toes) swapped, since a left foot's
+    image is a right foot. The base's orientation R becomes M R D, with M the world's
+    reflection and D the base's own one across its sagittal plane (the plane of its forward
+    axis and its mean up axis), so that its forward and up axes are the images of the
+    original's: as a quaternion, the half turns about both normals, n * q * l."""
+    n = np.array([1.0, 0.0, 0.0])  # horizontal whether the world is y-up or z-up
+    reflect = lambda x: x - 2.0 * (x @ n)[..., None] * n  # noqa: E731
+    quat = recording.base_quat
+    if quat is not None:
+        up = up_vector(recording)
+        conj = quat * np.array([-1.0, -1.0, -1.0, 1.0])
+        body_up = np.nanmean(quat_rotate(conj, np.broadcast_to(up, (len(quat), 3))), axis=0)  # the world's up in the base's axes
+        forward = np.asarray(recording.forward_axis, float)
+        lateral = np.cross(forward, body_up)
+        lateral /= np.linalg.norm(lateral)
+        quat = quat_multiply(quat_multiply(np.append(n, 0.0), quat), np.append(lateral, 0.0))
+    rec = replace(recording, base=reflect(recording.base), left=reflect(recording.right), right=reflect(recording.left), base_quat=quat, valid=np.ascontiguousarray(recording.valid[:, [0, 2, 1]]))
+    return rec, (reflect(toes[1]), reflect(toes[0])) if toes is not None else None
+
+
 def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, aug: Augmentation, toes: tuple[np.ndarray, np.ndarray] | None = None) -> Augmented:
     """One augmented copy of a recording (positions in metres) and its labels carried along."""
     up = up_vector(recording)
     reverse = aug.reverse_probability > 0 and rng.uniform() < aug.reverse_probability  # no draw when off: older configs draw as before
     if reverse:
         recording, labels, toes = reversed_take(recording, labels, toes)
+    mirror = aug.mirror_probability > 0 and rng.uniform() < aug.mirror_probability  # no draw when off, as above
+    if mirror:
+        recording, toes = mirrored_take(recording, toes)
     speeds = aug.still_speed if aug.still_speed is not None and _still_take(labels) else aug.speed
     speed = float(np.exp(rng.uniform(*np.log(speeds)))) if speeds != (1.0, 1.0) else 1.0
     s = float(np.exp(rng.uniform(*np.log(aug.scale))))
-    p = {"reversed": float(reverse), "speed": speed, "scale": s, "base_up_m": rng.uniform(*aug.base_up_m), "base_forward_m": rng.uniform(*aug.base_forward_m)}
+    p = {"reversed": float(reverse), "mirrored": float(mirror), "speed": speed, "scale": s, "base_up_m": rng.uniform(*aug.base_up_m), "base_forward_m": rng.uniform(*aug.base_forward_m)}
     left, right = recording.left, recording.right
     if _still_take(labels) and rng.uniform() < aug.stance_probability:
         p["stance_m"] = rng.uniform(*aug.stance_m)

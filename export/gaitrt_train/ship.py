@@ -240,7 +240,8 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "every take, real and joined (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "
         "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, playback speed 0.85 to 1.2 (cadence "
         "and speed, so speed alone does not make a jog; standing and quasi-static takes 0.5 to 1.2: people squat and bend slower than HDM05's actors), "
-        "a quarter of the copies played backwards (backward walks), input rate 30 to 240 Hz, "
+        "a quarter of the copies played backwards (backward walks), half of them mirrored (the feet swapped: no class has a side, the sources' "
+        "turns and side steps do), input rate 30 to 240 Hz, "
         "noise up to 2 mm, short occlusion gaps).", "",
         f"Extractor settings: {_settings_line()}", "",
         "## Window-level tables", "",

@@ -49,7 +49,28 @@ class TrainSettings:
     # training extremes to [0, 1]) or "robust" (median and central spread, clipped; module
     # doc of `fit_normalisation`).
     normalisation: str = "minmax"
+    # An exponential moving average of the weights (and batch-norm statistics) per batch,
+    # validated, kept and exported instead of the last weights: None (the reference: the
+    # weights as trained) or the decay, e.g. 0.995 (about two epochs of 100 batches).
+    # Averaged weights sit in a flatter region of the loss, which generalises better to
+    # unseen domains (Izmailov 2018, SWA; Cha 2021, SWAD), and they damp the epoch-to-epoch
+    # swing of the validation score that otherwise decides early stopping by chance.
+    weight_average: float | None = None
     extra: dict = field(default_factory=dict)
+
+
+def weight_average(model: torch.nn.Module, decay: float) -> torch.optim.swa_utils.AveragedModel:
+    """The running average of `model`'s weights and buffers; its first updates weigh the
+    recent weights more (decay (1 + n) / (10 + n) until that reaches `decay`), so that the
+    random initial weights do not linger in it."""
+    if not 0.0 < decay < 1.0:
+        raise ConfigError(f"[train] weight_average must be a decay between 0 and 1, got {decay!r}")
+
+    def ema(averaged: torch.Tensor, current: torch.Tensor, n: torch.Tensor) -> torch.Tensor:
+        d = min(decay, (1.0 + float(n)) / (10.0 + float(n)))
+        return averaged * d + current * (1.0 - d)
+
+    return torch.optim.swa_utils.AveragedModel(model, avg_fn=ema, use_buffers=True)
 
 
 def class_weights(y: np.ndarray, n_classes: int) -> torch.Tensor:
@@ -164,6 +185,10 @@ def fit(
         scored = torch.linspace(total - length, total - 1, settings.loss_frames).round().long()
     stale = 0 if start_epoch == 0 else start_epoch - 1 - best["epoch"]
     objective = distributed.wrap(Objective(model, weights, streaming, scored), w)
+    average = weight_average(model, settings.weight_average) if settings.weight_average is not None else None
+    if average is not None and resume and checkpoint.exists() and saved.get("average") is not None:
+        average.load_state_dict(saved["average"])
+    kept = average.module if average is not None else model  # what is validated, kept and exported
     for epoch in range(start_epoch, settings.epochs):
         t0 = time.perf_counter()
         model.train()
@@ -178,11 +203,15 @@ def fit(
             opt.zero_grad()
             loss.backward()
             opt.step()
+            if average is not None:
+                average.update_parameters(model)
             total_loss += loss.item() * len(mine)
             count += len(mine)
         total_loss, count = distributed.total([total_loss, count], w)
         distributed.average_running_stats(model, w)
-        val_loss, val_acc, val_f1 = evaluate_loss(model, val, weights, settings, stream_data[1] if streaming else None, scored)
+        if average is not None:
+            distributed.average_running_stats(kept, w)
+        val_loss, val_acc, val_f1 = evaluate_loss(kept, val, weights, settings, stream_data[1] if streaming else None, scored)
         watched = val_loss if settings.monitor == "loss" else -val_f1  # lower is better
         sched.step(watched)
         history["train_loss"].append(total_loss / max(count, 1))
@@ -192,19 +221,19 @@ def fit(
         history["lr"].append(opt.param_groups[0]["lr"])
         history["seconds"].append(time.perf_counter() - t0)
         if watched < best["loss"]:
-            best = {"loss": watched, "epoch": epoch, "state": {k: v.clone() for k, v in model.state_dict().items()}}
+            best = {"loss": watched, "epoch": epoch, "state": {k: v.clone() for k, v in kept.state_dict().items()}}
             stale = 0
         else:
             stale += 1
         if w.main:  # under torchrun the others only train along
-            torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(), "history": history, "best": best, "epoch": epoch, "torch_rng": torch.get_rng_state()}, checkpoint)
+            torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(), "history": history, "best": best, "epoch": epoch, "torch_rng": torch.get_rng_state(), "average": average.state_dict() if average is not None else None}, checkpoint)
             tqdm.write(f"epoch {epoch + 1}: train loss {history['train_loss'][-1]:.4f}  val loss {val_loss:.4f}  val acc {val_acc:.3f}  val macro-F1 {val_f1:.3f}  ({history['seconds'][-1]:.0f} s)")
         if stale >= settings.patience:
             if w.main:
                 tqdm.write(f"early stop: no better validation {settings.monitor} for {settings.patience} epochs")
             break
     if best["state"] is not None:
-        model.load_state_dict(best["state"])
+        model.load_state_dict(best["state"])  # the averaged weights' state when averaging: the same keys
     history["best_epoch"] = best["epoch"]
     if w.main:
         (run_dir / "history.json").write_text(json.dumps({**history, "settings": asdict(settings)}, indent=1))
