@@ -52,9 +52,10 @@ class TrainSettings:
     # An exponential moving average of the weights (and batch-norm statistics) per batch,
     # validated, kept and exported instead of the last weights: None (the reference: the
     # weights as trained) or the decay, e.g. 0.995 (about two epochs of 100 batches).
-    # Averaged weights sit in a flatter region of the loss, which generalises better to
-    # unseen domains (Izmailov 2018, SWA; Cha 2021, SWAD), and they damp the epoch-to-epoch
-    # swing of the validation score that otherwise decides early stopping by chance.
+    # Averaged weights sit in a flatter region of the loss, reported to generalise better to
+    # unseen domains (Izmailov 2018, SWA; Cha 2021, SWAD). Measured here with 0.995 on two
+    # leave-one-group-out folds: one up 0.03, one down 0.07, within the spread of two
+    # trainings of one recipe; off in the shipped configs.
     weight_average: float | None = None
     extra: dict = field(default_factory=dict)
 
