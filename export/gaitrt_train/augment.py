@@ -30,7 +30,7 @@ a stream of that person would give), each augmented copy draws, per recording:
 - **mirror image** (with probability `mirror_probability`): the take reflected through a
   vertical plane, the left foot becoming the right (`mirrored_take`): a person is nearly
   left-right symmetric and no class depends on the side, but the sources are not (held out,
-  Bandai's side steps to the right were read as quasi-static work on 70% of frames, its
+  on a third of its recordings, Bandai's side steps to the right were read as quasi-static work on 70% of frames, its
   side steps to the left on none; its turns to the left on 20%, to the right on 1%);
 - **input rate** (`rates_hz`): the take resampled to one of these before the model clock;
 - **noise** (`noise_mm`, standard deviation per coordinate) and **occlusion gaps**
@@ -115,8 +115,8 @@ def reversed_take(recording: Recording, labels: np.ndarray, toes: tuple[np.ndarr
 
 
 def mirrored_take(recording: Recording, toes: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[Recording, tuple[np.ndarray, np.ndarray] | None]:
-    """The take's mirror image: every position reflected through the vertical plane across
-    the world's x axis, and the feet (bodies, validity and toes) swapped, since a left foot's
+    """The take's mirror image: every position reflected through the vertical plane normal
+    to the world's x axis, and the feet (bodies, validity and toes) swapped, since a left foot's
     image is a right foot. The base's orientation R becomes M R D, with M the world's
     reflection and D the base's own one across its sagittal plane (the plane of its forward
     axis and its mean up axis), so that its forward and up axes are the images of the
