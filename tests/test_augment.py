@@ -106,15 +106,21 @@ def test_a_mirror_image_gives_the_mirrored_features_and_mirrors_back():
     np.testing.assert_allclose(back.base_quat, rec.base_quat, atol=1e-12)
 
 
-def test_a_real_take_with_its_pelvis_rolling_mirrors_too():
-    """A Bandai walk turning left (the base rolls and pitches as people do): every feature
-    but the step metrics (below) is the mirror of the original's."""
+@pytest.fixture(scope="module")
+def turn_and_image():
+    """The features of a real Bandai walk turning left and of its mirror image."""
     from gaitrt_train.augment import mirrored_take
 
     from conftest import data_path
 
     rec = gaitrt.read_recording(data_path("bandai_namco_motiondataset/dataset-2/data/dataset-2_walk-turn-left_active_001.bvh"))
-    (f0, v0), (f1, v1) = gaitrt.recording_features(rec), gaitrt.recording_features(mirrored_take(rec)[0])
+    return gaitrt.recording_features(rec), gaitrt.recording_features(mirrored_take(rec)[0])
+
+
+def test_a_real_take_with_its_pelvis_rolling_mirrors_too(turn_and_image):
+    """A Bandai walk turning left (the base rolls and pitches as people do): every feature
+    but the step metrics (below) is the mirror of the original's."""
+    (f0, v0), (f1, v1) = turn_and_image
     names = list(gaitrt.FEATURE_NAMES)
     steps = [names.index(n) for n in ("step_length", "step_height")]
     other = [k for k in range(len(names)) if k not in steps]
@@ -123,13 +129,8 @@ def test_a_real_take_with_its_pelvis_rolling_mirrors_too():
 
 
 @pytest.mark.xfail(strict=True, reason="known: when both feet come to rest in the same frame the right foot's step wins (extractor.rs), so a mirror image can keep the other foot's step; fixing it changes the features (a FEATURE_VERSION)")
-def test_the_step_metrics_of_a_mirror_image_are_the_mirrored_ones():
-    from gaitrt_train.augment import mirrored_take
-
-    from conftest import data_path
-
-    rec = gaitrt.read_recording(data_path("bandai_namco_motiondataset/dataset-2/data/dataset-2_walk-turn-left_active_001.bvh"))
-    (f0, v0), (f1, v1) = gaitrt.recording_features(rec), gaitrt.recording_features(mirrored_take(rec)[0])
+def test_the_step_metrics_of_a_mirror_image_are_the_mirrored_ones(turn_and_image):
+    (f0, v0), (f1, v1) = turn_and_image
     np.testing.assert_allclose(f1[v1], _mirror_expected(f0)[v0], atol=2e-4)
 
 
