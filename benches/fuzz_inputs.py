@@ -88,10 +88,15 @@ def _target(name: str, scratch: Path):
     if name in ("csv", "bvh", "amc", "trc", "c3d"):
         path = scratch / f"input.{name}"
         if name == "amc":
+            from gaitrt.sources import asf_amc
             from gaitrt.sources.asf_amc import read_amc
 
             asf = scratch / "skeleton.asf"
             asf.write_bytes((DATA / "hdm05_subset" / "HDM_bd.asf").read_bytes())
+            # Every input is a motion for this one valid skeleton, which is not fuzzed: parse it
+            # once (read_amc only reads the skeleton), not for each input (eight times the inputs a second).
+            skeleton = asf_amc.parse_asf(asf)
+            asf_amc.parse_asf = lambda path, text=None: skeleton
 
         def read(data: bytes) -> None:
             path.write_bytes(data)
