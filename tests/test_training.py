@@ -141,6 +141,8 @@ def test_robust_normalisation_spreads_every_feature_alike_and_bounds_outliers(tm
 def test_the_smoke_experiment_runs_the_whole_path_and_resumes(tmp_path):
     from click.testing import CliRunner
 
+    from gaitrt_train.config import load_experiment_config
+
     from gaitrt.cli import main
 
     data_path(HDM05_JOG)
@@ -155,6 +157,9 @@ def test_the_smoke_experiment_runs_the_whole_path_and_resumes(tmp_path):
         assert metrics["onnx_parity_max_abs"] <= 1e-4 and not metrics["leaky"]
         assert {"accuracy", "precision", "recall", "f1", "sensitivity", "specificity", "auc", "mcc", "confusion"} <= set(metrics)
         assert (run / "loss.png").exists() and (run / "confusion.png").exists() and (run / f"gaitrt-{kind}.onnx").exists()
+        # The run says what it was trained with: the config resolved, defaults filled in.
+        assert metrics["config"]["path"] == str(config) and metrics["config"]["train"]["class_weight_power"] == 1.0
+        assert metrics["config"]["data"]["classes"] == list(load_experiment_config(config).data.classes)
     assert "| recording | TCN |" in (tmp_path / "runs" / "table.md").read_text()
     # A run read back (as shipping and the offline graph do) is the model its ONNX file holds,
     # input clipping and the head's last-frame encoding included.
@@ -249,6 +254,27 @@ def test_validation_builds_no_autograd_graph():
         warnings.simplefilter("error")
         loss, acc, f1 = evaluate_loss(m, w, class_weights(y, 2), TrainSettings(), None, None)
     assert np.isfinite(loss) and 0 <= acc <= 1 and 0 <= f1 <= 1
+
+
+def test_class_weights_are_the_inverse_frequency_to_the_configured_power(tmp_path):
+    from gaitrt_train.config import load_experiment_config
+    from gaitrt_train.train import TrainSettings, class_weights
+
+    y = np.array([0] * 80 + [1] * 16 + [3] * 4)  # class 2 absent
+    full = class_weights(y, 4).numpy()
+    np.testing.assert_allclose(full, [100 / 80 / 4, 100 / 16 / 4, 0, 100 / 4 / 4], rtol=1e-6)  # the reference
+    np.testing.assert_allclose(class_weights(y, 4, 0.5).numpy(), np.sqrt(full), rtol=1e-6)
+    np.testing.assert_allclose(class_weights(y, 4, 0.0).numpy(), [1, 1, 0, 1])  # unweighted; an absent class stays out
+    for bad in (-0.5, 1.5, float("nan")):
+        with pytest.raises(gaitrt.ConfigError, match="class_weight_power"):
+            class_weights(y, 4, bad)
+        with pytest.raises(gaitrt.ConfigError, match="class_weight_power"):
+            TrainSettings(class_weight_power=bad)
+    (tmp_path / "tempered.toml").write_text("[train]\nclass_weight_power = 0.5\n")
+    assert load_experiment_config(tmp_path / "tempered.toml").train.class_weight_power == 0.5
+    (tmp_path / "bad.toml").write_text("[train]\nclass_weight_power = 2\n")
+    with pytest.raises(gaitrt.ConfigError, match=r"bad.toml: \[train\] class_weight_power must be between 0 and 1, got 2"):
+        load_experiment_config(tmp_path / "bad.toml")
 
 
 def test_a_masked_front_is_the_same_as_a_stream_starting_late():

@@ -115,6 +115,8 @@ def _typed(path: Path, table: str, cls: type, values: dict, exclude: tuple[str, 
     floats = {f.name for f in fields(cls) if isinstance(f.default, float)}
     try:
         return cls(**{k: tuple(v) if isinstance(v, list) else float(v) if k in floats and isinstance(v, int) and not isinstance(v, bool) else v for k, v in values.items()})
+    except ConfigError as e:  # a settings class's own check (its message names the table)
+        raise ConfigError(f"{path}: {e}") from None
     except (TypeError, ValueError) as e:
         raise ConfigError(f"{path}: [{table}]: {e}") from None
 

@@ -21,7 +21,7 @@ joined takes, stairs) are trained on only when every real recording they are mad
 the training part, so nothing of a held-out person or recording reaches training.
 
 Every (split, model) pair is a run with its own folder (`<out>/<split>/<model>/`):
-metrics.json, loss curves and confusion matrix as PNG, checkpoint.pt (resumable), the ONNX
+metrics.json (with the config resolved: `config`), loss curves and confusion matrix as PNG, checkpoint.pt (resumable), the ONNX
 file. `<out>/table.md` and `table.json` gather the runs in the paper's Table I layout. The
 "random" split is the paper's leaky one and is labelled so wherever it appears.
 """
@@ -133,6 +133,12 @@ def _figures(run_dir: Path, history: dict, metrics: dict, classes: list[str], ti
     fig.tight_layout(), fig.savefig(run_dir / "confusion.png", dpi=120), plt.close(fig)
 
 
+def resolved_config(cfg: ExperimentConfig) -> dict:
+    """The config a run was trained with, its `extends` chain resolved and every default
+    filled in (metrics.json's `config`): what reproduces the run, whatever the files say later."""
+    return json.loads(json.dumps(asdict(cfg), default=str))
+
+
 def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
     import torch
 
@@ -182,6 +188,7 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
                 test_windows=len(test_w), train_loss=history["train_loss"][history["best_epoch"]], val_loss=history["val_loss"][history["best_epoch"]],
                 best_epoch=history["best_epoch"] + 1, epochs_run=len(history["train_loss"]), train_seconds=time.perf_counter() - t0,
                 architecture=asdict(arch), parameters=sum(p.numel() for p in model.parameters()), normalisation={"kind": settings.normalisation, "clip": clip},
+                config=resolved_config(cfg),
             )
             title = f"{MODEL_NAMES[kind]}, split: {split}{' (LEAKY: overlapping windows on both sides)' if split == 'random' else ''}"
             _figures(run_dir, history, metrics, classes, title)

@@ -57,7 +57,20 @@ class TrainSettings:
     # leave-one-group-out folds: one up 0.03, one down 0.07, within the spread of two
     # trainings of one recipe; off in the shipped configs.
     weight_average: float | None = None
+    # The class weights of the loss are (share of an even split / class's share) ** this:
+    # 1 (the reference) weighs a class 20 times as rare 20 times as much; below 1 tempers
+    # that, so that a rare class (quasi-static, jump) is not bought with false alarms on
+    # the common ones in people never seen; 0 is no weighting.
+    class_weight_power: float = 1.0
     extra: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        _check_class_weight_power(self.class_weight_power)  # a bad config fails as it is read, not after the data
+
+
+def _check_class_weight_power(power: float) -> None:
+    if not np.isfinite(power) or not 0.0 <= power <= 1.0:
+        raise ConfigError(f"[train] class_weight_power must be between 0 and 1, got {power!r}")
 
 
 def weight_average(model: torch.nn.Module, decay: float) -> torch.optim.swa_utils.AveragedModel:
@@ -74,9 +87,12 @@ def weight_average(model: torch.nn.Module, decay: float) -> torch.optim.swa_util
     return torch.optim.swa_utils.AveragedModel(model, avg_fn=ema, use_buffers=True)
 
 
-def class_weights(y: np.ndarray, n_classes: int) -> torch.Tensor:
+def class_weights(y: np.ndarray, n_classes: int, power: float = 1.0) -> torch.Tensor:
+    """Inverse class frequency, as a multiple of an even split's, to `power` (TrainSettings.class_weight_power);
+    0 for a class absent from `y`."""
+    _check_class_weight_power(power)
     counts = np.bincount(y, minlength=n_classes).astype(float)
-    w = np.where(counts > 0, counts.sum() / np.maximum(counts, 1) / n_classes, 0.0)
+    w = np.where(counts > 0, (counts.sum() / np.maximum(counts, 1) / n_classes) ** power, 0.0)
     return torch.tensor(w, dtype=torch.float32)
 
 
@@ -162,7 +178,7 @@ def fit(
     w = distributed.world()
     run_dir.mkdir(parents=True, exist_ok=True)
     streaming = stream_data is not None
-    weights = class_weights(train.y, n_classes)
+    weights = class_weights(train.y, n_classes, settings.class_weight_power)
     opt = torch.optim.Adam(model.parameters(), lr=settings.lr)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=settings.lr_factor, patience=settings.lr_patience)
     if settings.monitor not in ("loss", "macro_f1"):
