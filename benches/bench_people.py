@@ -7,8 +7,8 @@ figure). Also scored on the frames with a full window (200 model frames, 1.67 s)
 recording behind them: many HDM05 clips are shorter than a window, so most of their frames
 are a stream's cold start, which a live stream meets only once. A model that knows the
 stairs classes is also scored on how many real frames it reads as stairs (none climb; the
-stairs themselves: bench_stairs.py). Writes results/people.json,
-results/people.md and results/people/*.png.
+stairs themselves: bench_stairs.py). Writes results/NAME.json, results/NAME.md and the
+confusion figures in results/NAME/ (NAME: people, or --name).
 
     python benches/bench_people.py RUNS [--quick] [--hop 10] [--runs-matching 'group-*/*'] [--name NAME]
 
@@ -108,7 +108,8 @@ def main() -> None:
     args = ap.parse_args()
     entries = entries_by_name(DATA)
     clips = shared_clips(DATA, 120.0)
-    out = RESULTS / "people"
+    name = args.name or ("people-quick" if args.quick else "people") + ("" if args.runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in args.runs_matching))
+    out = RESULTS / name  # the figures beside their results: one bench never overwrites another's
     out.mkdir(parents=True, exist_ok=True)
     results = {}
     for metrics_path in sorted(args.runs.glob(f"{args.runs_matching}/metrics.json")):
@@ -142,7 +143,6 @@ def main() -> None:
         w = r["with_a_full_window"]
         warm = f"{w['macro_f1']:.3f} ({w['frames']})" if w["macro_f1"] is not None else "-"
         lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + f" | {warm} | {r['macro_f1_if_every_answer_were_right']:.3f} |")
-    name = args.name or ("people-quick" if args.quick else "people") + ("" if args.runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in args.runs_matching))
     (RESULTS / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     print(f"wrote {write(name, {'runs': str(args.runs), 'hold': HOLD, 'hop': args.hop, 'folds': results})}")
