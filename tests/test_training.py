@@ -277,6 +277,24 @@ def test_class_weights_are_the_inverse_frequency_to_the_configured_power(tmp_pat
         load_experiment_config(tmp_path / "bad.toml")
 
 
+@pytest.mark.parametrize(
+    ("setting", "message"),
+    [
+        ('monitor = "accuracy"', r"monitor must be 'loss' or 'macro_f1', got 'accuracy'"),
+        ('normalisation = "zscore"', r"normalisation must be 'minmax' or 'robust', got 'zscore'"),
+        ("weight_average = 1.5", r"weight_average must be a decay between 0 and 1, got 1.5"),
+        ("class_weight_power = -1", r"class_weight_power must be between 0 and 1, got -1"),
+    ],
+)
+def test_a_bad_training_setting_fails_as_the_config_is_read_naming_the_file(tmp_path, setting, message):
+    """Every [train] value is checked by TrainSettings itself, before any data is loaded."""
+    from gaitrt_train.config import load_experiment_config
+
+    (tmp_path / "bad.toml").write_text(f"[train]\n{setting}\n")
+    with pytest.raises(gaitrt.ConfigError, match=r"bad.toml: \[train\] " + message):
+        load_experiment_config(tmp_path / "bad.toml")
+
+
 def test_a_masked_front_is_the_same_as_a_stream_starting_late():
     """Training places short clips at the end of a sequence with the front masked; that must
     be exactly what the runtime's zero-state stepper sees from the clip's first frame."""

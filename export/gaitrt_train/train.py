@@ -67,7 +67,27 @@ class TrainSettings:
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        _check_class_weight_power(self.class_weight_power)  # a bad config fails as it is read, not after the data
+        # Every value checked here, so that a bad config fails as it is read, not after the data has loaded.
+        if self.monitor not in MONITORS:
+            raise ConfigError(f"[train] monitor must be 'loss' or 'macro_f1', got {self.monitor!r}")
+        _check_normalisation(self.normalisation)
+        if self.weight_average is not None:
+            _check_weight_average(self.weight_average)
+        _check_class_weight_power(self.class_weight_power)
+
+
+MONITORS = ("loss", "macro_f1")
+NORMALISATIONS = ("minmax", "robust")
+
+
+def _check_normalisation(kind: str) -> None:
+    if kind not in NORMALISATIONS:
+        raise ConfigError(f"[train] normalisation must be 'minmax' or 'robust', got {kind!r}")
+
+
+def _check_weight_average(decay: float) -> None:
+    if isinstance(decay, bool) or not isinstance(decay, (int, float)) or not 0.0 < decay < 1.0:
+        raise ConfigError(f"[train] weight_average must be a decay between 0 and 1, got {decay!r}")
 
 
 def _check_class_weight_power(power: float) -> None:
@@ -79,8 +99,7 @@ def weight_average(model: torch.nn.Module, decay: float) -> torch.optim.swa_util
     """The running average of `model`'s weights and buffers; its first updates weigh the
     recent weights more (decay (1 + n) / (10 + n) until that reaches `decay`), so that the
     random initial weights do not linger in it."""
-    if not 0.0 < decay < 1.0:
-        raise ConfigError(f"[train] weight_average must be a decay between 0 and 1, got {decay!r}")
+    _check_weight_average(decay)
 
     def ema(averaged: torch.Tensor, current: torch.Tensor, n: torch.Tensor) -> torch.Tensor:
         d = min(decay, (1.0 + float(n)) / (10.0 + float(n)))
@@ -183,8 +202,6 @@ def fit(
     weights = class_weights(train.y, n_classes, settings.class_weight_power)
     opt = torch.optim.Adam(model.parameters(), lr=settings.lr)
     sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=settings.lr_factor, patience=settings.lr_patience)
-    if settings.monitor not in ("loss", "macro_f1"):
-        raise ConfigError(f"[train] monitor must be 'loss' or 'macro_f1', got {settings.monitor!r}")
     history: dict = {"train_loss": [], "val_loss": [], "val_accuracy": [], "val_macro_f1": [], "lr": [], "seconds": []}
     best = {"loss": float("inf"), "epoch": -1, "state": None}
     start_epoch = 0
@@ -325,10 +342,9 @@ def fit_normalisation(train: Windows, kind: str) -> tuple[np.ndarray, np.ndarray
     standard deviation of a normal), so every feature's usual values span about the same,
     and a clip at `ROBUST_CLIP` so that outliers, in training and at run time, stay bounded."""
     real = np.concatenate([train.x[i, :, -train.real[i] :] for i in range(len(train))], axis=1)
+    _check_normalisation(kind)
     if kind == "minmax":
         return real.min(1).astype(np.float32), real.max(1).astype(np.float32), None
-    if kind != "robust":
-        raise ConfigError(f"[train] normalisation must be 'minmax' or 'robust', got {kind!r}")
     lo, p5, p95 = np.percentile(real[:, ::5], [50, 5, 95], axis=1)  # windows overlap: a fifth of the frames is plenty
     spread = (p95 - p5) / 3.29
     spread = np.where(spread > 1e-6, spread, np.maximum(real.std(1), 1e-6))  # a feature constant over 90% of frames
