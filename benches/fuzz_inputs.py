@@ -1,5 +1,6 @@
 """Coverage-guided fuzzing (atheris, libFuzzer) of everything that reads outside input: the
-recording readers (Motive CSV, BVH, AMC with its ASF, TRC, C3D) followed by the features; the
+recording readers (Motive CSV, BVH, AMC for a fixed skeleton, TRC, C3D) followed by the
+features; ASF skeletons (`asf`: each input a skeleton, a fixed motion read with it); the
 C3D layout checks alone (`c3d-layout`: the project's own part of reading a C3D, which decides
 what reaches ezc3d; ezc3d itself runs in a child process, a few inputs a second); the label
 files, `gaitrt serve`'s messages and NatNet frame and model packets. A reader may only fail
@@ -28,12 +29,14 @@ from pathlib import Path
 
 from _common import DATA, write
 
-TARGETS = ("csv", "bvh", "amc", "trc", "c3d", "c3d-layout", "labels", "message", "natnet")
+TARGETS = ("csv", "bvh", "amc", "asf", "trc", "c3d", "c3d-layout", "labels", "message", "natnet")
 SEED_FILES = {
     "csv": "motive_csv/cmuphyscomp_hmv-s16/sample_optitrack_take.csv",
     "bvh": "bandai_namco_motiondataset/dataset-2/data/dataset-2_walk_normal_001.bvh",
     "amc": "hdm05_subset/HDM_bd_jogLeftCircle4StepsRstart_001_120.amc",
+    "asf": "hdm05_subset/HDM_bd.asf",
 }
+WHOLE_SEEDS = ("asf",)  # seeded with the whole file (a skeleton is short), not its first lines
 SEED_LINES = 60
 QUICK_RUNS = {"c3d": 50}  # each C3D input is read in a child process (gaitrt/sources/c3d.py): about 0.15 s
 
@@ -45,6 +48,8 @@ def _seeds(target: str, folder: Path) -> None:
         if target == "bvh":  # the whole hierarchy and a few frames
             end = next(k for k, line in enumerate(lines) if line.strip().startswith(b"Frame Time")) + 5
             (folder / "seed").write_bytes(b"".join(lines[:end]))
+        elif target in WHOLE_SEEDS:
+            (folder / "seed").write_bytes(b"".join(lines))
         else:
             (folder / "seed").write_bytes(b"".join(lines[:SEED_LINES]))
     elif target in ("trc", "c3d", "c3d-layout"):
@@ -108,6 +113,22 @@ def _target(name: str, scratch: Path):
                 pass
 
         return read
+    if name == "asf":  # each input a skeleton; the same few frames of a real HDM05 motion read with it
+        from gaitrt.sources.asf_amc import read_amc
+
+        asf, amc = scratch / "input.asf", scratch / "motion.amc"
+        amc.write_bytes(b"".join((DATA / SEED_FILES["amc"]).read_bytes().splitlines(keepends=True)[:SEED_LINES * 4]))
+
+        def skeleton(data: bytes) -> None:
+            asf.write_bytes(data)
+            try:
+                rec = read_amc(amc, asf=asf, rate_hz=120.0)
+                if len(rec):
+                    recording_features(rec)
+            except (ReadError, FeatureError):
+                pass
+
+        return skeleton
     if name == "c3d-layout":  # the checks that decide what reaches ezc3d, in this process: a million fit in minutes
         from gaitrt.sources.c3d import check_layout
 

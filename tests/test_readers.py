@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import csv
 import math
+import re
 
 import numpy as np
 import pytest
@@ -273,6 +274,44 @@ def test_an_amc_bone_given_twice_in_a_frame_keeps_the_last(tmp_path):
     path.write_text(":FULLY-SPECIFIED\n:DEGREES\n" + amc_frame(1).replace("lfemur 0.0\n", "lfemur 45\nlfemur 90\n") + amc_frame(2, lfemur=90))
     rec = gaitrt.read_recording(path)
     assert np.allclose(rec.left[0], rec.left[1])
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "message", "at"),
+    [
+        # found by the fuzzer (benches/fuzz_inputs.py asf): a bone's length line without its number
+        ("     length 0.45\n     axis 0 90 0 XYZ", "     length\n     axis 0 90 0 XYZ", "expected 1 number for a length, found 0", ""),
+        ("     direction 0 0 1\n     length 0.1\n     axis 0 0 0 XYZ\n  end\n  begin\n     name rhipjoint", "     direction 0 0\n     length 0.1\n     axis 0 0 0 XYZ\n  end\n  begin\n     name rhipjoint", "expected 3 numbers for a direction, found 2", ""),
+        ("     axis 0 90 0 XYZ", "     axis 0 90 XYZ", "expected a number for axis angles, found 'XYZ'", "XYZ"),
+        ("     axis 0 90 0 XYZ", "     axis 0 90 0 XYQ", "expected an axis order of X, Y and Z once each", "XYQ"),
+        ("     axis 0 90 0 XYZ", "     axis 0 nan 0 XYZ", "expected a finite number for axis angles, found 'nan'", "nan"),
+        ("  length 0.0254", "  length 0", "expected a positive number for the length unit, found '0'", "0"),
+        ("  angle deg", "  angle", "expected deg or rad after 'angle'", ""),
+        ("   axis XYZ\n   position", "   axis\n   position", "expected an axis order", ""),
+        ("     name lfemur", "     name", "expected the bone's name after 'name'", ""),
+        ("     dof rx\n  end\n  begin\n     name ltibia", "     dof rx rw\n  end\n  begin\n     name ltibia", "degree of freedom 'rw' is not one of", "rw"),
+        ("   order TX TY TZ RX RY RZ", "   order TX TY TZ RX RY RX", "degree of freedom 'RX' is given twice", "RX\n"),
+        ("    rtibia rfoot", "    rtibia rfoot\n    rfoot rtibia", "the hierarchy is a loop", ""),
+        ("    rtibia rfoot", "    rtibia rtibia", "'rtibia' cannot be a child of 'rtibia'", "rtibia\n"),
+        ("    rtibia rfoot", "    rtibia root", "'root' cannot be a child of 'rtibia'", "root"),
+        ("    rtibia rfoot", "    rshin rfoot", "the parent 'rshin' of 'rfoot' is neither the root nor a bone", "rshin"),
+    ],
+)
+def test_a_malformed_asf_skeleton_names_its_line_and_column(tmp_path, old, new, message, at):
+    """Every malformed skeleton line is a ReadError at its line and column (at the word `at`,
+    or just past the line's end when something is missing), never a Python error (the first
+    of these was found by fuzzing: an unpacking ValueError escaped)."""
+    assert old in ASF
+    text = ASF.replace(old, new, 1)
+    (tmp_path / "skeleton.asf").write_text(text)
+    path = tmp_path / "motion_120.amc"
+    path.write_text(":FULLY-SPECIFIED\n:DEGREES\n" + amc_frame(1))
+    with pytest.raises(ReadError, match=re.escape(message)) as e:
+        gaitrt.read_recording(path)
+    assert e.value.path.endswith("skeleton.asf") and e.value.line is not None and e.value.column is not None
+    line = text.splitlines()[e.value.line - 1] + "\n"
+    assert line.strip() in new  # the changed line
+    assert line[e.value.column - 1 :].startswith(at) if at else e.value.column == len(line.rstrip()) + 1
 
 
 # --- mutated Motive files ------------------------------------------------------------------

@@ -14,6 +14,7 @@
 
 from __future__ import annotations
 
+import itertools
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -57,6 +58,54 @@ def _numbers(path: Path, line_no: int, parts: list[str], what: str) -> list[floa
     return parse_numbers(path, line_no, parts, f"a number for {what}").tolist()
 
 
+AXIS_ORDERS = {"".join(p) for p in itertools.permutations("XYZ")}
+DOF_NAMES = {"rx", "ry", "rz", "tx", "ty", "tz", "l"}
+
+
+class _AsfLine:
+    """One ASF line's words with their columns (1-based), for errors that point at a word."""
+
+    def __init__(self, path: Path, line_no: int, raw: str):
+        self.path, self.line_no = path, line_no
+        found = list(re.finditer(r"\S+", raw.split("#", 1)[0]))
+        self.words = [m.group() for m in found]
+        self.columns = [m.start() + 1 for m in found]
+        self.end = len(raw.split("#", 1)[0].rstrip()) + 1
+
+    def error(self, message: str, word: int | None = None) -> ReadError:
+        column = self.columns[word] if word is not None and word < len(self.columns) else self.end
+        return ReadError(self.path, message, self.line_no, column)
+
+    def word(self, k: int, what: str) -> str:
+        if len(self.words) <= k:
+            raise self.error(f"expected {what} after {self.words[0]!r}")
+        return self.words[k]
+
+    def numbers(self, n: int, what: str, positive: bool = False) -> list[float]:
+        """The `n` finite numbers after the key (positive ones with `positive`)."""
+        if len(self.words) < n + 1:
+            raise self.error(f"expected {n} number{'s' if n > 1 else ''} for {what}, found {len(self.words) - 1}")
+        values = parse_numbers(self.path, self.line_no, self.words[1 : n + 1], f"a number for {what}", self.columns[1 : n + 1])
+        for k, v in enumerate(values):
+            if not np.isfinite(v) or (positive and v <= 0):
+                raise self.error(f"expected a {'positive' if positive else 'finite'} number for {what}, found {self.words[1 + k]!r}", 1 + k)
+        return values.tolist()
+
+    def axis_order(self, k: int) -> str:
+        order = self.word(k, "an axis order (e.g. XYZ)").upper()
+        if order not in AXIS_ORDERS:
+            raise self.error(f"expected an axis order of X, Y and Z once each (e.g. XYZ), found {self.words[k]!r}", k)
+        return order
+
+    def dofs(self) -> list[str]:
+        names = [w.lower() for w in self.words[1:]]
+        for k, name in enumerate(names):
+            if name not in DOF_NAMES or name in names[:k]:
+                why = "given twice" if name in DOF_NAMES else f"not one of {', '.join(sorted(DOF_NAMES))}"
+                raise self.error(f"degree of freedom {self.words[1 + k]!r} is {why}", 1 + k)
+        return names
+
+
 def parse_asf(path: str | Path, text: str | None = None) -> Skeleton:
     path = Path(path)
     if text is None:
@@ -66,27 +115,30 @@ def parse_asf(path: str | Path, text: str | None = None) -> Skeleton:
     root_axis = "XYZ"
     bones: dict[str, Bone] = {}
     parent: dict[str, str] = {}
+    named_at: dict[str, _AsfLine] = {}  # where the hierarchy names a bone's parent
     section = None
     current: dict | None = None
     for line_no, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("#", 1)[0].strip()
-        if not line:
+        line = _AsfLine(path, line_no, raw)
+        if not line.words:
             continue
-        parts = line.split()
-        if line.startswith(":"):
+        parts = line.words
+        if parts[0].startswith(":"):
             section = parts[0][1:].lower()
             continue
         key = parts[0].lower()
         if section == "units":
             if key == "length":
-                (length_unit,) = _numbers(path, line_no, parts[1:2], "the length unit")
+                (length_unit,) = line.numbers(1, "the length unit", positive=True)
             elif key == "angle":
-                degrees = parts[1].lower().startswith("deg")
+                degrees = line.word(1, "deg or rad").lower().startswith("deg")
         elif section == "root":
             if key == "order":
-                root_order = [p.lower() for p in parts[1:]]
+                root_order = line.dofs()
+                if "l" in root_order:
+                    raise line.error("the root has no length degree of freedom ('l')", 1 + root_order.index("l"))
             elif key == "axis":
-                root_axis = parts[1].upper()
+                root_axis = line.axis_order(1)
         elif section == "bonedata":
             if key == "begin":
                 current = {"line": line_no}
@@ -100,26 +152,40 @@ def parse_asf(path: str | Path, text: str | None = None) -> Skeleton:
                 current = None
             elif current is not None:
                 if key == "name":
-                    current["name"] = parts[1]
+                    current["name"] = line.word(1, "the bone's name")
+                    if current["name"] == "root":
+                        raise line.error("a bone cannot be called 'root' (the root is not a bone)", 1)
                 elif key == "direction":
-                    current["direction"] = _numbers(path, line_no, parts[1:4], "a direction")
+                    current["direction"] = line.numbers(3, "a direction")
                 elif key == "length":
-                    (current["length"],) = _numbers(path, line_no, parts[1:2], "a length")
+                    (current["length"],) = line.numbers(1, "a length")
                 elif key == "axis":
-                    current["axis"] = _numbers(path, line_no, parts[1:4], "axis angles")
-                    current["axis_order"] = parts[4].upper() if len(parts) > 4 else "XYZ"
+                    current["axis"] = line.numbers(3, "axis angles")
+                    current["axis_order"] = line.axis_order(4) if len(parts) > 4 else "XYZ"
                 elif key == "dof":
-                    current["dof"] = [p.lower() for p in parts[1:]]
+                    current["dof"] = line.dofs()
         elif section == "hierarchy":
             if key in ("begin", "end"):
                 continue
-            for child in parts[1:]:
+            for k, child in enumerate(parts[1:], start=1):
+                if child == "root" or child == parts[0]:
+                    raise line.error(f"{child!r} cannot be a child of {parts[0]!r}", k)
                 parent[child] = parts[0]
+                named_at[child] = line
     if not root_order:
         raise ReadError(path, "expected a :root section with an 'order' line (e.g. order TX TY TZ RX RY RZ)")
     unknown = sorted(set(parent) - set(bones))
     if unknown:
         raise ReadError(path, f"the hierarchy names bones the bonedata does not define: {', '.join(unknown)}")
+    for child, line in named_at.items():
+        if parent[child] != "root" and parent[child] not in bones:
+            raise line.error(f"the parent {parent[child]!r} of {child!r} is neither the root nor a bone of the bonedata", 0)
+    for bone in bones:  # every chain of parents must end at the root
+        seen = [bone]
+        while seen[-1] in parent:
+            seen.append(parent[seen[-1]])
+            if seen[-1] in seen[:-1]:
+                raise named_at[seen[-2]].error(f"the hierarchy is a loop: {' -> '.join(seen[seen.index(seen[-1]):])}")
     return Skeleton(length_unit, degrees, root_order, root_axis, bones, parent)
 
 
