@@ -160,6 +160,8 @@ def test_the_smoke_experiment_runs_the_whole_path_and_resumes(tmp_path):
         # The run says what it was trained with: the config resolved, defaults filled in.
         assert metrics["config"]["path"] == str(config) and metrics["config"]["train"]["class_weight_power"] == 1.0
         assert metrics["config"]["data"]["classes"] == list(load_experiment_config(config).data.classes)
+        # and the software it was trained with (another torch, another model)
+        assert metrics["software"]["torch"] == torch.__version__.split("+")[0] and metrics["software"]["python"].count(".") == 2
     assert "| recording | TCN |" in (tmp_path / "runs" / "table.md").read_text()
     # A run read back (as shipping and the offline graph do) is the model its ONNX file holds,
     # input clipping and the head's last-frame encoding included.

@@ -139,6 +139,24 @@ def resolved_config(cfg: ExperimentConfig) -> dict:
     return json.loads(json.dumps(asdict(cfg), default=str))
 
 
+SOFTWARE = ("gaitrt", "gaitrt-train", "torch", "numpy", "onnx", "onnxruntime")
+
+
+def software_versions() -> dict:
+    """The Python and package versions a run was trained with (metrics.json's `software`): the
+    same config and seed on another torch give another model (0.01 macro-F1 apart on one fold)."""
+    import platform
+    from importlib import metadata
+
+    def version(name: str) -> str | None:
+        try:
+            return metadata.version(name)
+        except metadata.PackageNotFoundError:
+            return None
+
+    return {"python": platform.python_version(), **{name: version(name) for name in SOFTWARE}}
+
+
 def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
     import torch
 
@@ -188,7 +206,7 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
                 test_windows=len(test_w), train_loss=history["train_loss"][history["best_epoch"]], val_loss=history["val_loss"][history["best_epoch"]],
                 best_epoch=history["best_epoch"] + 1, epochs_run=len(history["train_loss"]), train_seconds=time.perf_counter() - t0,
                 architecture=asdict(arch), parameters=sum(p.numel() for p in model.parameters()), normalisation={"kind": settings.normalisation, "clip": clip},
-                config=resolved_config(cfg),
+                config=resolved_config(cfg), software=software_versions(),
             )
             title = f"{MODEL_NAMES[kind]}, split: {split}{' (LEAKY: overlapping windows on both sides)' if split == 'random' else ''}"
             _figures(run_dir, history, metrics, classes, title)
