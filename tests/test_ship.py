@@ -76,3 +76,19 @@ def test_the_model_cards_delays_and_simulator_figures_come_from_the_benchmarks_r
     text = card(runs, None, "streaming", None, None, delay=tmp_path / "delay.json", delay_model=tmp_path / "delay-model.json", invariance=tmp_path / "invariance.json")
     assert "fold `source-x` (people never seen) 0.80 / 1.70 s" in text and "0.40 / 0.90 s and 0.50 false switches" in text and "1.20 / 2.50 s (38 of 40 detected)" in text
     assert "stand 100%, squat 10% to 30%" in text and "agrees on 70% of answered frames, random builds (seeds 0 to 9) 60% to 69%" in text
+
+
+def test_the_model_card_gives_the_folds_of_other_seeds_beside_its_own(tmp_path):
+    runs = _runs(tmp_path / "runs", GAIT)
+    fold = lambda split, f1: {"split": split, "model": "TCN", "recordings": 3, "frames": 300, "macro_f1": f1, "window_macro_f1": f1, "per_class_f1": dict.fromkeys(GAIT, f1)}  # noqa: E731
+    results = lambda a, b: {"folds": {"group:a/TCN": fold("group:a", a), "group:b/TCN": fold("group:b", b)}}  # noqa: E731
+    (tmp_path / "people.json").write_text(json.dumps(results(0.70, 0.80)))
+    (tmp_path / "seed1.json").write_text(json.dumps(results(0.76, 0.78)))
+    (tmp_path / "seed2.json").write_text(json.dumps(results(0.72, 0.82)))
+    text = card(runs, None, "streaming", tmp_path / "people.json", None, other_seeds=(tmp_path / "seed1.json", tmp_path / "seed2.json"))
+    assert "trained again with 2 other seeds (training and augmentation; every fold retrained) scores a mean of 0.770 and 0.770 against this table's 0.750" in text
+    assert "one fold moves by up to 0.060 between trainings" in text
+    assert "trained again" not in card(runs, None, "streaming", tmp_path / "people.json", None)
+    (tmp_path / "partial.json").write_text(json.dumps({"folds": {"group:a/TCN": fold("group:a", 0.7)}}))
+    with pytest.raises(ValueError, match="lacks the folds group:b"):
+        card(runs, None, "streaming", tmp_path / "people.json", None, other_seeds=(tmp_path / "partial.json",))

@@ -56,6 +56,24 @@ def _verdict(folds: dict) -> str:
             "the bows (its only quasi-static frames, few once their still ends are standing) with it.")
 
 
+def _seeds_lines(folds: dict, others: list[dict]) -> list[str]:
+    """The same folds trained again with other seeds (bench_people results of each), beside
+    the table's: how much of a fold's figure is the draw of one training."""
+    mine = {r["split"]: r["macro_f1"] for r in _logo(folds)}
+    if not mine or not others:
+        return []
+    runs = [{r["split"]: r["macro_f1"] for r in _logo(o["folds"]) if r["split"] in mine} for o in others]
+    for r in runs:  # every fold, or the mean says nothing
+        if set(r) != set(mine):
+            raise ValueError(f"--other-seeds: a result lacks the folds {', '.join(sorted(set(mine) - set(r)))}")
+    means = [sum(r.values()) / len(r) for r in runs]
+    moves = max(abs(r[k] - mine[k]) for r in runs for k in mine)
+    return [f"The same recipe trained again with {'another seed' if len(runs) == 1 else f'{len(runs)} other seeds'} (training and augmentation; "
+            f"every fold retrained) scores a mean of {' and '.join(f'{m:.3f}' for m in means)} against this table's "
+            f"{sum(mine.values()) / len(mine):.3f}; one fold moves by up to {moves:.3f} between trainings, so a change of a few hundredths "
+            "in one training's figures is not a finding."]
+
+
 def _range_line(folds: dict) -> str:
     logo = _logo(folds)
     if not logo:
@@ -179,7 +197,7 @@ def _beside_lines(folds: dict, stairs_folds: dict, stairs_result: dict) -> list[
 
 def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None,
          stairs_runs: Path | None = None, stairs_people: Path | None = None, *, delay: Path | None = None, delay_model: Path | None = None,
-         invariance: Path | None = None) -> str:
+         invariance: Path | None = None, other_seeds: tuple[Path, ...] = ()) -> str:
     table = json.loads((runs / "table.json").read_text())
     honest = [m for m in table.values() if not m["leaky"]]
     leaky = [m for m in table.values() if m["leaky"]]
@@ -226,7 +244,8 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "(`benches/bench_people.py`: window engine, hop 10, the command line's hysteresis of 12 frames) against the rule-based labels; "
         "macro-F1 over the classes each test set holds (a '-' is a class it does not hold: CMU has no quasi-static work, Bandai no jumps).", "",
         *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
-        _verdict(folds), "Confusion matrices per fold: `docs/figures/` in the repository.", "",
+        _verdict(folds), *_seeds_lines(folds, [json.loads(o.read_text()) for o in other_seeds]),
+        "Confusion matrices per fold: `docs/figures/` in the repository.", "",
         *(_stairs_lines(stairs_result) if climbs else _beside_lines(folds, stairs_folds, stairs_result) if beside else []),
         "## Training data and licences", "", SOURCES, "",
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
@@ -282,6 +301,7 @@ def main() -> None:
     ap.add_argument("--stairs-people", type=Path, help="bench_people's results for --stairs-runs (the comparison on the classes both know)")
     ap.add_argument("--delay", type=Path, help="benches/results/delay.json (suite.py --delay-only: the shipped models)")
     ap.add_argument("--delay-model", type=Path, help="benches/results/delay-model.json (suite.py --delay-only --delay-model: a fold's model)")
+    ap.add_argument("--other-seeds", type=Path, nargs="*", default=[], help="bench_people results of the same folds trained with other seeds (every fold in each)")
     ap.add_argument("--invariance", type=Path, help="benches/results/invariance.json (bench_invariance.py: the shipped streaming model)")
     args = ap.parse_args()
     PACKAGE_MODELS.mkdir(parents=True, exist_ok=True)
@@ -291,7 +311,8 @@ def main() -> None:
     if args.classical:
         shutil.copy(args.classical / "gaitrt-classical.npz", PACKAGE_MODELS / "gaitrt-classical.npz")
     (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical, args.streaming, args.people, args.stairs, args.stairs_runs, args.stairs_people,
-                                                        delay=args.delay, delay_model=args.delay_model, invariance=args.invariance))
+                                                        delay=args.delay, delay_model=args.delay_model, invariance=args.invariance,
+                                                        other_seeds=tuple(args.other_seeds)))
     print(f"shipped to {PACKAGE_MODELS}")
 
 
