@@ -61,8 +61,8 @@ class TrainSettings:
     # 1 (the reference) weighs a class 20 times as rare 20 times as much; below 1 tempers
     # that, so that a rare class (quasi-static, jump) is not bought with false alarms on
     # the common ones in people never seen; 0 is no weighting. Measured with 0.5 on the six
-    # leave-one-group-out folds: mean frame macro-F1 0.715, the same as with 1 (four folds
-    # up, one down 0.11); 1 in every shipped config.
+    # leave-one-group-out folds, two seeds each: mean frame macro-F1 0.729 against 0.740
+    # with 1 (with a full window behind: 0.810 against 0.788); 1 in every shipped config.
     class_weight_power: float = 1.0
     extra: dict = field(default_factory=dict)
 
