@@ -309,6 +309,37 @@ def test_a_unicast_client_keeps_the_stream_alive_and_gets_every_frame(hdm05_jog)
     assert len(frames) == len(hdm05_jog) and server.counts["keepalives"] >= 1
 
 
+def test_the_client_sends_a_request_again_when_the_server_never_saw_it():
+    """UDP may lose a request, and a server whose receive buffer a flood has filled drops
+    it: the client sends it again (every RESEND_S) until the answer or its timeout. Here a
+    server drops the first connect and the first model request it gets."""
+    from gaitrt.sources.natnet import NAT_CONNECT, NAT_REQUEST_MODELDEF
+
+    enc = Encoder((4, 1), {1: "Waist", 2: "LeftFoot", 3: "RightFoot"})
+    server = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    server.bind(("127.0.0.1", 0))
+    server.settimeout(10.0)
+    seen = {NAT_CONNECT: 0, NAT_REQUEST_MODELDEF: 0}
+
+    def serve():
+        while sum(seen.values()) < 4:
+            data, client = server.recvfrom(65535)
+            message, _ = split_packet(data)
+            seen[message] += 1
+            if seen[message] > 1:  # the first of each is "lost"
+                server.sendto(enc.server_info() if message == NAT_CONNECT else enc.model(), client)
+
+    thread = threading.Thread(target=serve, daemon=True)
+    thread.start()
+    try:
+        source = NatNetSource("127.0.0.1", server.getsockname()[1], multicast=None, local="127.0.0.1", timeout_s=5.0)
+        assert source.bodies == {"base": "Waist", "left": "LeftFoot", "right": "RightFoot"} and source.requests_sent == 4
+        source.close()
+    finally:
+        thread.join(10.0)
+        server.close()
+
+
 def test_the_replay_server_keeps_serving_through_a_flood_of_malformed_datagrams(hdm05_jog):
     rng = np.random.default_rng(0)
     server = NatNetReplay(hdm05_jog, version=(4, 1))

@@ -36,6 +36,7 @@ from .natnet import (
 
 RECEIVE_BUFFER = 4 * 1024 * 1024
 KEEPALIVE_S = 1.0
+RESEND_S = 0.5  # a request unanswered this long is sent again: UDP, and a busy server's full buffer, drop it
 AUTO = "auto"  # multicast or unicast, group and data port: as the server announces
 
 
@@ -53,6 +54,7 @@ class NatNetSource:
         self.expected_duration_s: float | None = None  # live: open-ended
         self.timeout_s, self.idle_s = timeout_s, idle_s
         self.dropped = 0  # packets that did not decode
+        self.requests_sent = 0  # connect and model requests, resends included
         self.command = self._socket()
         self.command.bind((local, 0))
         self.info: ServerInfo = self._ask(connect_request(version), NAT_SERVERINFO, decode_server_info)
@@ -103,15 +105,21 @@ class NatNetSource:
 
     def _ask(self, request: bytes, reply: int, parse):
         """Send `request` to the command port and wait up to `timeout_s` for a `reply` packet
-        (other packets, frames of a unicast stream among them, are passed over)."""
-        self.command.sendto(request, self.server)
+        (other packets, frames of a unicast stream among them, are passed over), sending it
+        again every `RESEND_S` without one: a datagram is not sure to arrive, and a server
+        whose receive buffer is full (a flood, a stall) drops what comes."""
         deadline = time.monotonic() + self.timeout_s
+        resend = 0.0  # when to send (again)
         while (left := deadline - time.monotonic()) > 0:
-            self.command.settimeout(left)
+            if time.monotonic() >= resend:
+                self.command.sendto(request, self.server)
+                self.requests_sent += 1
+                resend = time.monotonic() + RESEND_S
+            self.command.settimeout(max(1e-3, min(left, resend - time.monotonic())))
             try:
                 data, _ = self.command.recvfrom(65535)
             except socket.timeout:
-                break
+                continue
             try:
                 message, payload = split_packet(data)
                 if message == reply:
