@@ -3,7 +3,10 @@
     python -m gaitrt_train.ship RUNS [--classical DIR] [--streaming RUN] [--people benches/results/people.json]
 
 RUNS is a `gaitrt train` output folder; the honest recording-wise runs of the TCN (window
-engine) and the streaming TCN are shipped, with the classical KNN from DIR when given.
+engine) and the streaming TCN are shipped, with the classical KNN from DIR when given. The
+card's figures come from the benchmarks' results named by the options (`--help`), e.g.
+`--other-seeds A.json B.json`: the leave-one-group-out folds trained again with other seeds,
+their means beside the table's.
 """
 
 from __future__ import annotations
