@@ -67,10 +67,11 @@ class _AsfLine:
 
     def __init__(self, path: Path, line_no: int, raw: str):
         self.path, self.line_no = path, line_no
-        found = list(re.finditer(r"\S+", raw.split("#", 1)[0]))
+        text = raw.split("#", 1)[0]  # a comment runs to the end of the line
+        found = list(re.finditer(r"\S+", text))
         self.words = [m.group() for m in found]
         self.columns = [m.start() + 1 for m in found]
-        self.end = len(raw.split("#", 1)[0].rstrip()) + 1
+        self.end = len(text.rstrip()) + 1
 
     def error(self, message: str, word: int | None = None) -> ReadError:
         column = self.columns[word] if word is not None and word < len(self.columns) else self.end
