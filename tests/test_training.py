@@ -1,6 +1,7 @@
-"""Training (gaitrt-train, needs PyTorch): the architectures, windows that never cross clips,
-the input normalisation, the whole path to ONNX in seconds, determinism, the splits and the
-configs. The exported graphs' parity with torch: test_export.py."""
+"""Training (gaitrt-train, needs PyTorch): windows that never cross clips, the input
+normalisation, the whole path to ONNX in seconds, determinism, the class weights and the
+leave-one-group-out splits. The architectures: test_models.py; the configs:
+test_training_config.py; the exported graphs' parity with torch: test_export.py."""
 
 from __future__ import annotations
 
@@ -15,74 +16,15 @@ torch = pytest.importorskip("torch")
 
 from gaitrt_train.data import Clip  # noqa: E402
 from gaitrt_train.metrics import scores  # noqa: E402
-from gaitrt_train.models import Architecture, GaitTCN, causal_max, causal_mean, receptive_field  # noqa: E402
+from gaitrt_train.models import Architecture  # noqa: E402
 from gaitrt_train.onnx_export import export_window_model, parity  # noqa: E402
 from gaitrt_train.windows import make_windows, split_by_recording, window_ends  # noqa: E402
 
 import gaitrt  # noqa: E402
 from conftest import DATA, HDM05_JOG, data_path  # noqa: E402
-from tcn_setup import SMALL, model  # noqa: E402
+from tcn_setup import SMALL  # noqa: E402
 
 EXPORT = Path(__file__).resolve().parents[1] / "export"
-
-
-def test_the_paper_tcn_has_the_reference_shape():
-    net = GaitTCN(34, 5)
-    assert [b.bn1.num_features for b in net.blocks] == [128, 256, 512]
-    assert [b.dilation for b in net.blocks] == [1, 2, 4] and all(b.kernel == 7 for b in net.blocks)
-    assert net.input[0].out_channels == 64 and net.head[0].out_features == 2048
-    assert net.blocks[0].se.fc1.out_features == 128 // 16
-    assert net(torch.zeros(2, 34, 200)).shape == (2, 5)
-    assert receptive_field(net.arch) == 1 + 2 * 6 * (1 + 2 + 4)
-    assert [b.dilation for b in GaitTCN(34, 5, Architecture(kind="cnn")).blocks] == [1, 1, 1]
-
-
-@pytest.mark.parametrize("kind, causal", [("tcn", True), ("streaming", True), ("bitcn", False), ("cnn", False)])
-def test_causal_convolutions_do_not_see_the_future(kind, causal):
-    net = model(kind).model
-    x = torch.randn(1, 34, 120)
-    y = x.clone()
-    y[..., 80:] += 5.0
-    conv = lambda v: net.blocks[1].conv2(net.blocks[1].conv1(net.input(v)))  # noqa: E731
-    with torch.no_grad():
-        assert torch.allclose(conv(x)[..., :80], conv(y)[..., :80], atol=1e-6) == causal
-
-
-def test_only_the_streaming_tcn_is_causal_end_to_end():
-    """The window TCN's squeeze-and-excitation averages the whole window: its encodings of
-    early frames change with later input. The streaming TCN's causal one does not."""
-    x = torch.randn(1, 34, 120)
-    y = x.clone()
-    y[..., 80:] += 5.0
-    with torch.no_grad():
-        for kind, causal in (("tcn", False), ("streaming", True)):
-            net = model(kind).model
-            assert torch.allclose(net.encode(x)[..., :80], net.encode(y)[..., :80], atol=1e-6) == causal
-
-
-def test_the_now_head_sees_the_last_frames_encoding_beside_the_pooled_ones():
-    """`Architecture(now=True)`: the head's input is the window's mean, its maximum and the
-    last frame's encoding (where the reference head has the first two only); the streaming
-    model's per-frame head the same at every frame."""
-    x = torch.randn(2, 34, 200)
-    with torch.no_grad():
-        net = model("tcn", now=True).model
-        h = net.encode(x)
-        assert torch.allclose(net(x), net.head(torch.cat([h.mean(-1), h.amax(-1), h[..., -1]], 1)), atol=1e-6)
-        stream = model("streaming", now=True, context=50).model
-        h = stream.encode(x)
-        t = 120
-        pooled = torch.cat([h[..., t - 49 : t + 1].mean(-1), h[..., t - 49 : t + 1].amax(-1), h[..., t]], 1)
-        assert torch.allclose(stream.per_frame(h)[:, t], stream.head(pooled), atol=1e-5)
-    assert net.head[0].in_features == 3 * SMALL["channels"][-1] and model("tcn").model.head[0].in_features == 2 * SMALL["channels"][-1]
-
-
-def test_causal_pooling_over_the_available_frames():
-    x = torch.randn(2, 3, 50)
-    for t in (0, 5, 20, 49):
-        lo = max(0, t - 10 + 1)
-        assert torch.allclose(causal_mean(x, 10)[..., t], x[..., lo : t + 1].mean(-1), atol=1e-6)
-        assert torch.equal(causal_max(x, 10)[..., t], x[..., lo : t + 1].amax(-1))
 
 
 def test_windows_never_cross_clips_and_short_clips_are_edge_padded():
@@ -279,43 +221,6 @@ def test_class_weights_are_the_inverse_frequency_to_the_configured_power(tmp_pat
         load_experiment_config(tmp_path / "bad.toml")
 
 
-@pytest.mark.parametrize(
-    ("setting", "message"),
-    [
-        ('monitor = "accuracy"', r"monitor must be 'loss' or 'macro_f1', got 'accuracy'"),
-        ('normalisation = "zscore"', r"normalisation must be 'minmax' or 'robust', got 'zscore'"),
-        ("weight_average = 1.5", r"weight_average must be a decay between 0 and 1, got 1.5"),
-        ("class_weight_power = -1", r"class_weight_power must be between 0 and 1, got -1"),
-    ],
-)
-def test_a_bad_training_setting_fails_as_the_config_is_read_naming_the_file(tmp_path, setting, message):
-    """Every [train] value is checked by TrainSettings itself, before any data is loaded."""
-    from gaitrt_train.config import load_experiment_config
-
-    (tmp_path / "bad.toml").write_text(f"[train]\n{setting}\n")
-    with pytest.raises(gaitrt.ConfigError, match=r"bad.toml: \[train\] " + message):
-        load_experiment_config(tmp_path / "bad.toml")
-
-
-def test_a_masked_front_is_the_same_as_a_stream_starting_late():
-    """Training places short clips at the end of a sequence with the front masked; that must
-    be exactly what the runtime's zero-state stepper sees from the clip's first frame."""
-    from gaitrt_train.step import StepModel
-
-    net = model("streaming", context=50)
-    real = torch.randn(1, 34, 70)
-    padded = torch.cat([torch.randn(1, 34, 30) * 7, real], dim=-1)
-    mask = torch.cat([torch.zeros(1, 1, 30), torch.ones(1, 1, 70)], dim=-1)
-    with torch.no_grad():
-        offline = torch.softmax(net.model.sequence(net.normalise(padded), None, mask), -1)[0, 30:]
-        step, state, count = StepModel(net).eval(), StepModel(net).initial_state(), torch.zeros(1)
-        stepped = []
-        for t in range(70):
-            p, count, *state = step(real[0, :, t][None], count, *state)
-            stepped.append(p[0])
-    assert torch.max(torch.abs(torch.stack(stepped) - offline)) < 1e-5
-
-
 def test_evaluate_scores_the_bundled_models_on_held_out_clips():
     from click.testing import CliRunner
 
@@ -374,40 +279,3 @@ def test_stairs_made_from_held_out_walks_are_validated_and_tested_never_trained(
     assert not {n.split("#")[0] for n in names[0] if "#" in n} & (real_names[1] | real_names[2])
 
 
-def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):
-    from gaitrt_train.config import load_experiment_config
-
-    (tmp_path / "base.toml").write_text('[data]\nwindow = 100\n[train]\nepochs = 3\n')
-    (tmp_path / "typo.toml").write_text('extends = "base.toml"\n[train]\nepoch = 5\n')
-    with pytest.raises(gaitrt.ConfigError, match=r"\[train\] has no setting 'epoch' \(did you mean 'epochs'\?"):
-        load_experiment_config(tmp_path / "typo.toml")
-    (tmp_path / "table.toml").write_text('[trian]\nepochs = 5\n')
-    with pytest.raises(gaitrt.ConfigError, match="no setting 'trian'"):
-        load_experiment_config(tmp_path / "table.toml")
-    (tmp_path / "aug.toml").write_text('[augment]\ncopies = 1\nscael = [0.9, 1.1]\n')
-    with pytest.raises(gaitrt.ConfigError, match=r"\[augment\] has no setting 'scael' \(did you mean 'scale'"):
-        load_experiment_config(tmp_path / "aug.toml")
-    (tmp_path / "good.toml").write_text('extends = "base.toml"\n[train]\nlr = 1\n[model]\nkinds = ["tcn"]\nchannels = [8, 16]\n')
-    cfg = load_experiment_config(tmp_path / "good.toml")
-    assert cfg.data.window == 100 and cfg.train.epochs == 3 and cfg.train.lr == 1.0 and isinstance(cfg.train.lr, float)
-    assert cfg.model.architecture == {"channels": (8, 16)} and cfg.augment is None
-    (tmp_path / "stairs.toml").write_text('[augment]\njoins = 2\nstairs = 3\nsteps = 1\nreverse_probability = 0.5\n')
-    a = load_experiment_config(tmp_path / "stairs.toml").augment
-    assert (a.joins, a.stairs, a.steps, a.augmentation.reverse_probability) == (2, 3, 1, 0.5)
-
-
-def test_every_shipped_experiment_config_loads():
-    from gaitrt_train.config import load_experiment_config
-
-    for path in sorted((EXPORT / "configs").glob("*.toml")):
-        load_experiment_config(path)
-
-
-def test_gaitrt_train_with_a_bad_config_is_one_line_and_exit_2(tmp_path):
-    from click.testing import CliRunner
-
-    from gaitrt.cli import main
-
-    (tmp_path / "typo.toml").write_text('[train]\nepoch = 5\n')
-    result = CliRunner().invoke(main, ["train", "--config", str(tmp_path / "typo.toml"), "-o", str(tmp_path / "runs")])
-    assert result.exit_code == 2 and "no setting 'epoch'" in result.output and "Traceback" not in result.output

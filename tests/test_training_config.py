@@ -1,0 +1,71 @@
+"""Experiment configs (gaitrt-train): every shipped one loads, an unknown key is named with a
+guess, a bad value fails as the file is read naming it, and `gaitrt train` says so in one line."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("torch")  # gaitrt_train is installed with the training extra
+
+import gaitrt  # noqa: E402
+
+EXPORT = Path(__file__).resolve().parents[1] / "export"
+
+
+@pytest.mark.parametrize(
+    ("setting", "message"),
+    [
+        ('monitor = "accuracy"', r"monitor must be 'loss' or 'macro_f1', got 'accuracy'"),
+        ('normalisation = "zscore"', r"normalisation must be 'minmax' or 'robust', got 'zscore'"),
+        ("weight_average = 1.5", r"weight_average must be a decay between 0 and 1, got 1.5"),
+        ("class_weight_power = -1", r"class_weight_power must be between 0 and 1, got -1"),
+    ],
+)
+def test_a_bad_training_setting_fails_as_the_config_is_read_naming_the_file(tmp_path, setting, message):
+    """Every [train] value is checked by TrainSettings itself, before any data is loaded."""
+    from gaitrt_train.config import load_experiment_config
+
+    (tmp_path / "bad.toml").write_text(f"[train]\n{setting}\n")
+    with pytest.raises(gaitrt.ConfigError, match=r"bad.toml: \[train\] " + message):
+        load_experiment_config(tmp_path / "bad.toml")
+
+
+def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):
+    from gaitrt_train.config import load_experiment_config
+
+    (tmp_path / "base.toml").write_text('[data]\nwindow = 100\n[train]\nepochs = 3\n')
+    (tmp_path / "typo.toml").write_text('extends = "base.toml"\n[train]\nepoch = 5\n')
+    with pytest.raises(gaitrt.ConfigError, match=r"\[train\] has no setting 'epoch' \(did you mean 'epochs'\?"):
+        load_experiment_config(tmp_path / "typo.toml")
+    (tmp_path / "table.toml").write_text('[trian]\nepochs = 5\n')
+    with pytest.raises(gaitrt.ConfigError, match="no setting 'trian'"):
+        load_experiment_config(tmp_path / "table.toml")
+    (tmp_path / "aug.toml").write_text('[augment]\ncopies = 1\nscael = [0.9, 1.1]\n')
+    with pytest.raises(gaitrt.ConfigError, match=r"\[augment\] has no setting 'scael' \(did you mean 'scale'"):
+        load_experiment_config(tmp_path / "aug.toml")
+    (tmp_path / "good.toml").write_text('extends = "base.toml"\n[train]\nlr = 1\n[model]\nkinds = ["tcn"]\nchannels = [8, 16]\n')
+    cfg = load_experiment_config(tmp_path / "good.toml")
+    assert cfg.data.window == 100 and cfg.train.epochs == 3 and cfg.train.lr == 1.0 and isinstance(cfg.train.lr, float)
+    assert cfg.model.architecture == {"channels": (8, 16)} and cfg.augment is None
+    (tmp_path / "stairs.toml").write_text('[augment]\njoins = 2\nstairs = 3\nsteps = 1\nreverse_probability = 0.5\n')
+    a = load_experiment_config(tmp_path / "stairs.toml").augment
+    assert (a.joins, a.stairs, a.steps, a.augmentation.reverse_probability) == (2, 3, 1, 0.5)
+
+
+def test_every_shipped_experiment_config_loads():
+    from gaitrt_train.config import load_experiment_config
+
+    for path in sorted((EXPORT / "configs").glob("*.toml")):
+        load_experiment_config(path)
+
+
+def test_gaitrt_train_with_a_bad_config_is_one_line_and_exit_2(tmp_path):
+    from click.testing import CliRunner
+
+    from gaitrt.cli import main
+
+    (tmp_path / "typo.toml").write_text('[train]\nepoch = 5\n')
+    result = CliRunner().invoke(main, ["train", "--config", str(tmp_path / "typo.toml"), "-o", str(tmp_path / "runs")])
+    assert result.exit_code == 2 and "no setting 'epoch'" in result.output and "Traceback" not in result.output
