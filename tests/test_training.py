@@ -182,6 +182,28 @@ def test_the_weight_average_follows_its_decay_and_is_what_training_keeps(tmp_pat
     assert not torch.allclose(trained[0.9][name], last[name])
 
 
+def test_the_cosine_schedule_anneals_every_batch_trains_every_epoch_and_keeps_the_last_weights(tmp_path):
+    from gaitrt_train.train import COSINE_FLOOR, TrainSettings, build_model, fit
+    from gaitrt_train.windows import Windows
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(40, 34, 60)).astype(np.float32)
+    y = rng.integers(0, 2, 40)
+    w = Windows(x, y, np.zeros(40, int), np.full(40, 60), np.full(40, 60))
+    torch.manual_seed(0)
+    m = build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), x.min((0, 2)), x.max((0, 2)))
+    # patience 1 would stop a plateau run after its first worse epoch; cosine trains all four
+    settings = TrainSettings(epochs=4, batch=8, threads=1, patience=1, lr=1e-3, schedule="cosine")
+    history = fit(m, w, w, 2, settings, tmp_path)
+    assert len(history["train_loss"]) == 4 and history["best_epoch"] == 3
+    # the rate after each epoch's 5 batches: lr * (floor + (1 - floor) (1 + cos(pi t / T)) / 2)
+    floor = 1e-3 * COSINE_FLOOR
+    expect = [floor + (1e-3 - floor) * (1 + np.cos(np.pi * 5 * (e + 1) / 20)) / 2 for e in range(4)]
+    assert history["lr"] == pytest.approx(expect, rel=1e-6)
+    last = torch.load(tmp_path / "checkpoint.pt", weights_only=False)["model"]
+    assert all(torch.equal(v, last[k]) for k, v in m.state_dict().items())
+
+
 def test_validation_builds_no_autograd_graph():
     # evaluate_loss once ran with gradients on: a graph per validation batch, and a warning.
     import warnings

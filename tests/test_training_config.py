@@ -21,6 +21,7 @@ EXPORT = Path(__file__).resolve().parents[1] / "export"
         ('normalisation = "zscore"', r"normalisation must be 'minmax' or 'robust', got 'zscore'"),
         ("weight_average = 1.5", r"weight_average must be a decay between 0 and 1, got 1.5"),
         ("class_weight_power = -1", r"class_weight_power must be between 0 and 1, got -1"),
+        ('schedule = "step"', r"schedule must be 'plateau' or 'cosine', got 'step'"),
     ],
 )
 def test_a_bad_training_setting_fails_as_the_config_is_read_naming_the_file(tmp_path, setting, message):

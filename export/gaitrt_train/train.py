@@ -1,5 +1,5 @@
-"""The training loop: class-weighted cross-entropy, Adam, ReduceLROnPlateau, early stopping
-on validation loss, a checkpoint every epoch (resumable), seeded and deterministic on the CPU.
+"""The training loop: class-weighted cross-entropy, Adam, ReduceLROnPlateau and early stopping
+on validation (or a cosine-annealed rate and the last weights, `TrainSettings.schedule`), a checkpoint every epoch (resumable), seeded and deterministic on the CPU.
 
 Window models learn one label per window. The streaming TCN learns from the same windows
 seen as the end of a longer sequence: `warmup` frames more of the clip before the window
@@ -64,6 +64,13 @@ class TrainSettings:
     # leave-one-group-out folds, two seeds each: mean frame macro-F1 0.729 against 0.740
     # with 1 (with a full window behind: 0.810 against 0.788); 1 in every shipped config.
     class_weight_power: float = 1.0
+    # The learning rate over the training: "plateau" (the reference: ReduceLROnPlateau on the
+    # monitored value, early stopping, the best epoch's weights kept) or "cosine" (annealed
+    # per batch from `lr` to 1% of it over `epochs`, every epoch trained, the last weights
+    # kept). Why cosine was tried: validation here holds the training's own people, so it
+    # saturates (0.9 to 0.98 macro-F1) and swings by up to 0.1 between epochs at a constant
+    # rate; the best of those epochs is a noisy pick that says little about new people.
+    schedule: str = "plateau"
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -74,9 +81,13 @@ class TrainSettings:
         if self.weight_average is not None:
             _check_weight_average(self.weight_average)
         _check_class_weight_power(self.class_weight_power)
+        if self.schedule not in SCHEDULES:
+            raise ConfigError(f"[train] schedule must be 'plateau' or 'cosine', got {self.schedule!r}")
 
 
 MONITORS = ("loss", "macro_f1")
+SCHEDULES = ("plateau", "cosine")
+COSINE_FLOOR = 0.01  # the cosine schedule's last rate, a share of `lr`
 NORMALISATIONS = ("minmax", "robust")
 
 
@@ -201,7 +212,12 @@ def fit(
     streaming = stream_data is not None
     weights = class_weights(train.y, n_classes, settings.class_weight_power)
     opt = torch.optim.Adam(model.parameters(), lr=settings.lr)
-    sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=settings.lr_factor, patience=settings.lr_patience)
+    per_epoch = len(list(_batches(len(train), settings.batch, None))[: settings.max_batches])
+    cosine = settings.schedule == "cosine"
+    if cosine:
+        sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, settings.epochs * per_epoch), eta_min=settings.lr * COSINE_FLOOR)
+    else:
+        sched = torch.optim.lr_scheduler.ReduceLROnPlateau(opt, factor=settings.lr_factor, patience=settings.lr_patience)
     history: dict = {"train_loss": [], "val_loss": [], "val_accuracy": [], "val_macro_f1": [], "lr": [], "seconds": []}
     best = {"loss": float("inf"), "epoch": -1, "state": None}
     start_epoch = 0
@@ -239,6 +255,8 @@ def fit(
             opt.zero_grad()
             loss.backward()
             opt.step()
+            if cosine:
+                sched.step()  # per batch
             if average is not None:
                 average.update_parameters(model)
             total_loss += loss.item() * len(mine)
@@ -249,14 +267,15 @@ def fit(
             distributed.average_running_stats(kept, w)
         val_loss, val_acc, val_f1 = evaluate_loss(kept, val, weights, settings, stream_data[1] if streaming else None, scored)
         watched = val_loss if settings.monitor == "loss" else -val_f1  # lower is better
-        sched.step(watched)
+        if not cosine:
+            sched.step(watched)
         history["train_loss"].append(total_loss / max(count, 1))
         history["val_loss"].append(val_loss)
         history["val_accuracy"].append(val_acc)
         history["val_macro_f1"].append(val_f1)
         history["lr"].append(opt.param_groups[0]["lr"])
         history["seconds"].append(time.perf_counter() - t0)
-        if watched < best["loss"]:
+        if watched < best["loss"] or cosine:  # cosine: the last epoch is the one kept
             best = {"loss": watched, "epoch": epoch, "state": {k: v.clone() for k, v in kept.state_dict().items()}}
             stale = 0
         else:
@@ -264,7 +283,7 @@ def fit(
         if w.main:  # under torchrun the others only train along
             torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(), "history": history, "best": best, "epoch": epoch, "torch_rng": torch.get_rng_state(), "average": average.state_dict() if average is not None else None}, checkpoint)
             tqdm.write(f"epoch {epoch + 1}: train loss {history['train_loss'][-1]:.4f}  val loss {val_loss:.4f}  val acc {val_acc:.3f}  val macro-F1 {val_f1:.3f}  ({history['seconds'][-1]:.0f} s)")
-        if stale >= settings.patience:
+        if stale >= settings.patience and not cosine:
             if w.main:
                 tqdm.write(f"early stop: no better validation {settings.monitor} for {settings.patience} epochs")
             break
