@@ -1,6 +1,7 @@
 """The benchmark suite: one command, a JSON file and a Markdown report with figures.
 
     python benches/suite.py [--quick] [--runs DIR] [--classical DIR]
+    python benches/suite.py --delay-only [--delay-model MODEL [--holds 1,12,24,48]]
 
 1. Per-frame latency (p50, p99, p99.9, max) after warm-up, end to end for each engine
    (window, streaming, classical) and the naive window-every-frame run, with 1 and 2
@@ -8,7 +9,9 @@
    89 ms per recognition; features alone and inference alone.
 2. Mode-switch detection delay: joined real clips (below) and the SIMULATED walker's exact
    switches; median and p90 in ms beside the literature's 300 to 650 ms; false switches per
-   minute.
+   minute. `--holds` gives them for each hysteresis hold (a model's probabilities once, the
+   runtime's tracker replayed with each hold): how many false switches are flicker that a
+   longer hold removes, and what each frame of hold costs in delay.
 3. Accuracy: the tables of `gaitrt train` (runs folder) and of the classical baseline.
 4. `classify` throughput (frames/s), start-up time, peak memory.
 5. Figures: latency histograms, the shipped model's confusion matrix, delay distribution.
@@ -41,6 +44,7 @@ from gaitrt.frames import recording_frames, resample_recording
 from gaitrt.joins import join, join_labels
 from gaitrt.model import BUNDLED, bundled_model_path, load_model
 from gaitrt.runtime import Classifier
+from gaitrt.runtime.events import DEFAULT_HOLD, ModeTracker
 from gaitrt.simulate import Realism, simulate
 
 PUBLISHED = {"classical_recognition_ms": 89.0, "literature_delay_ms": [300.0, 650.0]}
@@ -75,20 +79,55 @@ def delays(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[in
     return out, false
 
 
-def run_delays(engine: str, recs: list[tuple[gaitrt.Recording, np.ndarray]], path: Path | None = None) -> dict:
-    model = load_model(path or bundled_model_path(ENGINES[engine]))
+def _scored(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[list[str]], classes: list[str]) -> dict:
+    """The delays and false switches of each recording's reported modes, summed up."""
     all_delays, false, minutes, missed = [], 0, 0.0, 0
-    for rec, truth in recs:
-        c = Classifier.for_recording(rec, model)  # the default hysteresis, as the command line
-        modes = [c.push_frame(f).mode for f in recording_frames(rec)]
-        switches = [k for k in range(1, len(truth)) if truth[k] != truth[k - 1] and truth[k] in c.classes]
-        d, f = delays(modes, rec.t, truth, switches)
+    for (rec, truth), reported in zip(recs, modes):
+        switches = [k for k in range(1, len(truth)) if truth[k] != truth[k - 1] and truth[k] in classes]
+        d, f = delays(reported, rec.t, truth, switches)
         all_delays += [x for x in d if x is not None]
         missed += sum(x is None for x in d)
         false += f
         minutes += rec.duration_s / 60
     ms = np.array(all_delays) * 1e3
     return {"switches": len(all_delays) + missed, "detected": len(all_delays), "median_ms": float(np.median(ms)) if len(ms) else None, "p90_ms": float(np.percentile(ms, 90)) if len(ms) else None, "false_switches_per_min": false / max(minutes, 1e-9), "delays_ms": ms.tolist()}
+
+
+def run_delays(engine: str, recs: list[tuple[gaitrt.Recording, np.ndarray]], path: Path | None = None) -> dict:
+    model = load_model(path or bundled_model_path(ENGINES[engine]))
+    modes, classes = [], []
+    for rec, _ in recs:
+        c = Classifier.for_recording(rec, model)  # the default hysteresis, as the command line
+        modes.append([c.push_frame(f).mode for f in recording_frames(rec)])
+        classes = c.classes
+    return _scored(recs, modes, classes)
+
+
+def run_hold_sweep(recs: list[tuple[gaitrt.Recording, np.ndarray]], path: Path, holds: list[int]) -> dict:
+    """`run_delays` of one model for each hysteresis in `holds`: the probabilities of one run
+    (hold 1) fed again to the runtime's own `ModeTracker` with each hold, which is what a
+    classifier with that hold reports (a recording at the model's rate: one tick a frame)."""
+    model = load_model(path)
+    traces, classes = [], []
+    for rec, _ in recs:
+        c = Classifier.for_recording(rec, model, hold=1)
+        predictions = [c.push_frame(f) for f in recording_frames(rec)]
+        if any(p.steps > 1 for p in predictions):
+            raise ValueError("the hold sweep replays one model tick per input frame; resample the recording to the model's rate")
+        traces.append(predictions)
+        classes = c.classes
+    out = {}
+    for hold in holds:
+        modes = []
+        for predictions in traces:
+            tracker = ModeTracker(classes, hold)
+            modes.append([])
+            for p in predictions:
+                if p.steps:
+                    tracker.update(p.t, p.probabilities, p.valid)
+                modes[-1].append(tracker.mode)
+        out[hold] = _scored(recs, modes, classes)
+    return out
 
 
 def joined_real(quick: bool) -> list[tuple[gaitrt.Recording, np.ndarray]]:
@@ -155,6 +194,10 @@ def figures(results: dict, out: Path) -> list[str]:
     return made
 
 
+def _ms(value: float | None) -> str:
+    return f"{value:.0f}" if value is not None else "-"
+
+
 def run_all_delays(quick: bool, model: Path | None = None) -> dict:
     """The bundled engines' delays, or with `model` that file's alone (a leave-one-source-out
     fold's model that never saw Bandai, which the joined real clips are made of)."""
@@ -164,7 +207,7 @@ def run_all_delays(quick: bool, model: Path | None = None) -> dict:
         for source, recs in sources:
             r = run_delays(engine, recs, model)
             out[f"{engine}, {source}"] = r
-            print(f"delay {engine:9s} {source:20s}: median {r['median_ms'] if r['median_ms'] is not None else float('nan'):.0f} ms, p90 {r['p90_ms'] if r['p90_ms'] is not None else float('nan'):.0f} ms, {r['detected']}/{r['switches']} detected, {r['false_switches_per_min']:.2f} false switches/min")
+            print(f"delay {engine:9s} {source:20s}: median {_ms(r['median_ms'])} ms, p90 {_ms(r['p90_ms'])} ms, {r['detected']}/{r['switches']} detected, {r['false_switches_per_min']:.2f} false switches/min")
     return out
 
 
@@ -176,7 +219,18 @@ def main() -> None:
     ap.add_argument("--paper", type=Path, help="a folder with the paper-size gaitrt-window.onnx and gaitrt-streaming.onnx, timed beside the shipped ones")
     ap.add_argument("--delay-only", action="store_true", help="only the detection delays (results/delay.json)")
     ap.add_argument("--delay-model", type=Path, help="with --delay-only: this model's delays instead of the bundled ones' (results/delay-model.json)")
+    ap.add_argument("--holds", type=lambda v: [int(x) for x in v.split(",")], help=f"with --delay-model: the delays and false switches with each of these hysteresis holds, e.g. 1,{DEFAULT_HOLD},24,48 (results/delay-holds.json)")
     args = ap.parse_args()
+    if args.holds:
+        if not args.delay_model:
+            ap.error("--holds needs --delay-model")
+        sweep = {}
+        for source, recs in (("joined real clips", joined_real(args.quick)), ("SIMULATED switches", simulated_switches(args.quick))):
+            for hold, r in run_hold_sweep(recs, args.delay_model, args.holds).items():
+                sweep[f"hold {hold}, {source}"] = r
+                print(f"hold {hold:3d} {source:20s}: median {_ms(r['median_ms'])} ms, p90 {_ms(r['p90_ms'])} ms, {r['detected']}/{r['switches']} detected, {r['false_switches_per_min']:.2f} false switches/min")
+        print(f"wrote {write('delay-holds' + ('-quick' if args.quick else ''), {'model': str(args.delay_model), 'holds': args.holds, 'delay': sweep})}")
+        return
     if args.delay_only:
         delay = run_all_delays(args.quick, args.delay_model)
         name = "delay-model" if args.delay_model else "delay"

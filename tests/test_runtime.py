@@ -14,7 +14,7 @@ import gaitrt
 from gaitrt.cli import main
 from gaitrt.frames import recording_frames, resample_recording
 from gaitrt.sources import write_motive_csv
-from gaitrt.model import ModelError, bundled_model_path, load_model
+from gaitrt.model import BUNDLED, ModelError, bundled_model_path, load_model
 from gaitrt.runtime import Classifier, ModeTracker
 from gaitrt.simulate import simulate
 from gaitrt.window import RingBuffer, edge_pad, window_ending_at
@@ -317,3 +317,20 @@ def test_a_calibrated_classifier_reads_a_crouched_start_as_crouched_and_the_mode
     assert r.exit_code == 2 and "one PATH" in r.output
     r = CliRunner().invoke(main, ["stream", "--demo", "--fast", "--leg-length", "0.9"])
     assert r.exit_code == 0, r.output
+
+
+@pytest.mark.parametrize("engine", ["window", "streaming"])
+def test_a_hold_replayed_on_hold_1_predictions_reports_what_a_classifier_with_that_hold_does(engine):
+    # benches/suite.py --holds sweeps the hysteresis this way: one run's probabilities, the tracker fed again.
+    rec, _ = simulate("stand 1.5s, walk 3s, jog 2s, stand 2s", rate_hz=120.0)
+    model = load_model(bundled_model_path(BUNDLED[engine]))
+    once = [p for p in Classifier.for_recording(rec, model, hold=1).classify(recording_frames(rec))]
+    for hold in (5, 12, 30):
+        expected = [p.mode for p in Classifier.for_recording(rec, model, hold=hold).classify(recording_frames(rec))]
+        tracker, replayed = ModeTracker(list(model.info.classes), hold), []
+        for p in once:
+            assert p.steps <= 1
+            if p.steps:
+                tracker.update(p.t, p.probabilities, p.valid)
+            replayed.append(tracker.mode)
+        assert replayed == expected and len(set(expected)) > 2
