@@ -84,6 +84,20 @@ def test_a_standing_take_may_get_a_staggered_stance_and_a_walk_never():
             assert abs(gap(a.recording) - np.hypot(0.3, gap(rec))) < 0.02
 
 
+@pytest.mark.parametrize("width", [0.25, -0.08])
+def test_a_standing_take_may_stand_wider_or_narrower(width):
+    from dataclasses import replace
+
+    aug = Augmentation(scale=(1.0, 1.0), base_up_m=(0.0, 0.0), base_forward_m=(0.0, 0.0), rates_hz=(120.0,), noise_mm=(0.0, 0.0), gaps_per_minute=0.0, stance_m=(0.0, 0.0), stance_probability=1.0)
+    rec, labels = simulate("stand 3s", rate_hz=120.0, heading_deg=37.0)
+    gap = lambda r: np.linalg.norm((r.left - r.right)[100])  # noqa: E731
+    wide = augment(rec, labels, np.random.default_rng(1), replace(aug, stance_width_m=(width, width)))
+    assert wide.params["stance_width_m"] == width
+    assert gap(wide.recording) == pytest.approx(gap(rec) + width, abs=0.005)  # sideways only, away from (or towards) the other foot
+    plain = augment(rec, labels, np.random.default_rng(1), aug)
+    assert "stance_width_m" not in plain.params and gap(plain.recording) == pytest.approx(gap(rec), abs=0.005)
+
+
 def _mirror_expected(features: np.ndarray) -> np.ndarray:
     """A take's features as its mirror image should give them: the feet swapped, the lateral
     components (y) and the rotations about the forward and vertical axes (roll, yaw) negated."""

@@ -14,7 +14,11 @@ a stream of that person would give), each augmented copy draws, per recording:
 - **stance** (`stance_m`, with probability `stance_probability`, takes whose labelled
   frames are all standing or quasi-static only): one foot set a constant distance ahead of
   or behind where it stands, along the base's heading, as people stand after stopping
-  mid-stride or with one foot forward (the take's feet never move, so nothing slides);
+  mid-stride or with one foot forward (the take's feet never move, so nothing slides); and
+  with `stance_width_m` also sideways, away from the other foot (negative: towards it), as
+  people stand with their feet together or wide apart, whatever they do above them
+  (HDM05's squats stand wide, its other still takes narrow; held out, Bandai's wide-footed
+  standing was read as quasi-static work);
 - **heading**: the whole take turned about the vertical;
 - **playback speed** (`speed`): time divided by `k`, the same person's gait at another
   cadence and speed (Hof's scaling keeps the Froude number; this changes it, so that speed
@@ -68,6 +72,7 @@ class Augmentation:
     gap_s: tuple[float, float] = (0.02, 0.08)
     stance_m: tuple[float, float] = (-0.4, 0.4)
     stance_probability: float = 0.5
+    stance_width_m: tuple[float, float] = (0.0, 0.0)  # the moved foot's sideways offset too (0, 0: none, and no draw)
     speed: tuple[float, float] = (1.0, 1.0)
     still_speed: tuple[float, float] | None = None  # playback speed of standing and quasi-static takes (None: `speed`)
     reverse_probability: float = 0.0
@@ -136,6 +141,16 @@ def mirrored_take(recording: Recording, toes: tuple[np.ndarray, np.ndarray] | No
     return rec, (reflect(toes[1]), reflect(toes[0])) if toes is not None else None
 
 
+def _outward(recording: Recording, i: int, forward: np.ndarray, up: np.ndarray, left: bool) -> np.ndarray:
+    """The floor's unit vector across the heading at frame i, pointing away from the other foot."""
+    side = np.cross(up, forward)
+    side /= np.linalg.norm(side)
+    apart = recording.left[i] - recording.right[i]
+    if np.dot(apart, side) < 0:
+        side = -side  # now from the right foot towards the left
+    return side if left else -side
+
+
 def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, aug: Augmentation, toes: tuple[np.ndarray, np.ndarray] | None = None) -> Augmented:
     """One augmented copy of a recording (positions in metres) and its labels carried along."""
     up = up_vector(recording)
@@ -152,8 +167,14 @@ def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, 
     left, right = recording.left, recording.right
     if _still_take(labels) and rng.uniform() < aug.stance_probability:
         p["stance_m"] = rng.uniform(*aug.stance_m)
-        shift = p["stance_m"] * forward_vector(recording, first_tracked(recording))
-        if rng.uniform() < 0.5:
+        i = first_tracked(recording)
+        forward = forward_vector(recording, i)
+        shift = p["stance_m"] * forward
+        move_left = rng.uniform() < 0.5
+        if aug.stance_width_m != (0.0, 0.0):  # no draw when off: older configs draw as before
+            p["stance_width_m"] = rng.uniform(*aug.stance_width_m)
+            shift = shift + p["stance_width_m"] * _outward(recording, i, forward, up, move_left)
+        if move_left:
             left, toes = left + shift, (toes[0] + shift, toes[1]) if toes is not None else None
         else:
             right, toes = right + shift, (toes[0], toes[1] + shift) if toes is not None else None
