@@ -1,5 +1,6 @@
 """The training loop: class-weighted cross-entropy, Adam, ReduceLROnPlateau and early stopping
-on validation (or a cosine-annealed rate and the last weights, `TrainSettings.schedule`), a checkpoint every epoch (resumable), seeded and deterministic on the CPU.
+on validation (or a cosine-annealed rate and the last weights: `TrainSettings.schedule`), a
+checkpoint every epoch (resumable), seeded and deterministic on the CPU.
 
 Window models learn one label per window. The streaming TCN learns from the same windows
 seen as the end of a longer sequence: `warmup` frames more of the clip before the window
@@ -70,6 +71,8 @@ class TrainSettings:
     # kept). Why cosine was tried: validation here holds the training's own people, so it
     # saturates (0.9 to 0.98 macro-F1) and swings by up to 0.1 between epochs at a constant
     # rate; the best of those epochs is a noisy pick that says little about new people.
+    # Measured on the six leave-one-group-out folds, one seed: mean frame macro-F1 0.722
+    # against the plateau's 0.715 (its three seeds 0.715 to 0.764); plateau in every shipped config.
     schedule: str = "plateau"
     extra: dict = field(default_factory=dict)
 
@@ -212,7 +215,7 @@ def fit(
     streaming = stream_data is not None
     weights = class_weights(train.y, n_classes, settings.class_weight_power)
     opt = torch.optim.Adam(model.parameters(), lr=settings.lr)
-    per_epoch = len(list(_batches(len(train), settings.batch, None))[: settings.max_batches])
+    per_epoch = min(-(-len(train) // settings.batch), settings.max_batches or len(train))  # the batches `_batches` gives an epoch
     cosine = settings.schedule == "cosine"
     if cosine:
         sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, settings.epochs * per_epoch), eta_min=settings.lr * COSINE_FLOOR)
