@@ -18,7 +18,9 @@ a stream of that person would give), each augmented copy draws, per recording:
   with `stance_width_m` also sideways, away from the other foot (negative: towards it), as
   people stand with their feet together or wide apart, whatever they do above them
   (HDM05's squats stand wide, its other still takes narrow; held out, Bandai's wide-footed
-  standing was read as quasi-static work);
+  standing was read as quasi-static work). Measured with (-0.10, 0.30) on the six
+  leave-one-group-out folds, two seeds: mean frame macro-F1 0.730 against 0.740 without it;
+  off in every shipped config;
 - **heading**: the whole take turned about the vertical;
 - **playback speed** (`speed`): time divided by `k`, the same person's gait at another
   cadence and speed (Hof's scaling keeps the Froude number; this changes it, so that speed
