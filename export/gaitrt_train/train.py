@@ -72,7 +72,8 @@ class TrainSettings:
     # saturates (0.9 to 0.98 macro-F1) and swings by up to 0.1 between epochs at a constant
     # rate; the best of those epochs is a noisy pick that says little about new people.
     # Measured on the six leave-one-group-out folds, one seed: mean frame macro-F1 0.722
-    # against the plateau's 0.715 (its three seeds 0.715 to 0.764); plateau in every shipped config.
+    # against the plateau's 0.723 with the same seed and install (its trainings 0.715 to
+    # 0.764); plateau in every shipped config.
     schedule: str = "plateau"
     extra: dict = field(default_factory=dict)
 
