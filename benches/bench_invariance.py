@@ -84,7 +84,7 @@ def recordings(per: int) -> list[tuple[str, Path, dict]]:
     """A spread of real recordings: `per` of each source and class, evenly spaced."""
     picked: dict[tuple[str, str], list] = {}
     for e in read_manifest(DATA):
-        if e.label and e.path.exists():
+        if e.label and e.proposal != "mixed" and e.path.exists():  # the sample the README's figures were measured on
             picked.setdefault((e.source, e.label), []).append(e)
     out = []
     for (source, label), entries in sorted(picked.items()):

@@ -97,17 +97,23 @@ def figure(name: str, result: dict, classes: list[str], out: Path) -> Path:
 
 def main() -> None:
     from gaitrt_train.data import shared_clips
-    from gaitrt_train.experiment import real_split
+    from gaitrt_train.experiment import real_split, trained_with_mixed_trials
 
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("runs", type=Path)
     ap.add_argument("--quick", action="store_true", help="every 5th test recording")
     ap.add_argument("--hop", type=int, default=DEFAULT_HOP, help="window engine: frames between window runs")
     ap.add_argument("--runs-matching", default="*/*", help="which runs under RUNS (a glob of SPLIT/MODEL folders, e.g. 'recording/streaming*')")
+    ap.add_argument("--with-mixed-trials", action="store_true", help="score runs of group, groups and source splits trained without CMU's mixed trials on them too (they never saw them); other splits are made over the run's own clips")
     ap.add_argument("--name", help="results/NAME.json and .md (default: people, with the pattern when one is given)")
     args = ap.parse_args()
     entries = entries_by_name(DATA)
-    clips = shared_clips(DATA, 120.0)
+
+    def clips_of(m: dict) -> list:
+        """The clips the run's split was made over (or, asked for, with the mixed trials where that changes no split)."""
+        named = m["split"].startswith(("group:", "groups:", "actor:", "source:"))
+        return shared_clips(DATA, 120.0, mixed_trials=trained_with_mixed_trials(m) or (args.with_mixed_trials and named))
+
     name = args.name or ("people-quick" if args.quick else "people") + ("" if args.runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in args.runs_matching))
     out = RESULTS / name  # the figures beside their results: one bench never overwrites another's
     out.mkdir(parents=True, exist_ok=True)
@@ -118,6 +124,7 @@ def main() -> None:
             continue
         model = load_model(metrics_path.parent / Path(m["onnx"]).name)  # beside its metrics: a moved runs folder still works
         classes = model.info.classes
+        clips = clips_of(m)
         test = real_split(m["split"], clips, 0)[2]
         if args.quick:
             test = test[::5]

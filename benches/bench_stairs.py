@@ -78,10 +78,8 @@ def scored_takes(takes: list[tuple], model, hop: int) -> dict:
 
 def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool) -> dict:
     from gaitrt_train.data import shared_clips, shared_takes, stair_takes
-    from gaitrt_train.experiment import real_split
+    from gaitrt_train.experiment import real_split, trained_with_mixed_trials
 
-    clips = shared_clips(DATA, 120.0)
-    takes = {t.name: t for t in shared_takes(DATA, 120.0)}
     out = {}
     for metrics_path in sorted(runs.glob(f"{pattern}/metrics.json")):
         m = json.loads(metrics_path.read_text())
@@ -90,6 +88,8 @@ def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool) -> dict:
         model = load_model(metrics_path.parent / Path(m["onnx"]).name)
         if not set(STAIRS) <= set(model.info.classes):
             continue
+        mixed = trained_with_mixed_trials(m)  # the clips the run's split was made over
+        clips, takes = shared_clips(DATA, 120.0, mixed_trials=mixed), {t.name: t for t in shared_takes(DATA, 120.0, mixed_trials=mixed)}
         held = [takes[clips[k].name] for k in real_split(m["split"], clips, 0)[2]]
         made = stair_takes(held, 2, 1, np.random.default_rng(SEED))
         if quick:

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -146,6 +148,40 @@ def test_a_quasi_static_clip_stands_where_the_pelvis_is_still_and_upright_and_wo
     assert "stand" not in set(lab[reach])
 
 
+def test_a_trial_in_place_is_quasi_static_work_and_standing_with_only_its_real_jumps_as_jump():
+    from gaitrt import FEATURE_NAMES
+    from gaitrt.labelling import IN_PLACE
+
+    t = np.arange(900) / 100.0
+    f = _features_with_speed(np.zeros(900))
+    rise, support = FEATURE_NAMES.index("base_vel_z"), FEATURE_NAMES.index("support_phase")
+    for side in ("left_rel_z", "right_rel_z"):
+        f[:, FEATURE_NAMES.index(side)] = -0.9
+    f[(t > 1.0) & (t < 2.0), rise] = 0.3  # rising onto the toes: the feet off the ground, the pelvis slow
+    f[(t > 1.4) & (t < 1.6), support] = 2.0
+    f[(t > 3.8) & (t < 4.0), rise] = 2.0  # a jump: the pelvis lifted fast at take-off
+    f[(t >= 4.0) & (t < 4.3), support] = 2.0
+    f[(t > 6.0) & (t < 6.2), rise] = 0.7  # a small hop
+    f[(t >= 6.2) & (t < 6.35), support] = 2.0
+    lab = label_frames(IN_PLACE, t, f, np.ones(900, bool))
+    assert set(lab[:70]) == {"stand"} and set(lab[800:]) == {"stand"}
+    assert set(lab[125:175]) == {"quasi-static"}  # the rise onto the toes is the work, not a jump
+    assert set(lab[381:460]) == {"jump"}  # take-off (0.2 s ahead) to landing + 0.3 s
+    assert set(lab[300:380]) == {""} and set(lab[461:480]) == {""}  # the crouch and the recovery
+    assert "jump" not in set(lab[500:]) and set(lab[520:680]) == {""}  # the hop and around it
+
+
+def test_cmu_mixed_trials_get_the_rule_of_what_they_hold_or_none():
+    from gaitrt.labelling import IN_PLACE, ManifestEntry
+
+    def row(notes):
+        return ManifestEntry(Path("x.bvh"), "cmu_subsets", 120.0, "cmu13", "mixed", "", notes)
+
+    assert row("mixed:jump-up-to-grab,reach,tiptoe").label == IN_PLACE
+    assert row("mixed:walk-forward,backward,sideways").label == "walk"
+    assert row("mixed:walk-on-uneven-terrain").label is None  # it climbs: no class
+
+
 def test_the_labeller_on_real_clips(bandai_walk, hdm05_jog):
     import gaitrt
 
@@ -161,4 +197,4 @@ def test_the_manifest_reads(tmp_path):
     data_path("MANIFEST.csv")
     entries = read_manifest(DATA)
     assert len(entries) > 700 and all(e.path.exists() for e in entries)
-    assert {e.label for e in entries} == {"stand", "walk", "jog", "quasi-static", "jump", None}
+    assert {e.label for e in entries} == {"stand", "walk", "jog", "quasi-static", "jump", "in-place", None}  # "in-place": CMU mixed trials

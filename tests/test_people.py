@@ -69,8 +69,9 @@ def test_the_cmu_manifest_is_read_with_the_main_one():
     entries = read_manifest(data_path("MANIFEST.csv").parent)
     cmu = [e for e in entries if e.source == "cmu_subsets"]
     assert len({e.subject for e in cmu}) == 20
-    assert {e.label for e in cmu if e.label} == {"walk", "jog", "jump"}
-    assert all(e.label is None for e in cmu if e.proposal == "mixed")
+    assert {e.label for e in cmu if e.label} == {"walk", "jog", "jump", "in-place"}
+    mixed = [e for e in cmu if e.proposal == "mixed"]
+    assert {e.path.name for e in mixed if e.label is None} == {f"03_0{k}.bvh" for k in range(1, 5)}  # walks on uneven terrain: they climb
     assert [e.read_options for e in cmu if "16_0" in e.path.name and e.path.suffix == ".bvh"] == [{"rate_hz": SUSPECT_RATE_HZ}] * 2
 
 
@@ -179,3 +180,16 @@ def test_the_models_contact_settings_give_a_walk_double_support_and_a_run_flight
     assert flight < 0.05 and double > 0.08
     flight, _ = shares("cmu_subsets/09/09_01.bvh", **TRAINING_FEATURE_SETTINGS)
     assert flight > 0.2  # running still has its flight
+
+
+def test_cmu_mixed_trials_join_the_training_data_only_when_asked_for():
+    pytest.importorskip("gaitrt_train")
+    from gaitrt_train.data import _entries
+    from gaitrt_train.experiment import trained_with_mixed_trials
+
+    data = data_path("MANIFEST.csv").parent
+    without, with_them = _entries(data, None), _entries(data, None, mixed_trials=True)
+    assert not any(e.proposal == "mixed" for e in without)  # the splits of every model before them
+    assert sorted(e.path.name for e in with_them if e.proposal == "mixed") == ["01_01.bvh", "02_04.bvh", "09_12.bvh", "13_10.bvh", "14_07.bvh", "14_08.bvh"]
+    assert trained_with_mixed_trials({"config": {"data": {"mixed_trials": True}}})
+    assert not trained_with_mixed_trials({"config": {"data": {}}}) and not trained_with_mixed_trials({})  # runs from before

@@ -92,3 +92,10 @@ def test_the_model_card_gives_the_folds_of_other_seeds_beside_its_own(tmp_path):
     (tmp_path / "partial.json").write_text(json.dumps({"folds": {"group:a/TCN": fold("group:a", 0.7)}}))
     with pytest.raises(ValueError, match="lacks the folds group:b"):
         card(runs, None, "streaming", tmp_path / "people.json", None, other_seeds=(tmp_path / "partial.json",))
+
+
+def test_the_card_says_how_the_shipped_run_took_cmus_mixed_trials():
+    from gaitrt_train.ship import _mixed_trials_text
+
+    assert "by their rule" in _mixed_trials_text({"config": {"data": {"mixed_trials": True}}})
+    assert _mixed_trials_text({"config": {"data": {}}}) == "CMU's `mixed` trials are left out"  # runs from before they had a rule

@@ -276,6 +276,15 @@ def test_synthetic_clips_train_only_when_every_part_is_in_training():
     assert {clips[k].group for k in w.clip[te]} == {"b"} and not any(clips[k].synthetic for k in w.clip[np.concatenate([va, te])])
 
 
+def test_several_groups_are_held_out_together_by_name():
+    from gaitrt_train.experiment import real_split
+
+    real = [Clip(f"r{i}", "s", "abc"[i % 3], np.zeros((60, 34), np.float32), np.ones(60, bool), np.array(["walk"] * 60, dtype=object)) for i in range(30)]
+    tr, va, te = real_split("groups:a,c", real, 0)
+    assert {real[k].group for k in te} == {"a", "c"} and {real[k].group for k in tr + va} == {"b"}
+    assert sorted(tr + va + te) == list(range(30))
+
+
 def test_stairs_made_from_held_out_walks_are_validated_and_tested_never_trained():
     from gaitrt_train.experiment import _split
 

@@ -34,6 +34,7 @@ class DataConfig:
     min_context: int = 30
     label_rule: str = "majority"  # or "last": a window is labelled by its last frame
     limit: int | None = None  # clips (a quick run)
+    mixed_trials: bool = False  # CMU's mixed trials too, labelled by their rule (gaitrt.labelling.MIXED_RULES); off: the data every split was made of before
 
 
 @dataclass(frozen=True)

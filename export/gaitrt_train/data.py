@@ -134,8 +134,10 @@ def _cache(key: str, build):
     return value
 
 
-def _entries(data_dir: Path, limit: int | None) -> list[ManifestEntry]:
-    entries = [e for e in read_manifest(data_dir) if e.label]
+def _entries(data_dir: Path, limit: int | None, mixed_trials: bool = False) -> list[ManifestEntry]:
+    """The labelled manifest rows; CMU's mixed trials only when asked for (they came later:
+    without them every split is the one the models before them were trained and scored on)."""
+    entries = [e for e in read_manifest(data_dir) if e.label and (mixed_trials or e.proposal != "mixed")]
     if limit is not None:
         entries = entries[:: max(1, len(entries) // limit)][:limit]
     return entries
@@ -154,21 +156,22 @@ def take_of_entry(entry: ManifestEntry, data_dir: Path, rate_hz: float) -> Take:
     return Take(name, entry.source, group_of(entry, data_dir), on_clock, labels, toes, [name])
 
 
-def shared_takes(data_dir: str | Path, rate_hz: float, use_cache: bool = True, limit: int | None = None) -> list[Take]:
-    """Every labelled recording of ../shared/data (its manifests) as a take."""
+def shared_takes(data_dir: str | Path, rate_hz: float, use_cache: bool = True, limit: int | None = None, mixed_trials: bool = False) -> list[Take]:
+    """Every labelled recording of ../shared/data (its manifests) as a take, CMU's mixed
+    trials with them when `mixed_trials`."""
     data_dir = Path(data_dir)
-    entries = _entries(data_dir, limit)
+    entries = _entries(data_dir, limit, mixed_trials)
     build = lambda: [take_of_entry(e, data_dir, rate_hz) for e in tqdm(entries, desc="takes", unit="file", leave=False)]  # noqa: E731
     if not use_cache:
         return build()
     return _cache(f"takes-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{len(entries)}", build)
 
 
-def shared_clips(data_dir: str | Path, rate_hz: float, use_cache: bool = True, limit: int | None = None, units: str = MODEL_UNITS, settings: dict | None = None) -> list[Clip]:
+def shared_clips(data_dir: str | Path, rate_hz: float, use_cache: bool = True, limit: int | None = None, units: str = MODEL_UNITS, settings: dict | None = None, mixed_trials: bool = False) -> list[Clip]:
     """Every labelled real recording of ../shared/data as a clip, in `units` (the models'
     body units by default; the classical baseline's strides use SI), with the extractor
     settings of `feature_settings` (a model's own when `settings` is its recorded ones)."""
-    takes = shared_takes(data_dir, rate_hz, use_cache, limit)
+    takes = shared_takes(data_dir, rate_hz, use_cache, limit, mixed_trials)
     chosen = feature_settings(units, settings)
     build = lambda: [clip_of_take(t, units, settings=chosen) for t in tqdm(takes, desc=f"features ({units})", unit="clip", leave=False)]  # noqa: E731
     if not use_cache:

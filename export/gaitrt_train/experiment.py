@@ -1,7 +1,8 @@
 """One experiment from a TOML config: data -> windows -> split -> train -> score -> export.
 
     [data]    source ("shared" or a folder of recordings with .labels.csv beside them), dir,
-              rate_hz, classes, window, stride, min_context, label_rule, limit (clips)
+              rate_hz, classes, window, stride, min_context, label_rule, limit (clips),
+              mixed_trials (CMU's mixed trials in or out)
     [augment] training material beyond the real recordings (optional): `joins` joined takes
               per performer (`gaitrt_train.joins`), `stairs` staircases and `steps` single
               steps from every level walk (`gaitrt_train.stairs`), and the `Augmentation` fields
@@ -9,8 +10,9 @@
               foot_down_m, rates_hz, noise_mm, gaps_per_minute, gap_s), seed
     [split]   kinds, any of: "recording" (by recording, stratified), "group:<g>" (leave one
               performer out: an HDM05 actor "bd", a CMU subject "cmu07"; "actor:<g>" is the
-              same), "source:<s>" (leave one source out), "folds:<source>:<k>/<n>" (the
-              source's performers in n folds, test on fold k), "random" (LEAKY); seed
+              same), "groups:<g>,<g>,..." (several performers out), "source:<s>" (leave
+              one source out), "folds:<source>:<k>/<n>" (the source's performers in n
+              folds, test on fold k), "random" (LEAKY); seed
     [model]   kinds (any of "cnn", "bitcn", "tcn", "streaming"), channels, kernel, head, ...
     [train]   TrainSettings fields
     [export]  onnx (true/false): the ONNX file of every run, with a parity check
@@ -60,8 +62,8 @@ def _clips(cfg: ExperimentConfig) -> tuple[list[Clip], list[Clip]]:
     data = cfg.data
     if data.source == "shared":
         data_dir = (cfg.base / data.dir).resolve()
-        real = shared_clips(data_dir, data.rate_hz, limit=data.limit)
-        takes = shared_takes(data_dir, data.rate_hz, limit=data.limit) if cfg.augment is not None else []
+        real = shared_clips(data_dir, data.rate_hz, limit=data.limit, mixed_trials=data.mixed_trials)
+        takes = shared_takes(data_dir, data.rate_hz, limit=data.limit, mixed_trials=data.mixed_trials) if cfg.augment is not None else []
     else:
         folder = (cfg.base / data.source).resolve()
         pairs = [(p, p.with_suffix(".labels.csv")) for p in sorted(folder.iterdir()) if p.suffix in (".csv", ".bvh", ".amc") and not p.name.endswith(".labels.csv") and p.with_suffix(".labels.csv").exists()]
@@ -75,10 +77,19 @@ def _clips(cfg: ExperimentConfig) -> tuple[list[Clip], list[Clip]]:
     return real, synthetic_clips(takes, a.augmentation, a.joins, a.seed, data.rate_hz, stairs=a.stairs, steps=a.steps)
 
 
+def trained_with_mixed_trials(metrics: dict) -> bool:
+    """Whether a run's data held CMU's mixed trials (runs from before they had a rule: no);
+    its splits are made over the clips `shared_clips(..., mixed_trials=this)` gives."""
+    return bool(metrics.get("config", {}).get("data", {}).get("mixed_trials", False))
+
+
 def real_split(kind: str, real: list[Clip], seed: int) -> tuple[list[int], list[int], list[int]]:
     """Indices of the real clips in train, validation and test for a split kind."""
     if kind == "recording":
         return split_by_recording(real, seed=seed)
+    if kind.startswith("groups:"):
+        names = set(kind.split(":", 1)[1].split(","))
+        return split_leave_group_out(real, lambda c: c.group in names, seed=seed)
     if kind.startswith(("actor:", "group:")):
         return split_leave_group_out(real, lambda c: c.group == kind.split(":", 1)[1], seed=seed)
     if kind.startswith("source:"):
@@ -89,7 +100,7 @@ def real_split(kind: str, real: list[Clip], seed: int) -> tuple[list[int], list[
         groups = sorted({c.group for c in real if c.source == source})
         held = set(groups[k::n])
         return split_leave_group_out(real, lambda c: c.source == source and c.group in held, seed=seed)
-    raise ConfigError(f"unknown split {kind!r} (recording, group:<g>, source:<s>, folds:<source>:<k>/<n>, random)")
+    raise ConfigError(f"unknown split {kind!r} (recording, group:<g>, groups:<g>,<g>, source:<s>, folds:<source>:<k>/<n>, random)")
 
 
 def _split(kind: str, clips: list[Clip], windows: Windows, seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

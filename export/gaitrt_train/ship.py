@@ -198,6 +198,16 @@ def _beside_lines(folds: dict, stairs_folds: dict, stairs_result: dict) -> list[
     return lines + [""] + _stairs_lines(stairs_result)
 
 
+def _mixed_trials_text(metrics: dict) -> str:
+    """How the shipped run's data took CMU's mixed trials (its own config says)."""
+    from .experiment import trained_with_mixed_trials
+
+    if trained_with_mixed_trials(metrics):
+        return ("CMU's `mixed` trials by their rule: navigation as walking, those in one place as standing and quasi-static work with only "
+                "their real jumps (the pelvis lifted faster than 1 m/s at take-off) as `jump`, walks on uneven terrain left out")
+    return "CMU's `mixed` trials are left out"
+
+
 def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None,
          stairs_runs: Path | None = None, stairs_people: Path | None = None, *, delay: Path | None = None, delay_model: Path | None = None,
          invariance: Path | None = None, other_seeds: tuple[Path, ...] = ()) -> str:
@@ -252,7 +262,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         *(_stairs_lines(stairs_result) if climbs else _beside_lines(folds, stairs_folds, stairs_result) if beside else []),
         "## Training data and licences", "", SOURCES, "",
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
-        "(CMU's `mixed` trials are left out; kicks too; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`; "
+        f"({_mixed_trials_text(window)}; kicks are left out; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`; "
         "in jump trials the figures below count only the jump itself as `jump`, from 0.2 s before take-off to 0.3 s after landing (the "
         "flight: both feet off the ground, found with the extractor's default contact thresholds), the crouch, walk-up and recovery left out; "
         "in quasi-static clips, where the pelvis stands still, upright and level before, after or while reaching or aiming, too: three rigid "

@@ -27,12 +27,22 @@ with the performer standing, so per frame:
    the clip are undecided (the turn of a movement), and so are the margins.
 5. Standing and quasi-static clips: frames where the pelvis moves faster than `MOVING_BASE`
    m/s (a step away) are undecided.
-6. Frames whose features are not valid (start-up, gaps) are undecided.
+6. CMU's mixed trials get the rule of what they hold (`MIXED_RULES`, by the activities in
+   the manifest's notes): navigation (forward, backward, sideways) is a walk; the trials
+   done in one place (jumps up to grab, reaching, tiptoeing, balancing; forward jumps and
+   turning around) are `IN_PLACE`: the quasi-static rule (standing where still and upright,
+   the work elsewhere, a step away undecided), and over it the jumps, but only flights whose
+   take-off lifts the pelvis faster than `JUMP_RISE` m/s (real jumps 1.4 to 2.5 m/s; the
+   feet's flicker of a walking step and a rise onto the toes 0 to 0.3, which stay as the
+   quasi-static rule says; a small hop, from `HOP_RISE`, undecided). The crouch before a
+   jump or hop and the recovery after it (`JUMP_CONTEXT_S`) are undecided, as in a jump
+   clip. Walks on uneven terrain get no class (they climb).
+7. Frames whose features are not valid (start-up, gaps) are undecided.
 
 Undecided is the empty label: it never enters training or scoring.
 
 `read_manifest` reads `MANIFEST.csv` and, when present, `cmu_subsets/MANIFEST.csv` (CMU's
-20 subjects; `mixed` trials get no class). Rows whose notes say the header's rate is
+20 subjects; its `mixed` trials by `MIXED_RULES`). Rows whose notes say the header's rate is
 suspect (CMU 16_01 and 16_02: "30 Hz" headers on 120 Hz captures, checked by their
 vertical motion: 0.28 Hz hops at 30 Hz would be implausibly slow, 1.1 Hz at 120 Hz is a
 jump rhythm) are read at `SUSPECT_RATE_HZ`.
@@ -58,6 +68,14 @@ CLASS_OF_PROPOSAL = {
     "quasi-static": "quasi-static",
     "other_hop": "jump",
 }
+IN_PLACE = "in-place"  # a mixed trial's rule, not a class: standing, quasi-static work and jumps
+# The activities of CMU's mixed trials (the manifest's "mixed:..." notes) -> their rule.
+MIXED_RULES = {
+    "jump,balance": IN_PLACE,
+    "jump-up-to-grab,reach,tiptoe": IN_PLACE,
+    "forward-jumps(playground),turn-around": IN_PLACE,
+    "walk-forward,backward,sideways": "walk",
+}
 LOCOMOTION = {"walk", "jog"}
 EDGE_STILL = LOCOMOTION | {"jump"}  # clips whose still edges are standing
 SUSPECT_RATE_HZ = 120.0
@@ -73,6 +91,9 @@ STANDING_S = 0.5
 FLIGHT_S = 0.08
 TAKEOFF_S = 0.2
 LANDING_S = 0.3
+JUMP_RISE = 1.0
+HOP_RISE = 0.5
+JUMP_CONTEXT_S = (1.0, 0.5)  # undecided before a jump's take-off and after its landing (in place)
 
 _BASE_VEL = [FEATURE_NAMES.index(f"base_vel_{a}") for a in "xy"]
 _BASE_RISE = FEATURE_NAMES.index("base_vel_z")
@@ -96,6 +117,9 @@ class ManifestEntry:
 
     @property
     def label(self) -> str | None:
+        """The `label_frames` rule of the clip: its class, or a mixed trial's rule."""
+        if self.proposal == "mixed":
+            return MIXED_RULES.get(self.notes.removeprefix("mixed:"))
         return CLASS_OF_PROPOSAL.get(self.proposal)
 
     @property
@@ -139,18 +163,45 @@ def true_runs(mask: np.ndarray) -> list[tuple[int, int]]:
     return list(zip(np.flatnonzero(edges == 1), np.flatnonzero(edges == -1)))
 
 
+def _flights(t: np.ndarray, features: np.ndarray, valid: np.ndarray) -> list[tuple[int, int]]:
+    """[start, end) of each flight of at least `FLIGHT_S`."""
+    flight = (features[:, _SUPPORT] == FLIGHT_PHASE) & valid
+    step = t[1] - t[0] if len(t) > 1 else 0.0
+    return [(a, b) for a, b in true_runs(flight) if t[b - 1] - t[a] + step >= FLIGHT_S]
+
+
+def _around(t: np.ndarray, runs: list[tuple[int, int]], before: float, after: float) -> np.ndarray:
+    """Frames from `before` s ahead of each run's start to `after` s past its end."""
+    around = np.zeros(len(t), bool)
+    for start, end in runs:
+        around |= (t >= t[start] - before) & (t <= t[end - 1] + after)
+    return around
+
+
 def _around_flights(t: np.ndarray, features: np.ndarray, valid: np.ndarray) -> np.ndarray:
     """Frames from `TAKEOFF_S` before each flight of at least `FLIGHT_S` to `LANDING_S` after it."""
-    around = np.zeros(len(t), bool)
-    flight = (features[:, _SUPPORT] == FLIGHT_PHASE) & valid
-    for start, end in true_runs(flight):
-        if t[end - 1] - t[start] + (t[1] - t[0] if len(t) > 1 else 0.0) >= FLIGHT_S:
-            around |= (t >= t[start] - TAKEOFF_S) & (t <= t[end - 1] + LANDING_S)
-    return around & valid
+    return _around(t, _flights(t, features, valid), TAKEOFF_S, LANDING_S) & valid
+
+
+def _jumps_in_place(t: np.ndarray, features: np.ndarray, valid: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """`out` (the quasi-static rule's labels) with the real jumps over it: flights whose
+    take-off (`TAKEOFF_S` before them, the flight itself) lifts the pelvis faster than
+    `JUMP_RISE`; around them and around smaller hops (from `HOP_RISE`), the crouch and the
+    recovery undecided."""
+    out = out.copy()
+    rise = features[:, _BASE_RISE]
+    lift = {(a, b): rise[(t >= t[a] - TAKEOFF_S) & (t <= t[b - 1])].max() for a, b in _flights(t, features, valid)}
+    real = [run for run, v in lift.items() if v >= JUMP_RISE]
+    out[_around(t, [run for run, v in lift.items() if v >= HOP_RISE], *JUMP_CONTEXT_S)] = UNLABELLED
+    out[_around(t, real, TAKEOFF_S, LANDING_S) & valid] = "jump"
+    return out
 
 
 def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndarray) -> np.ndarray:
-    """Per-frame labels of a clip whose whole-clip class is `label` (rules in the module doc)."""
+    """Per-frame labels of a clip whose whole-clip class is `label`, or of a mixed trial
+    whose rule is `IN_PLACE` (rules in the module doc)."""
+    if label == IN_PLACE:
+        return _jumps_in_place(t, features, valid, label_frames("quasi-static", t, features, valid))
     n = len(t)
     out = np.full(n, label, dtype=object)
     base_speed = np.hypot(*features[:, _BASE_VEL].T)
