@@ -258,6 +258,21 @@ def test_evaluate_scores_the_bundled_models_on_held_out_clips():
         assert metrics["accuracy"] > 0.5  # five classes: a broken evaluation (misaligned labels, wrong units) scores near chance, 0.2
 
 
+def test_evaluate_makes_the_split_over_cmus_mixed_trials_when_told_the_model_had_them():
+    from click.testing import CliRunner
+
+    from gaitrt.cli import main
+    from gaitrt.model import bundled_model_path
+
+    data_path("cmu_subsets/14/14_07.bvh")
+    r = CliRunner().invoke(main, ["evaluate", str(bundled_model_path("gaitrt-window.onnx")), "--data", str(DATA), "--split", "groups:cmu14,cmu02", "--mixed-trials"])
+    assert r.exit_code == 0, r.output
+    with_them = json.loads(r.stdout)
+    r = CliRunner().invoke(main, ["evaluate", str(bundled_model_path("gaitrt-window.onnx")), "--data", str(DATA), "--split", "groups:cmu14,cmu02"])
+    assert r.exit_code == 0, r.output
+    assert with_them["n"] > json.loads(r.stdout)["n"]  # cmu14 has only mixed trials, cmu02 one of four
+
+
 # --- the leave-one-group-out splits ------------------------------------------------------
 
 def test_synthetic_clips_train_only_when_every_part_is_in_training():

@@ -27,15 +27,16 @@ def train(config: Path, out: Path, resume: bool) -> None:
 @click.command()
 @click.argument("model", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--data", "data_dir", type=click.Path(file_okay=False, path_type=Path), default=data_dir, show_default="$GAITRT_DATA, else ../shared/data", help="Folder with MANIFEST.csv.")
-@click.option("--split", default="recording", show_default=True, help="Which clips to score: the test part of a split ('recording', 'group:<performer>', 'source:<source>', 'folds:<source>:<k>/<n>'), or 'all'.")
+@click.option("--split", default="recording", show_default=True, help="Which clips to score: the test part of a split ('recording', 'group:<performer>', 'groups:<p>,<p>', 'source:<source>', 'folds:<source>:<k>/<n>'), or 'all'.")
 @click.option("--seed", type=int, default=0, show_default=True)
-def evaluate(model: Path, data_dir: Path, split: str, seed: int) -> None:
+@click.option("--mixed-trials", is_flag=True, help="The model was trained with `[data] mixed_trials = true`: its splits are made over CMU's mixed trials too.")
+def evaluate(model: Path, data_dir: Path, split: str, seed: int, mixed_trials: bool) -> None:
     """Score an exported MODEL (window or streaming ONNX) on the shared recordings."""
     import json
 
     from .evaluate import evaluate_model
 
-    metrics = evaluate_model(model, data_dir, split, seed)
+    metrics = evaluate_model(model, data_dir, split, seed, mixed_trials)
     click.echo(json.dumps({k: v for k, v in metrics.items() if k != "confusion"}, indent=1))
 
 

@@ -15,10 +15,12 @@ from .metrics import scores
 from .windows import make_windows
 
 
-def evaluate_model(path: Path, data_dir: Path, split: str = "recording", seed: int = 0) -> dict:
+def evaluate_model(path: Path, data_dir: Path, split: str = "recording", seed: int = 0, mixed_trials: bool = False) -> dict:
+    """Scores on the split's test part, the split made over the clips the model was trained
+    with (`mixed_trials`: CMU's mixed trials among them, as its `[data]` said)."""
     model = load_model(path)
     info = model.info
-    clips = shared_clips(data_dir, info.rate_hz, units=info.units, settings=info.feature_config)  # the features the model was trained on
+    clips = shared_clips(data_dir, info.rate_hz, units=info.units, settings=info.feature_config, mixed_trials=mixed_trials)  # the features the model was trained on
     from .experiment import real_split
 
     chosen = list(range(len(clips))) if split == "all" else real_split(split, clips, seed)[2]
