@@ -87,11 +87,9 @@ def real_split(kind: str, real: list[Clip], seed: int) -> tuple[list[int], list[
     """Indices of the real clips in train, validation and test for a split kind."""
     if kind == "recording":
         return split_by_recording(real, seed=seed)
-    if kind.startswith("groups:"):
+    if kind.startswith(("actor:", "group:", "groups:")):  # one performer, or several by name
         names = set(kind.split(":", 1)[1].split(","))
         return split_leave_group_out(real, lambda c: c.group in names, seed=seed)
-    if kind.startswith(("actor:", "group:")):
-        return split_leave_group_out(real, lambda c: c.group == kind.split(":", 1)[1], seed=seed)
     if kind.startswith("source:"):
         return split_leave_group_out(real, lambda c: c.source == kind.split(":", 1)[1], seed=seed)
     if kind.startswith("folds:"):
