@@ -99,3 +99,26 @@ def test_the_card_says_how_the_shipped_run_took_cmus_mixed_trials():
 
     assert "by their rule" in _mixed_trials_text({"config": {"data": {"mixed_trials": True}}})
     assert _mixed_trials_text({"config": {"data": {}}}) == "CMU's `mixed` trials are left out"  # runs from before they had a rule
+
+
+def test_a_new_default_beside_kept_stairs_files_carries_their_rows_and_sections_over(tmp_path):
+    runs = _runs(tmp_path, GAIT)
+    previous = "\n".join(["# gaitrt bundled models", "", "| file | engine | architecture | parameters |", "|---|---|---|---|",
+                          "| gaitrt-streaming.onnx | streaming (default) | old | 1 |", "| gaitrt-stairs-window.onnx | window, `--label-set stairs` | the stairs TCN | 7 |", "",
+                          "## The stairs label set (`--label-set stairs`), beside the default", "", "they score **0.687** against the default's **0.715**", "",
+                          "## Stairs and steps (made from real walks)", "", "| SIMULATED walker | 0.748 |", "", "## Training data and licences", "", "old sources"])
+    text = card(runs, None, "streaming", None, None, kept_stairs=previous)
+    assert "| gaitrt-stairs-window.onnx | window, `--label-set stairs` | the stairs TCN | 7 |" in text and "| old | 1 |" not in text
+    assert "unchanged from the previous build" in text and "**0.687** against the default's **0.715**" in text and "| SIMULATED walker | 0.748 |" in text
+    assert text.count("## Training data and licences") == 1 and "old sources" not in text
+    with pytest.raises(ValueError, match="no stairs label set to keep"):
+        card(runs, None, "streaming", None, None, kept_stairs="# a card without stairs\n")
+
+
+def test_the_card_says_which_held_out_sets_lack_which_classes_from_the_figures():
+    from gaitrt_train.ship import _absent_text
+
+    folds = {"a": {"split": "group:bd", "per_class_f1": {"stand": 0.9, "jump": 0.8}}, "b": {"split": "source:x", "per_class_f1": {"stand": 0.9}},
+             "r": {"split": "recording", "per_class_f1": {}}}  # the recording split is not a held-out group
+    assert _absent_text(folds, ["stand", "jump"]) == " (a '-' is a class it does not hold: source:x no jump)"
+    assert _absent_text({"a": folds["a"]}, ["stand", "jump"]) == ""

@@ -6,7 +6,8 @@ RUNS is a `gaitrt train` output folder; the honest recording-wise runs of the TC
 engine) and the streaming TCN are shipped, with the classical KNN from DIR when given. The
 card's figures come from the benchmarks' results named by the options (`--help`), e.g.
 `--other-seeds A.json B.json`: the leave-one-group-out folds trained again with other seeds,
-their means beside the table's.
+their means beside the table's. `--keep-stairs` ships a new default beside the stairs files
+already in the package, their card rows and sections carried over from the current card.
 """
 
 from __future__ import annotations
@@ -42,6 +43,13 @@ def _people_table(people: dict, classes: list[str]) -> list[str]:
         held = "(beside it) the recording split: people on both sides" if r["split"] == "recording" else r["split"]
         lines.append(f"| {held} | {r['model']} | {r['recordings']} | {r['frames']:,} | **{r['macro_f1']:.3f}** | {f1} | {r['window_macro_f1']:.3f} |")
     return lines
+
+
+def _absent_text(folds: dict, classes: list[str]) -> str:
+    """Which held-out sets lack which classes (the table's '-'), from the figures themselves."""
+    absent = [f"{r['split']} no {', '.join(c for c in classes if c not in r['per_class_f1'])}" for r in _logo(folds)
+              if any(c not in r["per_class_f1"] for c in classes)]
+    return f" (a '-' is a class it does not hold: {'; '.join(absent)})" if absent else ""
 
 
 def _logo(folds: dict) -> list[dict]:
@@ -198,6 +206,22 @@ def _beside_lines(folds: dict, stairs_folds: dict, stairs_result: dict) -> list[
     return lines + [""] + _stairs_lines(stairs_result)
 
 
+KEPT_STAIRS_NOTE = ("These two files are unchanged from the previous build (trained before the default took CMU's mixed trials); this "
+                    "section and the next are that build's, and the default they are compared with here is that build's default.")
+
+
+def _kept_stairs(previous_card: str) -> tuple[list[str], list[str]]:
+    """The stairs label set's rows of the file table and its two sections, from the card the
+    stairs files shipped with: for a build that ships a new default beside unchanged stairs
+    files (`--keep-stairs`), whose figures are not on disk to be made again."""
+    rows = [line for line in previous_card.splitlines() if line.startswith("| gaitrt-stairs-")]
+    start, end = previous_card.find("## The stairs label set"), previous_card.find("## Training data")
+    if not rows or start < 0 or end < start:
+        raise ValueError("--keep-stairs: the current model card has no stairs label set to keep")
+    heading, *body = previous_card[start:end].rstrip().splitlines()
+    return rows, [heading, "", KEPT_STAIRS_NOTE, *body, ""]
+
+
 def _mixed_trials_text(metrics: dict) -> str:
     """How the shipped run's data took CMU's mixed trials (its own config says)."""
     from .experiment import trained_with_mixed_trials
@@ -210,7 +234,7 @@ def _mixed_trials_text(metrics: dict) -> str:
 
 def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None,
          stairs_runs: Path | None = None, stairs_people: Path | None = None, *, delay: Path | None = None, delay_model: Path | None = None,
-         invariance: Path | None = None, other_seeds: tuple[Path, ...] = ()) -> str:
+         invariance: Path | None = None, other_seeds: tuple[Path, ...] = (), kept_stairs: str | None = None) -> str:
     table = json.loads((runs / "table.json").read_text())
     honest = [m for m in table.values() if not m["leaky"]]
     leaky = [m for m in table.values() if m["leaky"]]
@@ -220,7 +244,8 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
     row = lambda m: f"| {m['model']} | {m['split']}{' (LEAKY)' if m['leaky'] else ''} | {m['train_loss']:.3f} | {m['val_loss']:.3f} | {m['accuracy']:.3f} | {m['precision']:.3f} | {m['recall']:.3f} | {m['f1']:.3f} | {m['mcc']:.3f} |"  # noqa: E731
     folds = json.loads(people.read_text())["folds"] if people is not None and people.exists() else {}
     climbs = set(STAIRS) <= set(classes)
-    beside = stairs_runs is not None
+    kept_rows, kept_sections = _kept_stairs(kept_stairs) if kept_stairs is not None and stairs_runs is None else ([], [])
+    beside = stairs_runs is not None or bool(kept_rows)
     stairs_result = json.loads(stairs.read_text()) if (climbs or beside) and stairs is not None and stairs.exists() else {}
     stairs_folds = json.loads(stairs_people.read_text())["folds"] if beside and stairs_people is not None and stairs_people.exists() else {}
     if climbs:
@@ -237,7 +262,8 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "| gaitrt-streaming.offline.onnx | (the streaming model's offline graph: `Classifier.classify`, `gaitrt classify`) | the same weights over many frames per call, its state carried across calls; tied to the streaming file by the weights' SHA-256 | (the same) |",
         f"| gaitrt-window.onnx | window | the paper's TCN, channels {window['architecture']['channels']}, kernel {window['architecture']['kernel']}, window {window['architecture']['context']}{_head_and_inputs(window)} | {window['parameters']:,} |",
     ]
-    if beside:
+    lines += kept_rows
+    if stairs_runs is not None:
         stairs_window = json.loads((stairs_runs / "recording" / "tcn" / "metrics.json").read_text())
         stairs_stream = json.loads((stairs_runs / "recording" / streaming_run / "metrics.json").read_text())
         lines += [f"| gaitrt-stairs-streaming.onnx (+ .offline.onnx) | streaming, `--label-set stairs` | the streaming TCN, channels {stairs_stream['architecture']['channels']}, with the stairs classes{_head_and_inputs(stairs_stream)} | {stairs_stream['parameters']:,} |",
@@ -255,11 +281,11 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "Leave-one-group-out: each HDM05 actor, the Bandai source as a whole, CMU's subjects in two halves; the model of each row never saw "
         "any recording of the held-out people (nor any augmented or joined take made from them). Scored frame by frame through the runtime "
         "(`benches/bench_people.py`: window engine, hop 10, the command line's hysteresis of 12 frames) against the rule-based labels; "
-        "macro-F1 over the classes each test set holds (a '-' is a class it does not hold: CMU has no quasi-static work, Bandai no jumps).", "",
+        f"macro-F1 over the classes each test set holds{_absent_text(folds, classes)}.", "",
         *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
         _verdict(folds), *_seeds_lines(folds, [json.loads(o.read_text()) for o in other_seeds]),
         "Confusion matrices per fold: `docs/figures/` in the repository.", "",
-        *(_stairs_lines(stairs_result) if climbs else _beside_lines(folds, stairs_folds, stairs_result) if beside else []),
+        *(_stairs_lines(stairs_result) if climbs else kept_sections or _beside_lines(folds, stairs_folds, stairs_result) if beside else []),
         "## Training data and licences", "", SOURCES, "",
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
         f"({_mixed_trials_text(window)}; kicks are left out; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`; "
@@ -312,6 +338,7 @@ def main() -> None:
     ap.add_argument("--stairs", type=Path, help="benches/results/stairs.json: the stairs classes' figures (a model that knows them)")
     ap.add_argument("--stairs-runs", type=Path, help="a training folder of stairs models shipped beside the default (the stairs label set)")
     ap.add_argument("--stairs-people", type=Path, help="bench_people's results for --stairs-runs (the comparison on the classes both know)")
+    ap.add_argument("--keep-stairs", action="store_true", help="leave the shipped stairs label set's files as they are and carry their card sections over (a new default beside them)")
     ap.add_argument("--delay", type=Path, help="benches/results/delay.json (suite.py --delay-only: the shipped models)")
     ap.add_argument("--delay-model", type=Path, help="benches/results/delay-model.json (suite.py --delay-only --delay-model: a fold's model)")
     ap.add_argument("--other-seeds", type=Path, nargs="*", default=[], help="bench_people results of the same folds trained with other seeds (every fold in each)")
@@ -323,9 +350,11 @@ def main() -> None:
         _ship_pair(args.stairs_runs, args.streaming, LABEL_SETS["stairs"])
     if args.classical:
         shutil.copy(args.classical / "gaitrt-classical.npz", PACKAGE_MODELS / "gaitrt-classical.npz")
-    (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical, args.streaming, args.people, args.stairs, args.stairs_runs, args.stairs_people,
+    kept = (PACKAGE_MODELS / "MODEL_CARD.md").read_text() if args.keep_stairs else None
+    bundled_knn = PACKAGE_MODELS if (PACKAGE_MODELS / "gaitrt-classical.npz").is_file() else None  # stays when no new one is given
+    (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical or bundled_knn, args.streaming, args.people, args.stairs, args.stairs_runs, args.stairs_people,
                                                         delay=args.delay, delay_model=args.delay_model, invariance=args.invariance,
-                                                        other_seeds=tuple(args.other_seeds)))
+                                                        other_seeds=tuple(args.other_seeds), kept_stairs=kept))
     print(f"shipped to {PACKAGE_MODELS}")
 
 
