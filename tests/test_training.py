@@ -325,3 +325,59 @@ def test_stairs_made_from_held_out_walks_are_validated_and_tested_never_trained(
     assert not {n.split("#")[0] for n in names[0] if "#" in n} & (real_names[1] | real_names[2])
 
 
+
+
+def test_the_distilled_loss_is_the_labels_loss_with_one_hot_teachers_and_mixes_by_its_share():
+    from gaitrt_train.train import distilled_loss
+
+    g = torch.Generator().manual_seed(0)
+    logits, y = torch.randn(16, 3, generator=g), torch.randint(0, 3, (16,), generator=g)
+    weights = torch.tensor([1.0, 2.0, 5.0])
+    hard = torch.nn.functional.cross_entropy(logits, y, weight=weights)
+    one_hot = torch.nn.functional.one_hot(y, 3).float()
+    assert torch.allclose(distilled_loss(logits, y, one_hot, weights, 0.7), hard)
+    uniform = torch.full((16, 3), 1 / 3)
+    assert torch.allclose(distilled_loss(logits, y, uniform, weights, 0.0), hard)
+    mixed = distilled_loss(logits, y, uniform, weights, 0.5)
+    assert torch.allclose(mixed, 0.5 * hard + 0.5 * distilled_loss(logits, y, uniform, weights, 1.0))
+
+
+def test_a_window_model_trains_on_its_teachers_probabilities_of_the_same_split(tmp_path):
+    from click.testing import CliRunner
+
+    from gaitrt_train.config import load_experiment_config
+    from gaitrt_train.experiment import teacher_probabilities
+    from gaitrt_train.windows import Windows
+
+    from gaitrt.cli import main
+    from gaitrt.errors import ConfigError
+
+    data_path(HDM05_JOG)
+    text = (EXPORT / "configs" / "smoke.toml").read_text().replace('dir = "../../../shared/data"', f'dir = "{DATA}"').replace('kinds = ["tcn", "streaming"]', 'kinds = ["tcn"]')
+    (tmp_path / "teacher.toml").write_text(text)
+    r = CliRunner().invoke(main, ["train", "--config", str(tmp_path / "teacher.toml"), "-o", str(tmp_path / "teacher")])
+    assert r.exit_code == 0, r.output
+    # the teacher's probabilities are its exported model's, one row per window, summing to one
+    run = tmp_path / "teacher" / "recording" / "tcn"
+    metrics = json.loads((run / "metrics.json").read_text())
+    classes = metrics["config"]["data"]["classes"]
+    x = np.random.default_rng(0).normal(size=(5, 34, 200)).astype(np.float32)
+    soft = teacher_probabilities([tmp_path / "teacher"], Path("recording/tcn"), Windows(x, np.zeros(5, int), np.zeros(5, int), np.full(5, 200), np.full(5, 200)), classes)
+    assert soft.shape == (5, len(classes)) and np.allclose(soft.sum(1), 1.0, atol=1e-5)
+    # the student (paths relative to its config) records what it learnt from
+    (tmp_path / "student.toml").write_text(text.replace("[train]", '[train]\nteachers = ["teacher"]\ndistil_weight = 0.5'))
+    r = CliRunner().invoke(main, ["train", "--config", str(tmp_path / "student.toml"), "-o", str(tmp_path / "student")])
+    assert r.exit_code == 0, r.output
+    student = json.loads((tmp_path / "student" / "recording" / "tcn" / "metrics.json").read_text())
+    assert student["config"]["train"]["teachers"] == ["teacher"] and student["config"]["train"]["distil_weight"] == 0.5
+    # a teacher without the run, a streaming student, a share out of range: clear errors
+    (tmp_path / "lost.toml").write_text(text.replace("[train]", '[train]\nteachers = ["nowhere"]'))
+    r = CliRunner().invoke(main, ["train", "--config", str(tmp_path / "lost.toml"), "-o", str(tmp_path / "lost")])
+    assert r.exit_code != 0 and "nowhere/recording/tcn/metrics.json not found" in r.output and "Traceback" not in r.output
+    (tmp_path / "streaming.toml").write_text(text.replace('kinds = ["tcn"]', 'kinds = ["streaming"]').replace("[train]", '[train]\nteachers = ["teacher"]'))
+    with pytest.raises(ConfigError, match="teachers are for window models"):
+        load_experiment_config(tmp_path / "streaming.toml")
+    (tmp_path / "share.toml").write_text(text.replace("[train]", '[train]\nteachers = ["teacher"]\ndistil_weight = 1.5'))
+    with pytest.raises(ConfigError, match="distil_weight must be between 0 and 1"):
+        load_experiment_config(tmp_path / "share.toml")
+    shutil.rmtree(tmp_path / "teacher"), shutil.rmtree(tmp_path / "student")

@@ -139,12 +139,15 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
     model = dict(raw.get("model", {}))
     own = {k: model.pop(k) for k in ("kinds", "tag", "init_from") if k in model}
     _check_keys(path, "[model]", model, {f.name for f in fields(Architecture)} - {"kind", "context", "extra"})
+    train = _typed(path, "train", TrainSettings, raw.get("train", {}))
+    if train.teachers and "streaming" in own.get("kinds", ()):
+        raise ConfigError(f"{path}: [train] teachers are for window models; a streaming model trains on streams the teachers do not score")
     return ExperimentConfig(
         path=path,
         data=_typed(path, "data", DataConfig, raw.get("data", {})),
         split=_typed(path, "split", SplitConfig, raw.get("split", {})),
         model=ModelConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in own.items()}, architecture={k: tuple(v) if isinstance(v, list) else v for k, v in model.items()}),
-        train=_typed(path, "train", TrainSettings, raw.get("train", {})),
+        train=train,
         export=_typed(path, "export", ExportConfig, raw.get("export", {})),
         augment=augment,
     )

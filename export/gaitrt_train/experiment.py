@@ -77,6 +77,33 @@ def _clips(cfg: ExperimentConfig) -> tuple[list[Clip], list[Clip]]:
     return real, synthetic_clips(takes, a.augmentation, a.joins, a.seed, data.rate_hz, stairs=a.stairs, steps=a.steps)
 
 
+def teacher_probabilities(teachers: list[Path], run: Path, windows: Windows, classes: list[str]) -> np.ndarray:
+    """The averaged class probabilities that the same run (`run`: SPLIT/MODEL) of other
+    trainings gives every window: distillation's second target. Each teacher is its own
+    exported model (its normalisation inside), so it saw none of the split's held-out people."""
+    import onnxruntime as ort
+
+    total = np.zeros((len(windows), len(classes)), np.float32)
+    for folder in teachers:
+        metrics_path = folder / run / "metrics.json"
+        if not metrics_path.is_file():
+            raise ConfigError(f"[train] teachers: {metrics_path} not found (every teacher needs the run {run})")
+        metrics = json.loads(metrics_path.read_text())
+        onnx_path = metrics_path.parent / Path(metrics.get("onnx", "")).name
+        if not onnx_path.is_file():
+            raise ConfigError(f"[train] teachers: {metrics_path.parent} has no exported model")
+        options = ort.SessionOptions()
+        options.intra_op_num_threads = 1
+        session = ort.InferenceSession(str(onnx_path), options, providers=["CPUExecutionProvider"])
+        theirs = json.loads(session.get_modelmeta().custom_metadata_map.get("gaitrt.classes", "[]"))
+        if theirs != list(classes):
+            raise ConfigError(f"[train] teachers: {onnx_path} knows {theirs}, this training {list(classes)}")
+        for start in range(0, len(windows), 256):
+            batch = np.ascontiguousarray(windows.x[start : start + 256].transpose(0, 2, 1))  # (N, window, F), as the runtime feeds it
+            total[start : start + 256] += session.run(None, {"window": batch})[0]
+    return total / len(teachers)
+
+
 def trained_with_mixed_trials(metrics: dict) -> bool:
     """Whether a run's data held CMU's mixed trials (runs from before they had a rule: no);
     its splits are made over the clips `shared_clips(..., mixed_trials=this)` gives."""
@@ -203,8 +230,10 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
             stream = None
             if kind == "streaming":
                 stream = (StreamingBatches(train_w, clips, classes, length, settings.warmup), StreamingBatches(val_w, clips, classes, length, settings.warmup))
+            teachers = [(cfg.base / folder).resolve() for folder in settings.teachers]
+            soft = teacher_probabilities(teachers, run_dir.relative_to(out), train_w, list(classes)) if teachers else None
             t0 = time.perf_counter()
-            history = fit(model, train_w, val_w, len(classes), settings, run_dir, stream, resume=resume)
+            history = fit(model, train_w, val_w, len(classes), settings, run_dir, stream, resume=resume, soft=soft)
             if not distributed.world().main:
                 continue  # under torchrun the first process scores, exports and writes
             test_stream = StreamingBatches(test_w, clips, classes, length, settings.warmup) if stream else None

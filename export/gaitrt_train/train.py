@@ -75,6 +75,14 @@ class TrainSettings:
     # against the plateau's 0.723 with the same seed and install (its trainings 0.715 to
     # 0.764); plateau in every shipped config.
     schedule: str = "plateau"
+    # Distillation (Hinton et al. 2015): `gaitrt train` output folders of other trainings of
+    # the same splits (other seeds, paths relative to the config), whose window models'
+    # averaged probabilities on each training window are a second target beside its label,
+    # with `distil_weight` of the loss. Why: the average of two trainings scores 0.02 to 0.03
+    # above its members on people never seen (README, "CMU's mixed trials"), at twice the
+    # per-frame cost; a student of it costs one model. Window models only; none in a shipped config.
+    teachers: list[str] = field(default_factory=list)
+    distil_weight: float = 0.5
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -87,6 +95,8 @@ class TrainSettings:
         _check_class_weight_power(self.class_weight_power)
         if self.schedule not in SCHEDULES:
             raise ConfigError(f"[train] schedule must be 'plateau' or 'cosine', got {self.schedule!r}")
+        if not 0.0 <= self.distil_weight <= 1.0:
+            raise ConfigError(f"[train] distil_weight must be between 0 and 1, got {self.distil_weight}")
 
 
 MONITORS = ("loss", "macro_f1")
@@ -169,10 +179,24 @@ class StreamingBatches:
         return x, torch.from_numpy(np.stack(ys).astype(np.int64)), torch.from_numpy(np.stack(masks))[:, None]
 
 
-def _loss(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, weights: torch.Tensor, streaming: bool, frames: torch.Tensor | None, mask: torch.Tensor | None = None, reduction: str = "mean"):
-    """(loss, logits): window logits (B, C), or streaming logits at `frames` (B, T', C)."""
+def distilled_loss(logits: torch.Tensor, y: torch.Tensor, soft: torch.Tensor, weights: torch.Tensor, share: float) -> torch.Tensor:
+    """The labels' class-weighted cross-entropy and the teachers' (their probabilities as the
+    target, each window weighted by its label's class weight as the labels' term is), mixed
+    by `share`. With one-hot teachers it is the labels' loss."""
+    hard = F.cross_entropy(logits, y, weight=weights)
+    w = weights[y]
+    teachers = (w * -(soft * F.log_softmax(logits, 1)).sum(1)).sum() / w.sum()
+    return (1.0 - share) * hard + share * teachers
+
+
+def _loss(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, weights: torch.Tensor, streaming: bool, frames: torch.Tensor | None, mask: torch.Tensor | None = None, reduction: str = "mean",
+          soft: torch.Tensor | None = None, share: float = 0.0):
+    """(loss, logits): window logits (B, C), or streaming logits at `frames` (B, T', C);
+    with `soft` (the teachers' probabilities, B x C) the distilled loss."""
     if not streaming:
         logits = model(x)
+        if soft is not None:
+            return distilled_loss(logits, y, soft, weights, share), logits
         return F.cross_entropy(logits, y, weight=weights, reduction=reduction), logits
     logits = model.model.sequence(model.normalise(x), frames, mask)  # (B, T', C)
     target = y[:, frames]
@@ -182,13 +206,13 @@ def _loss(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, weights: tor
 class Objective(torch.nn.Module):
     """The training loss as a module's forward, so DDP sees every forward it must synchronise."""
 
-    def __init__(self, model: torch.nn.Module, weights: torch.Tensor, streaming: bool, frames: torch.Tensor | None):
+    def __init__(self, model: torch.nn.Module, weights: torch.Tensor, streaming: bool, frames: torch.Tensor | None, share: float = 0.0):
         super().__init__()
-        self.model, self.streaming, self.frames = model, streaming, frames
+        self.model, self.streaming, self.frames, self.share = model, streaming, frames, share
         self.register_buffer("weights", weights)
 
-    def forward(self, x: torch.Tensor, y: torch.Tensor, mask: torch.Tensor | None) -> torch.Tensor:
-        return _loss(self.model, x, y, self.weights, self.streaming, self.frames, mask)[0]
+    def forward(self, x: torch.Tensor, y: torch.Tensor, mask: torch.Tensor | None, soft: torch.Tensor | None = None) -> torch.Tensor:
+        return _loss(self.model, x, y, self.weights, self.streaming, self.frames, mask, soft=soft, share=self.share)[0]
 
 
 def _batches(n: int, size: int, rng: np.random.Generator | None):
@@ -206,10 +230,14 @@ def fit(
     run_dir: Path,
     stream_data: tuple[StreamingBatches, StreamingBatches] | None = None,
     resume: bool = False,
+    soft: np.ndarray | None = None,
 ) -> dict:
     """Train `model` (a `Normalised` GaitTCN) and keep the best weights by validation loss.
     Writes `run_dir/checkpoint.pt` every epoch and returns the history. Under torchrun, the
-    processes share each batch (`distributed`)."""
+    processes share each batch (`distributed`). `soft`: the teachers' probabilities of every
+    training window (window models; `settings.distil_weight` of the loss)."""
+    if soft is not None and (stream_data is not None or soft.shape[0] != len(train)):
+        raise ValueError("teachers' probabilities are for a window model's training windows, one row each")
     seed_everything(settings.seed, settings.threads)
     w = distributed.world()
     run_dir.mkdir(parents=True, exist_ok=True)
@@ -240,7 +268,7 @@ def fit(
         total = length + settings.warmup
         scored = torch.linspace(total - length, total - 1, settings.loss_frames).round().long()
     stale = 0 if start_epoch == 0 else start_epoch - 1 - best["epoch"]
-    objective = distributed.wrap(Objective(model, weights, streaming, scored), w)
+    objective = distributed.wrap(Objective(model, weights, streaming, scored, settings.distil_weight if soft is not None else 0.0), w)
     average = weight_average(model, settings.weight_average) if settings.weight_average is not None else None
     if average is not None and resume and checkpoint.exists() and saved.get("average") is not None:
         average.load_state_dict(saved["average"])
@@ -255,7 +283,7 @@ def fit(
                 continue  # batch norm needs two samples in every process's share
             mine = w.share(rows)
             x, y, mask = stream_data[0].get(mine) if streaming else (torch.from_numpy(train.x[mine]), torch.from_numpy(train.y[mine]), None)
-            loss = objective(x, y, mask)
+            loss = objective(x, y, mask, torch.from_numpy(soft[mine]) if soft is not None else None)
             opt.zero_grad()
             loss.backward()
             opt.step()
