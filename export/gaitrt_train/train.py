@@ -81,6 +81,8 @@ class TrainSettings:
     # with `distil_weight` of the loss. Why: the average of two trainings scores 0.02 to 0.03
     # above its members on people never seen (README, "CMU's mixed trials"), at twice the
     # per-frame cost; a student of it costs one model. Window models only; none in a shipped config.
+    # Measured at 0.5 with two teachers on the six leave-one-group-out folds, one seed: mean
+    # frame macro-F1 0.687 against its teachers' average 0.696 and the same recipe's 0.700.
     teachers: list[str] = field(default_factory=list)
     distil_weight: float = 0.5
     extra: dict = field(default_factory=dict)
