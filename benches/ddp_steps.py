@@ -16,7 +16,8 @@ import torch
 
 from gaitrt_train import distributed
 from gaitrt_train.models import Architecture
-from gaitrt_train.train import Objective, build_model
+from gaitrt_train.losses import Objective
+from gaitrt_train.train import build_model
 
 BATCH, LENGTH, WARMUP = 64, 200, 200
 

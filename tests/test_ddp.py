@@ -17,7 +17,8 @@ import pytest
 torch = pytest.importorskip("torch")
 
 from ddp_setup import BATCH, data, fresh_model, settings  # noqa: E402
-from gaitrt_train.train import Objective, class_weights, seed_everything  # noqa: E402
+from gaitrt_train.losses import Objective, class_weights  # noqa: E402
+from gaitrt_train.train import seed_everything  # noqa: E402
 
 HERE = Path(__file__).resolve().parent
 

@@ -208,7 +208,8 @@ def test_validation_builds_no_autograd_graph():
     # evaluate_loss once ran with gradients on: a graph per validation batch, and a warning.
     import warnings
 
-    from gaitrt_train.train import TrainSettings, build_model, class_weights, evaluate_loss
+    from gaitrt_train.losses import class_weights
+    from gaitrt_train.train import TrainSettings, build_model, evaluate_loss
     from gaitrt_train.windows import Windows
 
     rng = np.random.default_rng(0)
@@ -224,7 +225,8 @@ def test_validation_builds_no_autograd_graph():
 
 def test_class_weights_are_the_inverse_frequency_to_the_configured_power(tmp_path):
     from gaitrt_train.config import load_experiment_config
-    from gaitrt_train.train import TrainSettings, class_weights
+    from gaitrt_train.losses import class_weights
+    from gaitrt_train.train import TrainSettings
 
     y = np.array([0] * 80 + [1] * 16 + [3] * 4)  # class 2 absent
     full = class_weights(y, 4).numpy()
@@ -328,7 +330,7 @@ def test_stairs_made_from_held_out_walks_are_validated_and_tested_never_trained(
 
 
 def test_the_distilled_loss_is_the_labels_loss_with_one_hot_teachers_and_mixes_by_its_share():
-    from gaitrt_train.train import distilled_loss
+    from gaitrt_train.losses import distilled_loss
 
     g = torch.Generator().manual_seed(0)
     logits, y = torch.randn(16, 3, generator=g), torch.randint(0, 3, (16,), generator=g)
@@ -346,7 +348,7 @@ def test_a_window_model_trains_on_its_teachers_probabilities_of_the_same_split(t
     from click.testing import CliRunner
 
     from gaitrt_train.config import load_experiment_config
-    from gaitrt_train.experiment import teacher_probabilities
+    from gaitrt_train.distil import teacher_probabilities
     from gaitrt_train.windows import Windows
 
     from gaitrt.cli import main

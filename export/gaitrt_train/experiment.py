@@ -45,6 +45,7 @@ from .config import ExperimentConfig, load_experiment_config
 from .data import Clip, shared_clips, shared_takes, synthetic_clips, user_takes, clip_of_take
 from .metrics import scores
 from .models import Architecture
+from .distil import teacher_probabilities
 from .train import StreamingBatches, TrainSettings, build_model, fit, fit_normalisation, predict
 from .windows import Windows, make_windows, split_by_recording, split_leave_group_out, split_random_windows
 
@@ -75,33 +76,6 @@ def _clips(cfg: ExperimentConfig) -> tuple[list[Clip], list[Clip]]:
         return real, []
     a = cfg.augment
     return real, synthetic_clips(takes, a.augmentation, a.joins, a.seed, data.rate_hz, stairs=a.stairs, steps=a.steps)
-
-
-def teacher_probabilities(teachers: list[Path], run: Path, windows: Windows, classes: list[str]) -> np.ndarray:
-    """The averaged class probabilities that the same run (`run`: SPLIT/MODEL) of other
-    trainings gives every window: distillation's second target. Each teacher is its own
-    exported model (its normalisation inside), so it saw none of the split's held-out people."""
-    import onnxruntime as ort
-
-    total = np.zeros((len(windows), len(classes)), np.float32)
-    for folder in teachers:
-        metrics_path = folder / run / "metrics.json"
-        if not metrics_path.is_file():
-            raise ConfigError(f"[train] teachers: {metrics_path} not found (every teacher needs the run {run})")
-        metrics = json.loads(metrics_path.read_text())
-        onnx_path = metrics_path.parent / Path(metrics.get("onnx", "")).name
-        if not onnx_path.is_file():
-            raise ConfigError(f"[train] teachers: {metrics_path.parent} has no exported model")
-        options = ort.SessionOptions()
-        options.intra_op_num_threads = 1
-        session = ort.InferenceSession(str(onnx_path), options, providers=["CPUExecutionProvider"])
-        theirs = json.loads(session.get_modelmeta().custom_metadata_map.get("gaitrt.classes", "[]"))
-        if theirs != list(classes):
-            raise ConfigError(f"[train] teachers: {onnx_path} knows {theirs}, this training {list(classes)}")
-        for start in range(0, len(windows), 256):
-            batch = np.ascontiguousarray(windows.x[start : start + 256].transpose(0, 2, 1))  # (N, window, F), as the runtime feeds it
-            total[start : start + 256] += session.run(None, {"window": batch})[0]
-    return total / len(teachers)
 
 
 def trained_with_mixed_trials(metrics: dict) -> bool:

@@ -17,10 +17,11 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from torch.nn import functional as F
 from tqdm import tqdm
 
 from gaitrt.errors import ConfigError
+
+from .losses import Objective, batch_loss, check_class_weight_power, class_weights
 from gaitrt.window import window_ending_at
 
 from . import distributed
@@ -94,7 +95,7 @@ class TrainSettings:
         _check_normalisation(self.normalisation)
         if self.weight_average is not None:
             _check_weight_average(self.weight_average)
-        _check_class_weight_power(self.class_weight_power)
+        check_class_weight_power(self.class_weight_power)
         if self.schedule not in SCHEDULES:
             raise ConfigError(f"[train] schedule must be 'plateau' or 'cosine', got {self.schedule!r}")
         if not 0.0 <= self.distil_weight <= 1.0:
@@ -117,11 +118,6 @@ def _check_weight_average(decay: float) -> None:
         raise ConfigError(f"[train] weight_average must be a decay between 0 and 1, got {decay!r}")
 
 
-def _check_class_weight_power(power: float) -> None:
-    if not np.isfinite(power) or not 0.0 <= power <= 1.0:
-        raise ConfigError(f"[train] class_weight_power must be between 0 and 1, got {power!r}")
-
-
 def weight_average(model: torch.nn.Module, decay: float) -> torch.optim.swa_utils.AveragedModel:
     """The running average of `model`'s weights and buffers; its first updates weigh the
     recent weights more (decay (1 + n) / (10 + n) until that reaches `decay`), so that the
@@ -133,15 +129,6 @@ def weight_average(model: torch.nn.Module, decay: float) -> torch.optim.swa_util
         return averaged * d + current * (1.0 - d)
 
     return torch.optim.swa_utils.AveragedModel(model, avg_fn=ema, use_buffers=True)
-
-
-def class_weights(y: np.ndarray, n_classes: int, power: float = 1.0) -> torch.Tensor:
-    """Inverse class frequency, as a multiple of an even split's, to `power` (TrainSettings.class_weight_power);
-    0 for a class absent from `y`."""
-    _check_class_weight_power(power)
-    counts = np.bincount(y, minlength=n_classes).astype(float)
-    w = np.where(counts > 0, (counts.sum() / np.maximum(counts, 1) / n_classes) ** power, 0.0)
-    return torch.tensor(w, dtype=torch.float32)
 
 
 def seed_everything(seed: int, threads: int) -> None:
@@ -179,42 +166,6 @@ class StreamingBatches:
             masks.append(mask)
         x = torch.from_numpy(np.stack(xs).astype(np.float32))
         return x, torch.from_numpy(np.stack(ys).astype(np.int64)), torch.from_numpy(np.stack(masks))[:, None]
-
-
-def distilled_loss(logits: torch.Tensor, y: torch.Tensor, soft: torch.Tensor, weights: torch.Tensor, share: float) -> torch.Tensor:
-    """The labels' class-weighted cross-entropy and the teachers' (their probabilities as the
-    target, each window weighted by its label's class weight as the labels' term is), mixed
-    by `share`. With one-hot teachers it is the labels' loss."""
-    hard = F.cross_entropy(logits, y, weight=weights)
-    w = weights[y]
-    teachers = (w * -(soft * F.log_softmax(logits, 1)).sum(1)).sum() / w.sum()
-    return (1.0 - share) * hard + share * teachers
-
-
-def _loss(model: torch.nn.Module, x: torch.Tensor, y: torch.Tensor, weights: torch.Tensor, streaming: bool, frames: torch.Tensor | None, mask: torch.Tensor | None = None, reduction: str = "mean",
-          soft: torch.Tensor | None = None, share: float = 0.0):
-    """(loss, logits): window logits (B, C), or streaming logits at `frames` (B, T', C);
-    with `soft` (the teachers' probabilities, B x C) the distilled loss."""
-    if not streaming:
-        logits = model(x)
-        if soft is not None:
-            return distilled_loss(logits, y, soft, weights, share), logits
-        return F.cross_entropy(logits, y, weight=weights, reduction=reduction), logits
-    logits = model.model.sequence(model.normalise(x), frames, mask)  # (B, T', C)
-    target = y[:, frames]
-    return F.cross_entropy(logits.reshape(-1, logits.shape[-1]), target.reshape(-1), weight=weights, ignore_index=-1), logits
-
-
-class Objective(torch.nn.Module):
-    """The training loss as a module's forward, so DDP sees every forward it must synchronise."""
-
-    def __init__(self, model: torch.nn.Module, weights: torch.Tensor, streaming: bool, frames: torch.Tensor | None, share: float = 0.0):
-        super().__init__()
-        self.model, self.streaming, self.frames, self.share = model, streaming, frames, share
-        self.register_buffer("weights", weights)
-
-    def forward(self, x: torch.Tensor, y: torch.Tensor, mask: torch.Tensor | None, soft: torch.Tensor | None = None) -> torch.Tensor:
-        return _loss(self.model, x, y, self.weights, self.streaming, self.frames, mask, soft=soft, share=self.share)[0]
 
 
 def _batches(n: int, size: int, rng: np.random.Generator | None):
@@ -347,11 +298,11 @@ def evaluate_loss(model, windows: Windows, weights, settings: TrainSettings, str
     for rows in _batches(len(windows), 256, None):
         if stream is None:
             x, y, mask = torch.from_numpy(windows.x[rows]), torch.from_numpy(windows.y[rows]), None
-            loss, logits = _loss(model, x, y, weights, False, None, reduction="sum")
+            loss, logits = batch_loss(model, x, y, weights, False, None, reduction="sum")
             total += float(loss)
         else:
             x, y, mask = stream.get(rows)
-            loss, logits = _loss(model, x, y, weights, True, scored, mask)
+            loss, logits = batch_loss(model, x, y, weights, True, scored, mask)
             total += float(loss) * len(rows)
             logits = logits[:, -1]  # the last scored frame is the window's last frame
         preds.append(logits.argmax(1).numpy())
