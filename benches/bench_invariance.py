@@ -1,6 +1,6 @@
 """Does the shipped model read the person, or their build and where their bodies sit?
 
-    python benches/bench_invariance.py [--quick] [--model FILE.onnx]
+    python benches/bench_invariance.py [--quick] [--model FILE.onnx] [--only placement|sweep|scripts] [--name NAME]
 
 1. **Placement, build and rate** on real recordings (every source and class of the shared
    data): each recording is classified as it is and again changed in one way, and the
@@ -16,7 +16,9 @@
    it can script (stand, walk, jog, squat = quasi-static; stairs up and down for a model that
    knows them), share of answered frames right.
 3. **Scripts**: the demo script with the demo walker, and with random builds (seeds 0 to 9),
-   share of answered frames that agree with the script.
+   share of answered frames that agree with the script; and what the first 1.5 s of a walk
+   from standing are read as (the shipped models read much of it as jogging), and how much of
+   the first 1.5 s of standing after a walk is read as standing.
 
 Modes are the runtime's with the command line's hysteresis (`--hold 12`), as `gaitrt
 classify` reports them. Results go to benches/results/invariance.json.
@@ -153,26 +155,56 @@ def scripts(model, quick: bool) -> dict:
     return out
 
 
+PARTS = ("placement", "sweep", "scripts")  # the three parts of the module doc
+
+
+def walk_onsets(model, quick: bool) -> dict:
+    """A walk from standing ("stand 2s, walk 6s", random builds): what its first 1.5 s are
+    read as (answered frames), and the frames of a stop ("walk 4s, stand 4s") in its first
+    1.5 s read as standing."""
+    onset, stop = {}, []
+    for seed in range(2 if quick else 10):
+        body = Body.random(seed)
+        rec, _ = simulate("stand 2s, walk 6s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
+        m = modes(rec, model)
+        for mode in m[(rec.t >= 2.0) & (rec.t < 3.5) & (m != "unknown")]:
+            onset[str(mode)] = onset.get(str(mode), 0) + 1
+        rec, _ = simulate("walk 4s, stand 4s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
+        m = modes(rec, model)
+        stop += list(m[(rec.t >= 4.0) & (rec.t < 5.5) & (m != "unknown")] == "stand")
+    total = sum(onset.values())
+    return {"walk_onset_read_as": {k: v / total for k, v in sorted(onset.items())}, "stop_read_as_stand": float(np.mean(stop)) if stop else None}
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="a few recordings and heights (seconds)")
     ap.add_argument("--model", type=Path, help="an exported model (default: the bundled streaming one)")
     ap.add_argument("--per", type=int, help="real recordings per source and class (default 6; 1 with --quick)")
+    ap.add_argument("--only", choices=PARTS, action="append", help="run only this part (repeatable; default: all three)")
+    ap.add_argument("--name", help="results/NAME.json (default: invariance, -quick with --quick)")
     args = ap.parse_args()
+    parts = args.only or PARTS
     model = load_model(args.model or bundled_model_path())
     result = {"model": str(args.model or bundled_model_path()), "hold": HOLD}
-    per = args.per or (1 if args.quick else 6)
-    result["recordings_per_source_and_class"] = per
-    result["placement_build_rate"] = placement_and_build(model, args.quick, per)
-    for k, v in result["placement_build_rate"].items():
-        print(f"  {k:18s} agreement {v['agreement']:.3f} over {v['frames']} frames")
-    result["build_sweep"] = build_sweep(model, args.quick)
-    for cls, row in result["build_sweep"].items():
-        print(f"  sweep {cls:11s} " + "  ".join(f"{h}: {v:.2f}" for h, v in row.items()))
-    result["scripts"] = scripts(model, args.quick)
-    for name, r in result["scripts"].items():
-        print(f"  {name:24s} pelvis {r['pelvis_height_m']:.2f} m  agreement {r['agreement']:.3f}  {r['per_class']}")
-    print(f"wrote {write('invariance' + ('-quick' if args.quick else ''), result)}")
+    if "placement" in parts:
+        per = args.per or (1 if args.quick else 6)
+        result["recordings_per_source_and_class"] = per
+        result["placement_build_rate"] = placement_and_build(model, args.quick, per)
+        for k, v in result["placement_build_rate"].items():
+            print(f"  {k:18s} agreement {v['agreement']:.3f} over {v['frames']} frames")
+    if "sweep" in parts:
+        result["build_sweep"] = build_sweep(model, args.quick)
+        for cls, row in result["build_sweep"].items():
+            print(f"  sweep {cls:11s} " + "  ".join(f"{h}: {v:.2f}" for h, v in row.items()))
+    if "scripts" in parts:
+        result["scripts"] = scripts(model, args.quick)
+        for name, r in result["scripts"].items():
+            print(f"  {name:24s} pelvis {r['pelvis_height_m']:.2f} m  agreement {r['agreement']:.3f}  {r['per_class']}")
+        result["walk_onsets"] = walk_onsets(model, args.quick)
+        shares = "  ".join(f"{k} {v:.0%}" for k, v in result["walk_onsets"]["walk_onset_read_as"].items())
+        print(f"  first 1.5 s of a walk from standing read as: {shares}; first 1.5 s of standing after a walk read as standing: {result['walk_onsets']['stop_read_as_stand']:.0%}")
+    print(f"wrote {write(args.name or 'invariance' + ('-quick' if args.quick else ''), result)}")
 
 
 if __name__ == "__main__":

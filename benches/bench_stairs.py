@@ -8,11 +8,13 @@ classify` reports them (the command line's hysteresis):
    frame of those takes (the level walking before and after included), and the first-step
    delay: from the first foot landing on a tread to the first frame the runtime reports the
    class (a miss when it never does while the take is on the stairs or within a second).
+   The single steps are mid-walk (`--step-places` adds steps where a walk starts or stops,
+   `gaitrt_train.stairs` step 7, scored also by place).
 2. **Simulated.** The simulator's scripted stairs-up/down and step-up/down, with 2 s of
    walking before and after, for random builds (seeds 0 to 9), the same scores; the delay
    counts from the script's switch (the walker's first stair step starts then).
 
-    python benches/bench_stairs.py [RUNS] [--runs-matching 'group-*/*'] [--model FILE] [--quick] [--name NAME]
+    python benches/bench_stairs.py [RUNS] [--runs-matching 'group-*/*'] [--model FILE] [--step-places walk,start,stop] [--quick] [--name NAME]
 
 RUNS is a training folder (e.g. after `gaitrt train --config configs/people_stairs_logo.toml`);
 without it only part 2 runs, on --model or the bundled `stairs` label set's streaming model.
@@ -53,13 +55,24 @@ def first_detection(modes: np.ndarray, labels: np.ndarray, t: np.ndarray, cls: s
 
 
 def scored_takes(takes: list[tuple], model, hop: int) -> dict:
-    """`takes`: (recording, labels, class, start_s). Frame scores and per-class delays."""
-    classes = model.info.classes
+    """`takes`: (recording, labels, class, start_s). Frame scores and per-class delays;
+    single steps also by where the walk carries them (`stairs_at`: mid-walk, where it
+    starts or where it stops; made takes only)."""
+    modes = [recording_modes(rec, model, hop) for rec, *_ in takes]
+    r = _scores(takes, modes, model.info.classes)
+    places = [take[0].metadata.get("stairs_at") if take[2].startswith("step") else None for take in takes]
+    r["steps_by_place"] = {
+        place: {k: v for k, v in _scores([t for t, p in zip(takes, places) if p == place], [m for m, p in zip(modes, places) if p == place], model.info.classes).items() if k in ("takes", "per_class_f1", "first_step_delay_s")}
+        for place in sorted({p for p in places if p})
+    }
+    return r
+
+
+def _scores(takes: list[tuple], take_modes: list[np.ndarray], classes: list[str]) -> dict:
     truth, pred, delays = [], [], {c: [] for c in STAIRS}
     misses = {c: 0 for c in STAIRS}
-    for rec, labels, cls, start_s in takes:
+    for (rec, labels, cls, start_s), modes in zip(takes, take_modes):
         labels = np.asarray(labels, dtype=object)
-        modes = recording_modes(rec, model, hop)
         keep = (labels != UNLABELLED) & np.isin(labels, classes)
         truth.append(labels[keep]), pred.append(modes[keep])
         d = first_detection(modes, labels, rec.t, cls, start_s)
@@ -76,7 +89,7 @@ def scored_takes(takes: list[tuple], model, hop: int) -> dict:
     return r
 
 
-def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool) -> dict:
+def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool, places: tuple[str, ...] = ("walk",)) -> dict:
     from gaitrt_train.data import shared_clips, shared_takes, stair_takes
     from gaitrt_train.experiment import real_split, trained_with_mixed_trials
 
@@ -91,7 +104,7 @@ def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool) -> dict:
         mixed = trained_with_mixed_trials(m)  # the clips the run's split was made over
         clips, takes = shared_clips(DATA, 120.0, mixed_trials=mixed), {t.name: t for t in shared_takes(DATA, 120.0, mixed_trials=mixed)}
         held = [takes[clips[k].name] for k in real_split(m["split"], clips, 0)[2]]
-        made = stair_takes(held, 2, 1, np.random.default_rng(SEED))
+        made = stair_takes(held, 2, 1, np.random.default_rng(SEED), places)
         if quick:
             made = made[::5]
         if not made:
@@ -121,6 +134,9 @@ def report(name: str, r: dict) -> None:
     f1 = "  ".join(f"{c} {r['per_class_f1'][c]:.2f}" for c in r["per_class_f1"])
     delay = "  ".join(f"{c} {d['median']:.2f} s ({d['missed']} missed of {d['takes']})" if d["median"] is not None else f"{c} all {d['missed']} missed" for c, d in r["first_step_delay_s"].items())
     print(f"{name:60s} {r['takes']} takes  macro-F1 {r['macro_f1']:.3f}  {f1}\n{'':60s} first-step delay (median): {delay}")
+    for place, p in r.get("steps_by_place", {}).items():
+        f1 = "  ".join(f"{c} {p['per_class_f1'][c]:.2f}" for c in ("step-up", "step-down") if c in p["per_class_f1"])
+        print(f"{'':60s} single steps {place:5s}: {p['takes']} takes  {f1}")
 
 
 def main() -> None:
@@ -130,12 +146,15 @@ def main() -> None:
     ap.add_argument("--model", type=Path, help="the model for the simulated takes (default: the bundled stairs label set's streaming model)")
     ap.add_argument("--hop", type=int, default=DEFAULT_HOP, help="window engine: frames between window runs")
     ap.add_argument("--quick", action="store_true", help="every 5th made take, 2 simulated builds")
+    ap.add_argument("--step-places", default="walk", help="where the held-out walkers' single steps are: walk (mid-walk), start, stop, comma-separated")
     ap.add_argument("--name", help="results/NAME.json (default: stairs, with the pattern when one is given)")
     args = ap.parse_args()
     result = {"seed": SEED, "scripts": SCRIPTS}
     if args.runs is not None:
         result["runs"] = str(args.runs)
-        result["held_out_walkers"] = held_out_walkers(args.runs, args.runs_matching, args.hop, args.quick)
+        places = tuple(args.step_places.split(","))
+        result["step_places"] = list(places)
+        result["held_out_walkers"] = held_out_walkers(args.runs, args.runs_matching, args.hop, args.quick, places)
     path = args.model or bundled_model_for("stairs")
     model = load_model(path)
     if set(STAIRS) <= set(model.info.classes):

@@ -101,6 +101,16 @@ def test_the_card_says_how_the_shipped_run_took_cmus_mixed_trials():
     assert _mixed_trials_text({"config": {"data": {}}}) == "CMU's `mixed` trials are left out"  # runs from before they had a rule
 
 
+def test_the_card_says_whether_walks_were_made_to_start_and_stop_from_the_runs_config(tmp_path):
+    from gaitrt_train.ship import _starts_text
+
+    assert "started from standing and stopped in it" in _starts_text({"config": {"augment": {"starts": 1}}})
+    assert _starts_text({"config": {"augment": {"starts": 0}}}) == _starts_text({"config": {}}) == ""  # runs from before the option
+    with_starts = card(_runs(tmp_path / "a", GAIT, config={"augment": {"starts": 1}}), None, "streaming", None, None)
+    assert "1 walk per real walk started from standing" in with_starts
+    assert "started from standing" not in card(_runs(tmp_path / "b", GAIT), None, "streaming", None, None)
+
+
 def test_a_new_default_beside_kept_stairs_files_carries_their_rows_and_sections_over(tmp_path):
     runs = _runs(tmp_path, GAIT)
     previous = "\n".join(["# gaitrt bundled models", "", "| file | engine | architecture | parameters |", "|---|---|---|---|",

@@ -15,7 +15,7 @@ from gaitrt.labels import UNLABELLED
 
 pytest.importorskip("torch")  # gaitrt_train is installed with the training extra
 
-from gaitrt_train.stairs import StairSpec, draw_spec, make_stairs  # noqa: E402
+from gaitrt_train.stairs import PLACES, STOP_S, StairSpec, draw_spec, fallback_places, make_stairs  # noqa: E402
 
 DT = 1 / 120
 
@@ -92,6 +92,77 @@ def test_a_single_step_is_labelled_a_step_and_the_walk_goes_on(walk):
     assert 0.3 < frames < 1.5  # from the lift-off of the first foot to both feet down below
 
 
+def _held(rec, labels, before_s=0.0, after_s=0.0):
+    """The walk from a frame to a frame with both feet on the ground, each
+    held `before_s` (`after_s`) seconds: a walk that starts (stops) standing, labelled
+    stand there."""
+    speed = np.maximum(*(np.linalg.norm(np.gradient(f, DT, axis=0), axis=1) for f in (rec.left, rec.right)))
+    third = len(rec) // 3  # double support: the frame where the faster foot is slowest
+    a = int(np.argmin(speed[:third])) if before_s else 0
+    b = len(rec) - third + int(np.argmin(speed[-third:])) if after_s else len(rec) - 1
+    head, tail = int(round(before_s / DT)), int(round(after_s / DT))
+    index = np.concatenate([np.full(head, a), np.arange(a, b + 1), np.full(tail, b)])
+    held = type(rec)(
+        t=np.arange(len(index)) * DT, base=rec.base[index], left=rec.left[index], right=rec.right[index], base_quat=rec.base_quat[index],
+        valid=rec.valid[index], rate_hz=rec.rate_hz, up=rec.up, forward_axis=rec.forward_axis,
+    )
+    lab = np.asarray(labels, dtype=object)[index]
+    lab[:head], lab[len(index) - tail :] = "stand", "stand"
+    return held, lab
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_a_single_step_where_the_walk_stops_ends_standing_on_the_new_level(walk, direction):
+    rec, labels = _held(*walk, after_s=1.5)
+    st = make_stairs(rec, labels, StairSpec(direction, 1, 0.2, 0.28, slow=1.0, at="stop"))
+    assert st is not None and st.recording.metadata["stairs_at"] == "stop"
+    out = st.recording  # slow=1: on the walk's own clock, so frame by frame
+    for new, old in ((out.left, rec.left), (out.right, rec.right)):  # both feet a riser up (down) from where they walked
+        lift = (new - old) @ up_vector(rec)
+        assert lift[0] == pytest.approx(0, abs=1e-6) and lift[-1] == pytest.approx(direction * 0.2, abs=1e-6)
+    on = np.flatnonzero(st.labels == st.spec.label)
+    assert len(on) and np.array_equal(on, np.arange(on[0], on[-1] + 1))
+    assert out.t[-1] - out.t[on[-1]] > 1.0  # the standing after it keeps the walk's labels
+    assert st.labels[-1] == "stand" and "walk" in set(st.labels[: on[0]].tolist())
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_a_single_step_where_the_walk_starts_is_its_first_step_from_standing(walk, direction):
+    rec, labels = _held(*walk, before_s=1.5)
+    st = make_stairs(rec, labels, StairSpec(direction, 1, 0.2, 0.28, slow=1.0, at="start"))
+    assert st is not None
+    out = st.recording  # slow=1: on the walk's own clock, so frame by frame
+    for new, old in ((out.left, rec.left), (out.right, rec.right)):  # standing on the old level, walking on the new one
+        lift = (new - old) @ up_vector(rec)
+        assert lift[0] == pytest.approx(0, abs=1e-6) and lift[-1] == pytest.approx(direction * 0.2, abs=1e-6)
+    on = np.flatnonzero(st.labels == st.spec.label)
+    assert st.labels[0] == "stand" and 1.5 < out.t[on[0]] < 2.0  # from the first lift-off
+    after_hold = [j for j, (a, _, _) in enumerate(st.footfalls) if a > round(1.5 / DT)]
+    assert st.first == after_hold[0]  # the first landing after standing is the one on the tread
+
+
+def test_a_walk_that_does_not_start_or_stop_standing_carries_a_step_only_mid_walk(walk):
+    rec, labels = walk  # the Bandai walk is cut from a longer capture: it walks from its first frame to its last
+    for at in ("start", "stop"):
+        assert make_stairs(rec, labels, StairSpec(1, 1, 0.2, 0.28, at=at)) is None
+        assert fallback_places(at) == (at, {"start": "stop", "stop": "start"}[at], "walk")
+    assert make_stairs(rec, labels, StairSpec(1, 1, 0.2, 0.28, at="walk")) is not None
+    short, lab = _held(rec, labels, after_s=STOP_S / 2)  # a pause shorter than a stop
+    assert make_stairs(short, lab, StairSpec(1, 1, 0.2, 0.28, at="stop")) is None
+
+
+def test_stair_takes_put_single_steps_where_the_walk_starts_or_stops_when_asked_and_it_can(walk):
+    from gaitrt_train.data import Take, stair_takes
+
+    rec, labels = _held(*walk, before_s=1.5, after_s=1.5)
+    takes = [Take(f"w{k}.bvh", "s", "walker", rec, labels, None, [f"w{k}.bvh"]) for k in range(12)]
+    made = stair_takes(takes, 0, 1, np.random.default_rng(1), places=PLACES)
+    assert {t.recording.metadata["stairs_at"] for t in made} == set(PLACES)
+    assert {t.recording.metadata["stairs_at"] for t in stair_takes(takes, 0, 1, np.random.default_rng(1))} == {"walk"}  # the default
+    plain = stair_takes([Take("w.bvh", "s", "walker", *walk, None, ["w.bvh"])] * 6, 0, 1, np.random.default_rng(1), places=PLACES)
+    assert {t.recording.metadata["stairs_at"] for t in plain} == {"walk"}  # every drawn place falls back to mid-walk
+
+
 def test_a_take_that_cannot_carry_stairs_is_refused(walk):
     rec, labels = walk
     assert make_stairs(rec, labels, StairSpec(1, 40, 0.17, 0.28)) is None  # more treads than footfalls
@@ -105,7 +176,8 @@ def test_drawn_staircases_stay_in_the_documented_ranges():
         s = draw_spec(rng)
         assert 3 <= s.steps <= 15 and 0.15 <= s.riser <= 0.20 and 0.25 <= s.tread <= 0.32 and 1.1 <= s.slow <= 1.35
         one = draw_spec(rng, single=True)
-        assert one.steps == 1 and one.label in ("step-up", "step-down")
+        assert one.steps == 1 and one.label in ("step-up", "step-down") and one.at == "walk"
+        assert draw_spec(rng, single=True, places=PLACES).at in PLACES
 
 
 def test_stair_takes_come_from_walks_only_and_keep_their_walker(walk):

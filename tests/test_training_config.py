@@ -50,9 +50,15 @@ def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):
     cfg = load_experiment_config(tmp_path / "good.toml")
     assert cfg.data.window == 100 and cfg.train.epochs == 3 and cfg.train.lr == 1.0 and isinstance(cfg.train.lr, float)
     assert cfg.model.architecture == {"channels": (8, 16)} and cfg.augment is None
-    (tmp_path / "stairs.toml").write_text('[augment]\njoins = 2\nstairs = 3\nsteps = 1\nreverse_probability = 0.5\n')
+    (tmp_path / "stairs.toml").write_text('[augment]\njoins = 2\nstairs = 3\nsteps = 1\nstarts = 2\nreverse_probability = 0.5\n')
     a = load_experiment_config(tmp_path / "stairs.toml").augment
-    assert (a.joins, a.stairs, a.steps, a.augmentation.reverse_probability) == (2, 3, 1, 0.5)
+    assert (a.joins, a.stairs, a.steps, a.starts, a.augmentation.reverse_probability) == (2, 3, 1, 2, 0.5)
+    assert a.step_places == ("walk",)
+    (tmp_path / "places.toml").write_text('[augment]\nsteps = 1\nstep_places = ["walk", "stop"]\n')
+    assert load_experiment_config(tmp_path / "places.toml").augment.step_places == ("walk", "stop")
+    (tmp_path / "bad_places.toml").write_text('[augment]\nstep_places = ["kerb"]\n')
+    with pytest.raises(gaitrt.ConfigError, match=r"bad_places.toml: \[augment\] step_places must be a list of 'walk', 'start', 'stop', found \['kerb'\]"):
+        load_experiment_config(tmp_path / "bad_places.toml")
 
 
 def test_every_shipped_experiment_config_loads():

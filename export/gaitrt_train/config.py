@@ -18,6 +18,7 @@ from gaitrt.errors import ConfigError
 
 from .augment import Augmentation
 from .models import Architecture
+from .stairs import PLACES
 from .train import TrainSettings
 
 DEFAULT_CLASSES = ("stand", "walk", "jog", "quasi-static", "jump")
@@ -43,6 +44,8 @@ class AugmentConfig:
     seed: int = 0
     stairs: int = 0  # staircases made from each straight level walk (gaitrt_train.stairs)
     steps: int = 0  # single steps onto or off a platform made from each
+    starts: int = 0  # walks started from standing and stopped in it made from each walk (gaitrt_train.starts)
+    step_places: tuple[str, ...] = ("walk",)  # where single steps are: mid-walk, the walk's start, its stop (gaitrt_train.stairs)
     augmentation: Augmentation = field(default_factory=Augmentation)
 
 
@@ -134,8 +137,11 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
     if "augment" in raw:
         table = dict(raw["augment"])
         joins, seed = table.pop("joins", 0), table.pop("seed", 0)
-        stairs, steps = table.pop("stairs", 0), table.pop("steps", 0)
-        augment = AugmentConfig(int(joins), int(seed), int(stairs), int(steps), _typed(path, "augment", Augmentation, table))
+        stairs, steps, starts = table.pop("stairs", 0), table.pop("steps", 0), table.pop("starts", 0)
+        places = table.pop("step_places", ["walk"])
+        if not isinstance(places, list) or not places or any(p not in PLACES for p in places):
+            raise ConfigError(f"{path}: [augment] step_places must be a list of {', '.join(repr(p) for p in PLACES)}, found {places!r}")
+        augment = AugmentConfig(int(joins), int(seed), int(stairs), int(steps), int(starts), tuple(places), _typed(path, "augment", Augmentation, table))
     model = dict(raw.get("model", {}))
     own = {k: model.pop(k) for k in ("kinds", "tag", "init_from") if k in model}
     _check_keys(path, "[model]", model, {f.name for f in fields(Architecture)} - {"kind", "context", "extra"})

@@ -19,7 +19,7 @@ import hashlib
 import json
 import os
 import pickle
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -179,36 +179,61 @@ def shared_clips(data_dir: str | Path, rate_hz: float, use_cache: bool = True, l
     return _cache(f"shared-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{len(takes)}-{units}{_settings_tag(chosen)}", build)
 
 
-def stair_takes(takes: list[Take], stairs: int, steps: int, rng: np.random.Generator) -> list[Take]:
-    """`stairs` staircases and `steps` single steps made from every take that is mostly
-    level walking (`gaitrt_train.stairs`; a take that cannot carry one is passed over).
-    Each keeps its walk's performer and parts: a walker's stairs are never on both sides
-    of a split."""
-    from .stairs import draw_spec, make_stairs
+def stair_takes(takes: list[Take], stairs: int, steps: int, rng: np.random.Generator, places: tuple[str, ...] = ("walk",)) -> list[Take]:
+    """`stairs` staircases and `steps` single steps (at `places` of the walk: mid-walk, its
+    start, its stop) made from every take that is mostly level walking
+    (`gaitrt_train.stairs`; a take that cannot carry one is passed over). Each keeps its
+    walk's performer and parts: a walker's stairs are never on both sides of a split."""
+    from .stairs import draw_spec, fallback_places, make_stairs
 
     out = []
     for take in takes:
         if not stairs + steps or np.mean(np.asarray(take.labels) == "walk") < 0.5:
             continue
         for k in range(stairs + steps):
-            made = make_stairs(take.recording, take.labels, draw_spec(rng, single=k >= stairs), take.toes)
+            spec = draw_spec(rng, single=k >= stairs, places=places)
+            made = None
+            for at in fallback_places(spec.at):  # a walk that does not start (stop) standing: the other end, or mid-walk
+                made = made or make_stairs(take.recording, take.labels, replace(spec, at=at), take.toes)
             if made is not None:
                 out.append(Take(f"{take.name}#{made.spec.label}{k}", take.source, take.group, made.recording, made.labels, made.toes, list(take.parts)))
     return out
 
 
-def synthetic_clips(takes: list[Take], aug: Augmentation, joins: int, seed: int, rate_hz: float, use_cache: bool = True, stairs: int = 0, steps: int = 0) -> list[Clip]:
+def start_stop_takes(takes: list[Take], per_walk: int, rng: np.random.Generator) -> list[Take]:
+    """`per_walk` walks started from standing and stopped in it (`gaitrt_train.starts`) made
+    from every take that is mostly walking (one that cannot carry it is passed over); each
+    keeps its walker and parts, like the stairs."""
+    from .starts import draw_spec, make_start_stop
+
+    out = []
+    for take in takes:
+        if not per_walk or np.mean(np.asarray(take.labels) == "walk") < 0.5:
+            continue
+        for k in range(per_walk):
+            made = make_start_stop(take.recording, take.labels, draw_spec(rng), take.toes)
+            if made is not None:
+                out.append(Take(f"{take.name}#start-stop{k}", take.source, take.group, made.recording, made.labels, made.toes, list(take.parts)))
+    return out
+
+
+def synthetic_clips(
+    takes: list[Take], aug: Augmentation, joins: int, seed: int, rate_hz: float, use_cache: bool = True, stairs: int = 0, steps: int = 0, starts: int = 0, step_places: tuple[str, ...] = ("walk",)
+) -> list[Clip]:
     """Training material beyond the real recordings: `joins` joined takes per group
     (`gaitrt_train.joins`), `stairs` staircases and `steps` single steps from every level
-    walk (`stair_takes`), then `aug.copies` augmented copies of every take, real, joined
-    and climbed (`gaitrt_train.augment`), each back on the model clock in body units."""
+    walk (`stair_takes`, the steps at `step_places`), `starts` walks started from standing and stopped in it from every
+    walk (`start_stop_takes`), then `aug.copies` augmented copies of every take, real,
+    joined, climbed and started (`gaitrt_train.augment`), each back on the model clock in
+    body units. Only the climbed ones are tested on (`Clip.stairs`)."""
     from .joins import joined_takes
 
     def build() -> list[Clip]:
         rng = np.random.default_rng(seed)
         joined = joined_takes(takes, joins, rng)
-        climbed = stair_takes(takes, stairs, steps, rng)
-        joined += climbed
+        climbed = stair_takes(takes, stairs, steps, rng, step_places)
+        # Drawn after the stairs, from their own generator: the other material is what it was without them.
+        joined += start_stop_takes(takes, starts, np.random.default_rng([seed, 1])) + climbed
         out = [clip_of_take(t, synthetic=True) for t in joined]
         for clip in out[len(joined) - len(climbed) :]:
             clip.stairs = True
@@ -223,8 +248,9 @@ def synthetic_clips(takes: list[Take], aug: Augmentation, joins: int, seed: int,
     if not use_cache:
         return build()
     from .stairs import MATERIAL_VERSION
+    from .starts import STARTS_VERSION
 
-    keys = [sorted(t.name for t in takes), repr(aug), joins, seed] + ([stairs, steps, MATERIAL_VERSION] if stairs or steps else [])  # older material keeps its name
+    keys = [sorted(t.name for t in takes), repr(aug), joins, seed] + ([stairs, steps, MATERIAL_VERSION] if stairs or steps else []) + ([list(step_places)] if steps and tuple(step_places) != ("walk",) else []) + ([f"starts{starts}", STARTS_VERSION] if starts else [])  # older material keeps its name
     digest = hashlib.sha1(json.dumps(keys).encode()).hexdigest()[:12]
     return _cache(f"synthetic-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{digest}{_settings_tag(feature_settings(MODEL_UNITS))}", build)
 

@@ -5,7 +5,9 @@
               mixed_trials (CMU's mixed trials in or out)
     [augment] training material beyond the real recordings (optional): `joins` joined takes
               per performer (`gaitrt_train.joins`), `stairs` staircases and `steps` single
-              steps from every level walk (`gaitrt_train.stairs`), and the `Augmentation` fields
+              steps from every level walk (`gaitrt_train.stairs`; `step_places`: mid-walk, at
+              its start, at its stop), `starts` walks started from standing and stopped in
+              it from every walk (`gaitrt_train.starts`), and the `Augmentation` fields
               (`gaitrt_train.augment`: copies, scale, base_up_m, base_forward_m, foot_along,
               foot_down_m, rates_hz, noise_mm, gaps_per_minute, gap_s), seed
     [split]   kinds, any of: "recording" (by recording, stratified), "group:<g>" (leave one
@@ -19,7 +21,7 @@
 
 Test sets hold real recordings, and the stairs and steps made from their walks (no real
 stairs recording exists to test on: `Clip.stairs`). Synthetic clips (augmented copies,
-joined takes, stairs) are trained on only when every real recording they are made of is in
+joined takes, stairs, starts) are trained on only when every real recording they are made of is in
 the training part, so nothing of a held-out person or recording reaches training.
 
 Every (split, model) pair is a run with its own folder (`<out>/<split>/<model>/`):
@@ -75,7 +77,7 @@ def _clips(cfg: ExperimentConfig) -> tuple[list[Clip], list[Clip]]:
     if cfg.augment is None:
         return real, []
     a = cfg.augment
-    return real, synthetic_clips(takes, a.augmentation, a.joins, a.seed, data.rate_hz, stairs=a.stairs, steps=a.steps)
+    return real, synthetic_clips(takes, a.augmentation, a.joins, a.seed, data.rate_hz, stairs=a.stairs, steps=a.steps, starts=a.starts, step_places=a.step_places)
 
 
 def trained_with_mixed_trials(metrics: dict) -> bool:

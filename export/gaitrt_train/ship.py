@@ -222,6 +222,16 @@ def _kept_stairs(previous_card: str) -> tuple[list[str], list[str]]:
     return rows, [heading, "", KEPT_STAIRS_NOTE, *body, ""]
 
 
+def _starts_text(metrics: dict) -> str:
+    """The walks started from standing and stopped in it, when the run's config made them."""
+    per_walk = ((metrics.get("config") or {}).get("augment") or {}).get("starts", 0)
+    if not per_walk:
+        return ""
+    return (f"{per_walk} walk{'s' if per_walk > 1 else ''} per real walk started from standing and stopped in it (`gaitrt_train/starts.py`: "
+            "the speed ramped up from rest and down to it over 0.8 to 1.6 s, the feet side by side while standing 1 to 3 s; almost no shared "
+            "walk starts or stops: they are cut from longer captures); ")
+
+
 def _mixed_trials_text(metrics: dict) -> str:
     """How the shipped run's data took CMU's mixed trials (its own config says)."""
     from .experiment import trained_with_mixed_trials
@@ -294,8 +304,8 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "in quasi-static clips, where the pelvis stands still, upright and level before, after or while reaching or aiming, too: three rigid "
         "bodies cannot tell that from Bandai's standing gestures).", "",
         "Training material (`export/configs/people.toml`): every labelled real recording; joined takes of one performer's clips (8 per performer: "
-        "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); two augmented copies of "
-        "every take, real and joined (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "
+        "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); " + _starts_text(window) + "two augmented copies of "
+        "every take, real, joined and made (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "
         "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, playback speed 0.85 to 1.2 (cadence "
         "and speed, so speed alone does not make a jog; standing and quasi-static takes 0.5 to 1.2: people squat and bend slower than HDM05's actors), "
         "a quarter of the copies played backwards (backward walks), half of them mirrored (the feet swapped: no class has a side, the sources' "

@@ -35,6 +35,18 @@ switch undecided, as the labeller leaves a mode change. The recording's metadata
 class (`stairs`) and the time the first foot lands on a tread (`first_tread_s`), from which
 a detection delay is measured.
 
+7. **Where a single step is.** People step onto or off a platform mid-walk (a curb) but also
+   from standing or to stop on it, and the standing before or after is part of what a step
+   looks like: a single step is put after `approach_s` of level walking (`at="walk"`), at
+   the walk's first landing when it starts from standing (`"start"`: stepped off or onto
+   the platform, then walking on), or at its two last landings when it stops in standing
+   (`"stop"`: the walk ends on the platform or below it), drawn evenly from the places the
+   config names (`[augment] step_places`; default mid-walk only, as the shipped stairs files
+   were trained; the README gives what all three did). A take that does not start (stop)
+   with both feet standing `STOP_S` cannot carry a start (stop) step (`stair_takes` tries
+   the other end, then mid-walk: `fallback_places`). Most shared walks start and end
+   walking (cut from longer captures): about one step in five lands at a start or a stop.
+
 Parameters (`StairSpec`, drawn per take by `draw_spec`): risers 0.15 to 0.20 m (single
 steps 0.15 to 0.25 m), treads 0.25 to 0.32 m, 3 to 15 steps, step-over-step or
 step-to-step, cadence 1.1 to 1.35 times slower. The published figures the results are
@@ -45,7 +57,7 @@ riser per step.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -68,6 +80,9 @@ MIN_STRAIGHTNESS = 0.9  # displacement over path length: the pressing works alon
 NOSING_LEAD_M = 0.03  # a swinging foot is at a tread's level this far before its edge (climbing) or past it (descending)
 NOSING_RAMP_M = 0.08  # ... reached over this distance (lead and ramp under half the shortest tread)
 SWING_FADE = 0.15  # share of a swing at each end over which that requirement fades in and out
+PLACES = ("walk", "start", "stop")  # where a single step may be put (module doc, step 7)
+DEFAULT_PLACES = ("walk",)
+STOP_S = 0.5  # a walk starts from (stops in) standing when the feet stand this long before (after) it
 
 
 @dataclass(frozen=True)
@@ -79,6 +94,7 @@ class StairSpec:
     step_to_step: bool = False
     slow: float = 1.2  # cadence on the stairs: time runs this much slower
     approach_s: float = 1.0
+    at: str = "walk"  # a single step: "walk" (a curb, mid-walk), "start" or "stop" (module doc, step 7)
 
     @property
     def label(self) -> str:
@@ -86,12 +102,21 @@ class StairSpec:
         return f"{kind}-{'up' if self.direction > 0 else 'down'}"
 
 
-def draw_spec(rng: np.random.Generator, single: bool = False) -> StairSpec:
-    """A staircase (or a single step) of the ranges in the module doc."""
+def draw_spec(rng: np.random.Generator, single: bool = False, places: tuple[str, ...] = DEFAULT_PLACES) -> StairSpec:
+    """A staircase (or a single step, at one of `places`) of the ranges in the module doc."""
     direction = 1 if rng.uniform() < 0.5 else -1
     if single:
-        return StairSpec(direction, 1, rng.uniform(0.15, 0.25), rng.uniform(0.25, 0.32), False, rng.uniform(1.0, 1.2), rng.uniform(0.8, 2.0))
+        spec = StairSpec(direction, 1, rng.uniform(0.15, 0.25), rng.uniform(0.25, 0.32), False, rng.uniform(1.0, 1.2), rng.uniform(0.8, 2.0))
+        if len(places) == 1:  # no draw: the material of one place is what it was before there were others
+            return replace(spec, at=places[0])
+        return replace(spec, at=places[int(rng.integers(len(places)))])
     return StairSpec(direction, int(rng.integers(3, 16)), rng.uniform(0.15, 0.20), rng.uniform(0.25, 0.32), bool(rng.uniform() < 0.3), rng.uniform(1.1, 1.35), rng.uniform(0.8, 2.0))
+
+
+def fallback_places(at: str) -> tuple[str, ...]:
+    """Where to put a single step drawn `at` when the walk cannot carry it there, in order:
+    the other end of the walk, then mid-walk (module doc, step 7)."""
+    return (at,) if at == "walk" else (at, {"start": "stop", "stop": "start"}[at], "walk")
 
 
 def stances(foot: np.ndarray, up: np.ndarray, dt: float) -> list[tuple[int, int]]:
@@ -102,7 +127,8 @@ def stances(foot: np.ndarray, up: np.ndarray, dt: float) -> list[tuple[int, int]
     return [(a, b) for a, b in true_runs(low) if (b - a) * dt >= MIN_STANCE_S]
 
 
-def _smoothstep(x: np.ndarray) -> np.ndarray:
+def smoothstep(x: np.ndarray) -> np.ndarray:
+    """0 below 0, 1 above 1, 3x^2 - 2x^3 between."""
     x = np.clip(x, 0.0, 1.0)
     return x * x * (3 - 2 * x)
 
@@ -118,7 +144,7 @@ def _levels(n: int, runs: list[tuple[int, int]], level_of: list[float], climbing
         out[a:b] = level
     for (a0, b0), (a1, _), l0, l1 in zip(runs, runs[1:], level_of, level_of[1:]):
         tau = (np.arange(b0, a1) - b0 + 0.5) / max(a1 - b0, 1)
-        share = _smoothstep(tau / 0.7) if climbing else _smoothstep((tau - 0.3) / 0.7)
+        share = smoothstep(tau / 0.7) if climbing else smoothstep((tau - 0.3) / 0.7)
         out[b0:a1] = l0 + (l1 - l0) * share
     out[runs[-1][0] :] = level_of[-1]
     return out
@@ -132,7 +158,7 @@ def _surface(u: np.ndarray, nosings: np.ndarray, spec: StairSpec) -> np.ndarray:
     out = np.zeros_like(u)
     for x in nosings:
         begin = x - NOSING_LEAD_M - NOSING_RAMP_M if spec.direction > 0 else x + NOSING_LEAD_M
-        out += spec.direction * spec.riser * _smoothstep((u - begin) / NOSING_RAMP_M)
+        out += spec.direction * spec.riser * smoothstep((u - begin) / NOSING_RAMP_M)
     return out
 
 
@@ -145,7 +171,7 @@ def _clear_nosings(timed: np.ndarray, u: np.ndarray, runs: list[tuple[int, int]]
         if a1 <= b0:
             continue
         tau = (np.arange(b0, a1) - b0 + 0.5) / (a1 - b0)
-        fade = _smoothstep(tau / SWING_FADE) * _smoothstep((1 - tau) / SWING_FADE)
+        fade = smoothstep(tau / SWING_FADE) * smoothstep((1 - tau) / SWING_FADE)
         need = np.maximum(_surface(u[b0:a1], nosings, spec) - timed[b0:a1], 0.0)
         out[b0:a1] += fade * need
     return out
@@ -159,6 +185,25 @@ def _smooth(x: np.ndarray, frames: int) -> np.ndarray:
     kernel = np.ones(frames) / frames
     once = np.convolve(padded, kernel, mode="same")
     return np.convolve(once, kernel, mode="same")[frames:-frames]
+
+
+def _first_stair_footfall(falls: list[tuple[int, int, int]], t: np.ndarray, spec: StairSpec) -> int | None:
+    """The index in `falls` of the first footfall on a tread (module doc, steps 2 and 7), or
+    None when the walk cannot carry the step there."""
+    first_stance = {}
+    for j, (_, _, foot) in enumerate(falls):
+        first_stance.setdefault(foot, j)
+    landings = [j for j in range(len(falls)) if j not in first_stance.values()]  # after a swing
+    if spec.at == "start":  # the first landing, after standing STOP_S on both feet
+        if not landings or t[falls[first_stance[falls[landings[0]][2]]][1]] - t[0] < STOP_S:
+            return None
+        return landings[0]
+    if spec.at == "stop":  # the two last landings, one per foot, then standing STOP_S
+        first = len(falls) - 2
+        if first not in landings or falls[first][2] == falls[-1][2] or t[falls[-1][1] - 1] - t[falls[-1][0]] < STOP_S:
+            return None
+        return first
+    return next((j for j, (a, _, _) in enumerate(falls) if t[a] - t[0] >= spec.approach_s and j > 0), None)
 
 
 @dataclass
@@ -187,7 +232,7 @@ def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes:
     travel = path[-1] - path[0]
     if length < 1.0 or np.linalg.norm(travel) < MIN_STRAIGHTNESS * length:
         return None
-    first = next((j for j, (a, _, _) in enumerate(falls) if recording.t[a] - recording.t[0] >= spec.approach_s and j > 0), None)
+    first = _first_stair_footfall(falls, recording.t, spec)
     if first is None:
         return None
     per_tread = 2 if spec.step_to_step else 1
@@ -247,7 +292,7 @@ def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes:
     stretched = Recording(
         t=t, base=base, left=left, right=right, base_quat=recording.base_quat, valid=recording.valid, rate_hz=recording.rate_hz,
         up=recording.up, forward_axis=recording.forward_axis, source=recording.source, format=recording.format,
-        metadata={**recording.metadata, "stairs": spec.label, "first_tread_s": float(t[falls[first][0]])},
+        metadata={**recording.metadata, "stairs": spec.label, "stairs_at": spec.at, "first_tread_s": float(t[falls[first][0]])},
     )
     on_clock, carried = resample_recording(stretched, recording.rate_hz, out_labels)
     if new_toes is not None:  # the toes ride along on the same clock
