@@ -12,7 +12,9 @@ classify` reports them (the command line's hysteresis):
    `gaitrt_train.stairs` step 7, scored also by place).
 2. **Simulated.** The simulator's scripted stairs-up/down and step-up/down, with 2 s of
    walking before and after, for random builds (seeds 0 to 9), the same scores; the delay
-   counts from the script's switch (the walker's first stair step starts then).
+   counts from the first foot landing on a tread as for the made takes (found on the feet:
+   the first stance after the switch half a riser off the floor; the walker, mid-stride at
+   the switch, lands there 0.3 to 0.9 s after it), and beside it from the script's switch.
 
     python benches/bench_stairs.py [RUNS] [--runs-matching 'group-*/*'] [--model FILE] [--step-places walk,start,stop] [--quick] [--name NAME]
 
@@ -36,10 +38,13 @@ from bench_people import recording_modes, score
 from gaitrt.labels import STAIRS_CLASSES as STAIRS, UNLABELLED
 from gaitrt.model import bundled_model_for, load_model
 from gaitrt.runtime.engines import DEFAULT_HOP
+from gaitrt.joins import up_vector
 from gaitrt.simulate import Body, Realism, simulate
+from gaitrt.simulate.walker import MODES
 
 SEED = 2026  # not the training's: other staircases than any trained on
 LATE_S = 1.0  # a detection this long after the take leaves the stairs is a miss
+LANDED_SPEED = 0.3  # m/s: a foot this slow stands
 SCRIPTS = {c: f"walk 2s, {c} {6 if c.startswith('stairs') else 2}s, walk 2s" for c in STAIRS}
 
 
@@ -54,12 +59,30 @@ def first_detection(modes: np.ndarray, labels: np.ndarray, t: np.ndarray, cls: s
     return float(t[hit[0]] - start_s) if len(hit) else None
 
 
+def first_tread_landing(rec, switch_s: float, rise: float) -> float | None:
+    """When a foot first stands on a tread after `switch_s`: the first frame with a foot
+    slower than `LANDED_SPEED` and at least half a riser above or below the floor it stood
+    on before the switch (None if none does)."""
+    up = up_vector(rec)
+    dt = float(np.median(np.diff(rec.t)))
+    before, landings = rec.t < switch_s, []
+    for foot in (rec.left, rec.right):
+        height, speed = foot @ up, np.linalg.norm(np.gradient(foot, dt, axis=0), axis=1)
+        floor = np.median(height[before & (speed < LANDED_SPEED)])
+        on = np.flatnonzero(~before & (speed < LANDED_SPEED) & (np.abs(height - floor) > abs(rise) / 2))
+        landings += [float(rec.t[on[0]])] if len(on) else []
+    return min(landings) if landings else None
+
+
 def scored_takes(takes: list[tuple], model, hop: int) -> dict:
-    """`takes`: (recording, labels, class, start_s). Frame scores and per-class delays;
+    """`takes`: (recording, labels, class, start_s[, switch_s]). Frame scores and per-class
+    delays from `start_s` (and from `switch_s`, given: a script's switch);
     single steps also by where the walk carries them (`stairs_at`: mid-walk, where it
     starts or where it stops; made takes only)."""
     modes = [recording_modes(rec, model, hop) for rec, *_ in takes]
     r = _scores(takes, modes, model.info.classes)
+    if all(len(take) > 4 for take in takes):
+        r["delay_from_script_switch_s"] = _scores([(*take[:3], take[4]) for take in takes], modes, model.info.classes)["first_step_delay_s"]
     places = [take[0].metadata.get("stairs_at") if take[2].startswith("step") else None for take in takes]
     r["steps_by_place"] = {
         place: {k: v for k, v in _scores([t for t, p in zip(takes, places) if p == place], [m for m, p in zip(modes, places) if p == place], model.info.classes).items() if k in ("takes", "per_class_f1", "first_step_delay_s")}
@@ -71,7 +94,7 @@ def scored_takes(takes: list[tuple], model, hop: int) -> dict:
 def _scores(takes: list[tuple], take_modes: list[np.ndarray], classes: list[str]) -> dict:
     truth, pred, delays = [], [], {c: [] for c in STAIRS}
     misses = {c: 0 for c in STAIRS}
-    for (rec, labels, cls, start_s), modes in zip(takes, take_modes):
+    for (rec, labels, cls, start_s, *_), modes in zip(takes, take_modes):
         labels = np.asarray(labels, dtype=object)
         keep = (labels != UNLABELLED) & np.isin(labels, classes)
         truth.append(labels[keep]), pred.append(modes[keep])
@@ -124,7 +147,9 @@ def simulated(model, seeds: int) -> dict:
         for cls, script in SCRIPTS.items():
             rec, labels = simulate(script, rate_hz=model.info.rate_hz, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
             labels = np.asarray(labels, dtype=object)
-            takes.append((rec, labels, cls, float(rec.t[np.argmax(labels == cls)])))
+            switch = float(rec.t[np.argmax(labels == cls)])
+            landing = first_tread_landing(rec, switch, MODES[cls].rise)
+            takes.append((rec, labels, cls, switch if landing is None else landing, switch))
     r = scored_takes(takes, model, DEFAULT_HOP)
     r["builds"] = seeds
     return r
@@ -134,6 +159,9 @@ def report(name: str, r: dict) -> None:
     f1 = "  ".join(f"{c} {r['per_class_f1'][c]:.2f}" for c in r["per_class_f1"])
     delay = "  ".join(f"{c} {d['median']:.2f} s ({d['missed']} missed of {d['takes']})" if d["median"] is not None else f"{c} all {d['missed']} missed" for c, d in r["first_step_delay_s"].items())
     print(f"{name:60s} {r['takes']} takes  macro-F1 {r['macro_f1']:.3f}  {f1}\n{'':60s} first-step delay (median): {delay}")
+    if "delay_from_script_switch_s" in r:
+        switch = "  ".join(f"{c} {d['median']:.2f} s" for c, d in r["delay_from_script_switch_s"].items() if d["median"] is not None)
+        print(f"{'':60s} from the script's switch instead (median): {switch}")
     for place, p in r.get("steps_by_place", {}).items():
         f1 = "  ".join(f"{c} {p['per_class_f1'][c]:.2f}" for c in ("step-up", "step-down") if c in p["per_class_f1"])
         print(f"{'':60s} single steps {place:5s}: {p['takes']} takes  {f1}")

@@ -172,7 +172,7 @@ def _stairs_lines(stairs: dict) -> list[str]:
     lines = ["## Stairs and steps (made from real walks: no real stairs recording in training)", "", STAIRS_METHOD, "",
              "Scored frame by frame through the runtime (`benches/bench_stairs.py`): stairs made with another seed from the walks each fold held out "
              "(people never seen in the leave-one-group-out folds; beside them the recording split, whose walkers may be in training), and the SIMULATED walker's scripted stairs and steps for 10 random builds. F1 over every frame of those takes "
-             "(the walking before and after included); the delay runs from the first foot landing on a tread (simulated: from the script's switch) "
+             "(the walking before and after included); the delay runs from the first foot landing on a tread (simulated too: found on the feet, about 0.3 to 0.9 s after the script's switch) "
              "to the first frame reporting the class.", "",
              "| takes of | model | takes | " + " | ".join(f"F1 {c}" for c in STAIRS) + " | " + " | ".join(f"delay {c} (median s, missed)" for c in STAIRS) + " |",
              "|---|---|---|" + "---|" * 2 * len(STAIRS)]
