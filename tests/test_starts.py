@@ -103,6 +103,8 @@ def test_a_take_that_cannot_carry_a_start_and_a_stop_is_refused(walk):
     gap[100] = False
     gapped = type(rec)(t=rec.t, base=rec.base, left=rec.left, right=rec.right, base_quat=rec.base_quat, valid=gap, rate_hz=rec.rate_hz, up=rec.up, forward_axis=rec.forward_axis)
     assert make_start_stop(gapped, labels, SPEC) is None
+    long_ramps = StartStopSpec(ramp_up_s=(len(rec) * DT) / 2, ramp_down_s=(len(rec) * DT) / 2)
+    assert make_start_stop(rec, labels, long_ramps) is None  # ramps longer than the walk are not shortened to fit
 
 
 def test_drawn_starts_and_stops_stay_in_the_documented_ranges():

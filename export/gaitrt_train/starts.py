@@ -16,7 +16,8 @@ from standing and stop in it, footfall by footfall:
    before the stop (smoothsteps): the cadence stays the walk's, the first and last steps are
    short and the pelvis accelerates and decelerates as in real gait initiation and
    termination (steady speed within two or three steps, about 1 to 1.5 s); a walk too short
-   for both shortens them alike, down to `MIN_RAMP_S`. Heights and the
+   for both carries none (shortened ramps, tried first, cost the CMU folds: most CMU walks
+   are 2.5 to 5 s long). Heights and the
    base orientation are the walk's. A planted foot stays planted (its motion is near zero).
 3. **Feet together.** People stand with the feet side by side, `stance_width_m` apart,
    not a step apart and not in the walk's line: each foot's offset from there at the start
@@ -47,9 +48,8 @@ from gaitrt.recording import Recording
 
 from .stairs import smoothstep, stances
 
-STARTS_VERSION = 1  # in the cache name of material made with starts and stops
+STARTS_VERSION = 2  # in the cache name of material made with starts and stops (2: short walks carry none)
 EDGE_S = 1.5
-MIN_RAMP_S = 0.6  # a walk too short for both ramps shortens them to fit, down to this
 MARGIN_S = 0.2
 SWAY_M = (0.002, 0.006)  # postural sway amplitude of the base while standing
 SWAY_HZ = (0.15, 0.5)
@@ -147,10 +147,9 @@ def make_start_stop(recording: Recording, labels: np.ndarray, spec: StartStopSpe
         return None
     k0, k1 = int(early[np.argmin(speed[early])]), int(late[np.argmin(speed[late])])
     t = recording.t - recording.t[k0]
-    fit = min(1.0, t[k1] / (spec.ramp_up_s + spec.ramp_down_s))  # a short walk: both ramps shortened alike
-    ramp_up, ramp_down = spec.ramp_up_s * fit, spec.ramp_down_s * fit
-    if min(ramp_up, ramp_down) < MIN_RAMP_S:
+    if t[k1] < spec.ramp_up_s + spec.ramp_down_s:  # too short for both ramps (shortening them cost real CMU walkers: README)
         return None
+    ramp_up, ramp_down = spec.ramp_up_s, spec.ramp_down_s
     # Step 2: the horizontal motion scaled by the ramps' weight.
     keep = slice(k0, k1 + 1)
     w = smoothstep(t[keep] / ramp_up) * smoothstep((t[k1] - t[keep]) / ramp_down)
