@@ -167,8 +167,9 @@ def walk_onsets(model, quick: bool) -> dict:
         body = Body.random(seed)
         rec, _ = simulate("stand 2s, walk 6s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
         m = modes(rec, model)
-        for mode in m[(rec.t >= 2.0) & (rec.t < 3.5) & (m != "unknown")]:
-            onset[str(mode)] = onset.get(str(mode), 0) + 1
+        names, counts = np.unique(m[(rec.t >= 2.0) & (rec.t < 3.5) & (m != "unknown")].astype(str), return_counts=True)
+        for name, count in zip(names, counts):
+            onset[str(name)] = onset.get(str(name), 0) + int(count)
         rec, _ = simulate("walk 4s, stand 4s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
         m = modes(rec, model)
         stop += list(m[(rec.t >= 4.0) & (rec.t < 5.5) & (m != "unknown")] == "stand")

@@ -95,6 +95,14 @@ def test_labels_stand_walk_stand_with_undecided_switches(made):
     assert made.recording.metadata["starts_stops"] is True
 
 
+def test_the_walks_start_and_stop_are_on_the_takes_own_clock(walk):
+    rec, labels = walk
+    later = type(rec)(t=rec.t + 10.0, base=rec.base, left=rec.left, right=rec.right, base_quat=rec.base_quat, valid=rec.valid, rate_hz=rec.rate_hz, up=rec.up, forward_axis=rec.forward_axis)
+    st = make_start_stop(later, labels, SPEC)
+    assert st.recording.metadata["walk_start_s"] == pytest.approx(st.recording.t[st.first_lift])
+    assert st.recording.metadata["walk_stop_s"] == pytest.approx(st.recording.t[st.last_landing])
+
+
 def test_a_take_that_cannot_carry_a_start_and_a_stop_is_refused(walk):
     rec, labels = walk
     short = type(rec)(t=rec.t[:150], base=rec.base[:150], left=rec.left[:150], right=rec.right[:150], base_quat=rec.base_quat[:150], valid=rec.valid[:150], rate_hz=rec.rate_hz, up=rec.up, forward_axis=rec.forward_axis)

@@ -179,6 +179,11 @@ def shared_clips(data_dir: str | Path, rate_hz: float, use_cache: bool = True, l
     return _cache(f"shared-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{len(takes)}-{units}{_settings_tag(chosen)}", build)
 
 
+def _mostly_walking(take: Take) -> bool:
+    """A take the stairs and the starts are made from."""
+    return bool(np.mean(np.asarray(take.labels) == "walk") >= 0.5)
+
+
 def stair_takes(takes: list[Take], stairs: int, steps: int, rng: np.random.Generator, places: tuple[str, ...] = ("walk",)) -> list[Take]:
     """`stairs` staircases and `steps` single steps (at `places` of the walk: mid-walk, its
     start, its stop) made from every take that is mostly level walking
@@ -188,7 +193,7 @@ def stair_takes(takes: list[Take], stairs: int, steps: int, rng: np.random.Gener
 
     out = []
     for take in takes:
-        if not stairs + steps or np.mean(np.asarray(take.labels) == "walk") < 0.5:
+        if not stairs + steps or not _mostly_walking(take):
             continue
         for k in range(stairs + steps):
             spec = draw_spec(rng, single=k >= stairs, places=places)
@@ -208,7 +213,7 @@ def start_stop_takes(takes: list[Take], per_walk: int, rng: np.random.Generator)
 
     out = []
     for take in takes:
-        if not per_walk or np.mean(np.asarray(take.labels) == "walk") < 0.5:
+        if not per_walk or not _mostly_walking(take):
             continue
         for k in range(per_walk):
             made = make_start_stop(take.recording, take.labels, draw_spec(rng), take.toes)

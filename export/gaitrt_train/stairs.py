@@ -127,6 +127,11 @@ def stances(foot: np.ndarray, up: np.ndarray, dt: float) -> list[tuple[int, int]
     return [(a, b) for a, b in true_runs(low) if (b - a) * dt >= MIN_STANCE_S]
 
 
+def floor_part(p: np.ndarray, up: np.ndarray) -> np.ndarray:
+    """Positions (..., 3) with their component along the unit vector `up` taken out."""
+    return p - np.multiply.outer(p @ up, up)
+
+
 def smoothstep(x: np.ndarray) -> np.ndarray:
     """0 below 0, 1 above 1, 3x^2 - 2x^3 between."""
     x = np.clip(x, 0.0, 1.0)
@@ -226,7 +231,7 @@ def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes:
     feet = (recording.left, recording.right)
     per_foot = [stances(f, up, dt) for f in feet]
     falls = sorted((a, b, k) for k in (0, 1) for a, b in per_foot[k])
-    flat = lambda p: p - np.multiply.outer(p @ up, up)  # noqa: E731  (the floor-plane part)
+    flat = lambda p: floor_part(p, up)  # noqa: E731
     path = flat(recording.base)
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
     travel = path[-1] - path[0]

@@ -46,7 +46,7 @@ from gaitrt.joins import forward_vector, up_vector
 from gaitrt.labels import UNLABELLED
 from gaitrt.recording import Recording
 
-from .stairs import smoothstep, stances
+from .stairs import floor_part, smoothstep, stances
 
 STARTS_VERSION = 2  # in the cache name of material made with starts and stops (2: short walks carry none)
 EDGE_S = 1.5
@@ -95,21 +95,14 @@ def _double_support(runs: list[list[tuple[int, int]]], n: int) -> np.ndarray:
     return masks[0] & masks[1]
 
 
-def _swing_share(runs: list[tuple[int, int]], n: int, which: str, before: int | None = None, after: int | None = None) -> np.ndarray:
-    """0 before a foot's first swing that starts at or after `after` (`which="first"`), or its
-    last swing that ends at or before `before` (`"last"`), a smoothstep over that swing, 1
-    after it; all zeros when there is none."""
+def _swing_share(runs: list[tuple[int, int]], n: int, first: bool) -> np.ndarray:
+    """0 before a foot's first swing (`first`) or its last one, a smoothstep over that
+    swing, 1 after it; all zeros when the foot never swings."""
     swings = [(b0, a1) for (_, b0), (a1, _) in zip(runs, runs[1:]) if a1 > b0]
-    if which == "first":
-        swings = [s for s in swings if s[0] >= after]
-        chosen = swings[0] if swings else None
-    else:
-        swings = [s for s in swings if s[1] <= before]
-        chosen = swings[-1] if swings else None
     out = np.zeros(n)
-    if chosen is None:
+    if not swings:
         return out
-    b0, a1 = chosen
+    b0, a1 = swings[0] if first else swings[-1]
     out[b0:a1] = smoothstep((np.arange(b0, a1) - b0 + 0.5) / (a1 - b0))
     out[a1:] = 1.0
     return out
@@ -119,11 +112,10 @@ def _standing_feet(left: np.ndarray, right: np.ndarray, forward: np.ndarray, up:
     """Where the feet stand side by side (`width` apart, across `forward`) about the
     midpoint of `left` and `right`, at their own heights."""
     mid = (left + right) / 2
-    across = np.cross(up, forward)  # to the left of the heading
-    if (left - right) @ across < 0:  # a left-handed frame: its left is the other way
+    across = np.cross(up, forward)
+    if (left - right) @ across < 0:  # the left foot stays on the side it is on (any handedness of the axes)
         across = -across
-    flat = lambda p: p - (p @ up) * up  # noqa: E731
-    return (flat(mid) + across * width / 2 + (left @ up) * up, flat(mid) - across * width / 2 + (right @ up) * up)
+    return (floor_part(mid, up) + across * width / 2 + (left @ up) * up, floor_part(mid, up) - across * width / 2 + (right @ up) * up)
 
 
 def make_start_stop(recording: Recording, labels: np.ndarray, spec: StartStopSpec, toes: tuple[np.ndarray, np.ndarray] | None = None) -> StartStopTake | None:
@@ -149,15 +141,13 @@ def make_start_stop(recording: Recording, labels: np.ndarray, spec: StartStopSpe
     t = recording.t - recording.t[k0]
     if t[k1] < spec.ramp_up_s + spec.ramp_down_s:  # too short for both ramps (shortening them cost real CMU walkers: README)
         return None
-    ramp_up, ramp_down = spec.ramp_up_s, spec.ramp_down_s
     # Step 2: the horizontal motion scaled by the ramps' weight.
     keep = slice(k0, k1 + 1)
-    w = smoothstep(t[keep] / ramp_up) * smoothstep((t[k1] - t[keep]) / ramp_down)
-    flat = lambda p: p - np.multiply.outer(p @ up, up)  # noqa: E731  (the floor-plane part)
+    w = smoothstep(t[keep] / spec.ramp_up_s) * smoothstep((t[k1] - t[keep]) / spec.ramp_down_s)
 
     def ramped(p: np.ndarray) -> np.ndarray:
         p = p[keep]
-        h = flat(p)
+        h = floor_part(p, up)
         steps = np.diff(h, axis=0) * w[1:, None]
         return h[0] + np.concatenate([np.zeros((1, 3)), np.cumsum(steps, axis=0)]) + np.multiply.outer(p @ up, up)
 
@@ -167,10 +157,10 @@ def make_start_stop(recording: Recording, labels: np.ndarray, spec: StartStopSpe
     local = [[(max(a - k0, 0), min(b - k0, k1 + 1 - k0)) for a, b in r if b > k0 and a <= k1] for r in runs]
     m = k1 + 1 - k0
     # Step 3: feet side by side at the start (until each foot's first swing) and at the stop.
-    for i, forward, which in ((0, forward_vector(recording, k0), "first"), (-1, forward_vector(recording, k1), "last")):
-        standing = _standing_feet(moved_feet[0][i], moved_feet[1][i], forward, up, spec.stance_width_m)
+    for i, frame in ((0, k0), (-1, k1)):
+        standing = _standing_feet(moved_feet[0][i], moved_feet[1][i], forward_vector(recording, frame), up, spec.stance_width_m)
         for k in (0, 1):
-            share = _swing_share(local[k], m, "first", after=0) if which == "first" else 1 - _swing_share(local[k], m, "last", before=m)
+            share = _swing_share(local[k], m, first=True) if i == 0 else 1 - _swing_share(local[k], m, first=False)
             shift = -np.outer(1 - share, moved_feet[k][i] - standing[k])  # the whole offset while standing, none once walking
             moved_feet[k] = moved_feet[k] + shift
             if moved_toes is not None:
@@ -192,11 +182,12 @@ def make_start_stop(recording: Recording, labels: np.ndarray, spec: StartStopSpe
     out_labels[before:first_lift] = "stand"
     out_labels[max(0, first_lift - margin) : first_lift + margin] = UNLABELLED
     out_labels[max(0, last_landing - margin) : rest + margin] = UNLABELLED
+    t_out = recording.t[0] + np.arange(len(index)) * dt
     out = Recording(
-        t=recording.t[0] + np.arange(len(index)) * dt, base=out_base, left=hold(moved_feet[0]), right=hold(moved_feet[1]), base_quat=quat,
+        t=t_out, base=out_base, left=hold(moved_feet[0]), right=hold(moved_feet[1]), base_quat=quat,
         valid=recording.valid[keep][index], rate_hz=recording.rate_hz, up=recording.up, forward_axis=recording.forward_axis,
         source=recording.source, format=recording.format,
-        metadata={**recording.metadata, "starts_stops": True, "walk_start_s": float(first_lift * dt), "walk_stop_s": float(last_landing * dt)},
+        metadata={**recording.metadata, "starts_stops": True, "walk_start_s": float(t_out[first_lift]), "walk_stop_s": float(t_out[last_landing])},
     )
     out_toes = (hold(moved_toes[0]), hold(moved_toes[1])) if moved_toes is not None else None
     return StartStopTake(out, out_labels, out_toes, spec, first_lift, last_landing, rest)
