@@ -19,6 +19,8 @@ from pathlib import Path
 import onnx
 from onnx import compose, helper
 
+from .onnx_export import props_of
+
 OUTPUT = "probabilities"
 MUST_MATCH = ("gaitrt.classes", "gaitrt.rate_hz", "gaitrt.window", "gaitrt.feature_version", "gaitrt.feature_names", "gaitrt.units", "gaitrt.feature_config")
 
@@ -26,7 +28,7 @@ MUST_MATCH = ("gaitrt.classes", "gaitrt.rate_hz", "gaitrt.window", "gaitrt.featu
 def averaged(members: list[onnx.ModelProto]) -> onnx.ModelProto:
     """One model whose output is the mean of the members' outputs on the same input."""
     first = members[0]
-    meta = [{p.key: p.value for p in m.metadata_props} for m in members]
+    meta = [props_of(m) for m in members]
     for key in MUST_MATCH:
         if len({d.get(key) for d in meta}) > 1:
             raise ValueError(f"the members differ in {key}: they are not one recipe's trainings")

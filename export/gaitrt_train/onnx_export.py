@@ -55,8 +55,12 @@ def _metadata(kind: str, classes: list[str], rate_hz: float, window: int, min_co
     return meta
 
 
+def props_of(model: onnx.ModelProto) -> dict[str, str]:
+    return {p.key: p.value for p in model.metadata_props}
+
+
 def metadata_of(path: Path) -> dict[str, str]:
-    return {p.key: p.value for p in onnx.load(str(path)).metadata_props}
+    return props_of(onnx.load(str(path)))
 
 
 def stamp_feature_config(path: Path) -> None:
