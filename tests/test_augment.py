@@ -162,3 +162,45 @@ def test_augmentation_may_mirror_a_take_and_keeps_its_labels():
     turn = yaw_quat(up_vector(rec), a_heading)
     image_of_right = quat_rotate(turn, rec.right * np.array([-1.0, 1.0, 1.0]))
     np.testing.assert_allclose(a.recording.left, image_of_right, atol=1e-9)
+
+
+def test_a_late_start_drops_the_drawn_time_at_most_half_the_take():
+    from gaitrt_train.augment import late_start
+
+    rec, labels = simulate("stand 2s, walk 4s", rate_hz=120.0)
+    late, late_labels = late_start(rec, labels, np.random.default_rng(0), (1.0, 1.0))
+    assert len(late.t) == len(rec.t) - 120 and late.t[0] == rec.t[120]
+    np.testing.assert_array_equal(late.base, rec.base[120:])
+    np.testing.assert_array_equal(late.base_quat, rec.base_quat[120:])
+    np.testing.assert_array_equal(late.valid, rec.valid[120:])
+    assert list(late_labels) == list(labels[120:])
+    capped, _ = late_start(rec, labels, np.random.default_rng(0), (60.0, 60.0))
+    assert len(capped.t) == len(rec.t) - len(rec.t) // 2  # never past half of it
+
+
+def test_late_starts_change_only_where_each_copy_begins():
+    from dataclasses import replace
+
+    from gaitrt_train.data import Take, synthetic_clips
+
+    rec, labels = simulate("stand 2s, walk 4s", rate_hz=120.0)
+    take = Take("walker", "sim", "a", rec, labels)
+    aug = Augmentation(**_PLAIN, copies=2)
+    plain = synthetic_clips([take], aug, 0, 0, 120.0, use_cache=False)
+    late = synthetic_clips([take], replace(aug, start_s=(1.0, 2.0)), 0, 0, 120.0, use_cache=False)
+    assert [c.name for c in late] == [c.name for c in plain]
+    for p, q in zip(plain, late):
+        dropped = len(p.labels) - len(q.labels)
+        assert 110 <= dropped <= 250  # 1 to 2 s of the 120 Hz copy (its first frames settle either way)
+        assert list(q.labels[-300:]) == list(p.labels[-300:])  # the same draws, the same copy after its start
+        # base velocities, long settled; in body units, and the leg-length estimate started again there: within 0.1%
+        np.testing.assert_allclose(q.features[-100:, :6], p.features[-100:, :6], rtol=1e-3, atol=1e-5)
+
+
+def test_a_late_start_range_is_checked():
+    from gaitrt.errors import ConfigError
+
+    with pytest.raises(ConfigError, match="start_s"):
+        Augmentation(start_s=(2.0, 1.0))
+    with pytest.raises(ConfigError, match="start_s"):
+        Augmentation(start_s=(-1.0, 1.0))

@@ -59,6 +59,11 @@ def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):
     (tmp_path / "bad_places.toml").write_text('[augment]\nstep_places = ["kerb"]\n')
     with pytest.raises(gaitrt.ConfigError, match=r"bad_places.toml: \[augment\] step_places must be a list of 'walk', 'start', 'stop', found \['kerb'\]"):
         load_experiment_config(tmp_path / "bad_places.toml")
+    (tmp_path / "late.toml").write_text('[augment]\nstart_s = [0, 2]\n')
+    assert load_experiment_config(tmp_path / "late.toml").augment.augmentation.start_s == (0, 2)
+    (tmp_path / "bad_late.toml").write_text('[augment]\nstart_s = [2, 1]\n')
+    with pytest.raises(gaitrt.ConfigError, match=r"bad_late.toml: \[augment\] start_s must be \[low, high\] seconds"):
+        load_experiment_config(tmp_path / "bad_late.toml")
 
 
 def test_every_shipped_experiment_config_loads():

@@ -41,7 +41,13 @@ a stream of that person would give), each augmented copy draws, per recording:
 - **input rate** (`rates_hz`): the take resampled to one of these before the model clock;
 - **noise** (`noise_mm`, standard deviation per coordinate) and **occlusion gaps**
   (`gaps_per_minute`, each `gap_s` long on one random body; under the extractor's 0.1 s
-  bridging limit they stay valid, as in a clean Motive take).
+  bridging limit they stay valid, as in a clean Motive take);
+- **a late start** (`start_s`, applied by `synthetic_clips` to each copy on the model clock,
+  from its own generator: `late_start`): the copy begins this far into its take (never past
+  half of it), so that its features, the extractor's filters and its leg-length estimate
+  start cold there, as a stream started by someone already walking, jogging or squatting.
+  A recording always starts where its capture was cut, so without it every cold start the
+  model learns is at that one point of each take; a copy started elsewhere is another one.
 
 The drawn values of each copy are kept with it (`Augmented.params`) for the record.
 """
@@ -53,6 +59,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
+from gaitrt.errors import ConfigError
 from gaitrt.frames import resample_recording
 from gaitrt.sources.rotations import quat_multiply, quat_rotate
 from gaitrt.joins import first_tracked, forward_vector, up_vector, yaw_quat
@@ -79,6 +86,11 @@ class Augmentation:
     still_speed: tuple[float, float] | None = None  # playback speed of standing and quasi-static takes (None: `speed`)
     reverse_probability: float = 0.0
     mirror_probability: float = 0.0
+    start_s: tuple[float, float] = (0.0, 0.0)  # each copy begins this far into its take (`late_start`); (0, 0): where it began, no draw
+
+    def __post_init__(self) -> None:
+        if len(self.start_s) != 2 or not 0.0 <= self.start_s[0] <= self.start_s[1]:
+            raise ConfigError(f"[augment] start_s must be [low, high] seconds with 0 <= low <= high, got {list(self.start_s)}")
 
 
 @dataclass
@@ -211,3 +223,13 @@ def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, 
     out, carried = resample_recording(out, p["rate_hz"], labels)
     return Augmented(out, carried if carried is not None else labels, {k: float(v) for k, v in p.items()})
 
+
+
+def late_start(recording: Recording, labels: np.ndarray, rng: np.random.Generator, start_s: tuple[float, float]) -> tuple[Recording, np.ndarray]:
+    """The take from a drawn time `start_s` into it on (at most half its frames dropped):
+    a stream that starts there sees only what follows."""
+    n = len(recording.t)
+    k = min(int(rng.uniform(*start_s) * recording.rate_hz), n // 2)
+    cut = lambda x: None if x is None else x[k:]  # noqa: E731
+    rec = replace(recording, t=recording.t[k:], base=recording.base[k:], left=recording.left[k:], right=recording.right[k:], base_quat=cut(recording.base_quat), valid=recording.valid[k:])
+    return rec, labels[k:]

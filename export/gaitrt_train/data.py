@@ -32,7 +32,7 @@ from gaitrt.labelling import ManifestEntry, label_frames, read_entry, read_manif
 from gaitrt.labels import UNLABELLED, read_labels
 from gaitrt.paths import cache_dir
 
-from .augment import Augmentation, augment
+from .augment import Augmentation, augment, late_start
 
 CACHE_LAYOUT = 8  # bump when what a cached take or clip holds changes (or the features do, before a version ships)
 MODEL_UNITS = "body"  # the models read body units (gaitrt.FeatureConfig(units="body"))
@@ -230,7 +230,7 @@ def synthetic_clips(
     walk (`stair_takes`, the steps at `step_places`), `starts` walks started from standing and stopped in it from every
     walk (`start_stop_takes`), then `aug.copies` augmented copies of every take, real,
     joined, climbed and started (`gaitrt_train.augment`), each back on the model clock in
-    body units. Only the climbed ones are tested on (`Clip.stairs`)."""
+    body units (and begun `aug.start_s` into its take when that is set: `late_start`). Only the climbed ones are tested on (`Clip.stairs`)."""
     from .joins import joined_takes
 
     def build() -> list[Clip]:
@@ -242,10 +242,13 @@ def synthetic_clips(
         out = [clip_of_take(t, synthetic=True) for t in joined]
         for clip in out[len(joined) - len(climbed) :]:
             clip.stairs = True
+        late = np.random.default_rng([seed, 2])  # its own generator: every other draw is what it was without it
         for take in tqdm(takes + joined, desc="augmenting", unit="take", leave=False):
             for k in range(aug.copies):
                 a = augment(take.recording, take.labels, rng, aug, take.toes)
                 on_clock, labels = resample_recording(a.recording, rate_hz, a.labels)
+                if aug.start_s != (0.0, 0.0):
+                    on_clock, labels = late_start(on_clock, labels, late, aug.start_s)
                 copy = Take(f"{take.name}#aug{k}", take.source, take.group, on_clock, labels, None, take.parts)
                 out.append(clip_of_take(copy, synthetic=True))
         return out
@@ -255,7 +258,8 @@ def synthetic_clips(
     from .stairs import MATERIAL_VERSION
     from .starts import STARTS_VERSION
 
-    keys = [sorted(t.name for t in takes), repr(aug), joins, seed] + ([stairs, steps, MATERIAL_VERSION] if stairs or steps else []) + ([list(step_places)] if steps and tuple(step_places) != ("walk",) else []) + ([f"starts{starts}", STARTS_VERSION] if starts else [])  # older material keeps its name
+    described = repr(aug) if aug.start_s != (0.0, 0.0) else repr(aug).replace(", start_s=(0.0, 0.0)", "")  # older material keeps its name
+    keys = [sorted(t.name for t in takes), described, joins, seed] + ([stairs, steps, MATERIAL_VERSION] if stairs or steps else []) + ([list(step_places)] if steps and tuple(step_places) != ("walk",) else []) + ([f"starts{starts}", STARTS_VERSION] if starts else [])  # older material keeps its name
     digest = hashlib.sha1(json.dumps(keys).encode()).hexdigest()[:12]
     return _cache(f"synthetic-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{digest}{_settings_tag(feature_settings(MODEL_UNITS))}", build)
 
