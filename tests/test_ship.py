@@ -132,3 +132,13 @@ def test_the_card_says_which_held_out_sets_lack_which_classes_from_the_figures()
              "r": {"split": "recording", "per_class_f1": {}}}  # the recording split is not a held-out group
     assert _absent_text(folds, ["stand", "jump"]) == " (a '-' is a class it does not hold: source:x no jump)"
     assert _absent_text({"a": folds["a"]}, ["stand", "jump"]) == ""
+
+
+def test_the_card_says_from_how_much_context_the_model_answers_from_the_runs_config(tmp_path):
+    from gaitrt_train.ship import _timing_text
+
+    assert _timing_text({"config": {"data": {"rate_hz": 120.0, "window": 200, "min_context": 12}}}) == (
+        "Model rate 120 Hz (any input rate is resampled), window 200 frames (1.67 s), answers from 12 frames (0.10 s) of valid input.")
+    assert "answers from 30 frames (0.25 s)" in _timing_text({})  # runs from before the config was recorded
+    text = card(_runs(tmp_path, GAIT, config={"data": {"rate_hz": 120.0, "window": 200, "min_context": 12}}), None, "streaming", None, None)
+    assert "answers from 12 frames (0.10 s) of valid input" in text and "30 frames" not in text

@@ -138,6 +138,14 @@ def _departures(m: dict) -> str:
     return f" Departures from the reference, each measured on two leave-one-group-out folds before it was adopted (README): {'; '.join(said)}." if said else ""
 
 
+def _timing_text(m: dict) -> str:
+    """The model's rate, window and the context it answers from, as its run was trained (runs from
+    before the config was recorded: the defaults they were trained with)."""
+    data = m.get("config", {}).get("data", {})
+    rate, window, first = float(data.get("rate_hz", 120.0)), int(data.get("window", 200)), int(data.get("min_context", 30))
+    return f"Model rate {rate:g} Hz (any input rate is resampled), window {window} frames ({window / rate:.2f} s), answers from {first} frame{'s' if first != 1 else ''} ({first / rate:.2f} s) of valid input."
+
+
 def _head_and_inputs(m: dict) -> str:
     """What a run's head sees beyond the reference's pooled encodings, and its input normalisation."""
     now = "; the head also sees the last frame's encoding (not in the reference)" if m["architecture"].get("now") else ""
@@ -281,7 +289,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
     if classical is not None:
         lines.append("| gaitrt-classical.npz | classical | weighted KNN (k=10, 1/d^2) on GA-selected stride parameters | - |")
     lines += [
-        "", label_set + "Model rate 120 Hz (any input rate is resampled), window 200 frames (1.67 s), answers from 30 frames (0.25 s) of valid input. "
+        "", label_set + _timing_text(stream) + " "
         f"Feature version {gaitrt.FEATURE_VERSION}, in **body units** (`FeatureConfig(units=\"body\")`, recorded in the file and applied by the runtime): "
         "lengths over a leg length that the stream itself gives (the pelvis height over the feet, followed up fast and down only slowly while upright), "
         "speeds over sqrt(g L), rates times sqrt(L / g), accelerations over g, the feet's height below the base as a share of that leg and their "
