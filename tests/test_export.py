@@ -106,3 +106,22 @@ def test_an_older_streaming_file_gets_its_offline_graph_from_its_run_and_only_fr
     other = export_step_model(model("streaming", context=200, kernel=5), tmp_path / "other.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {}, offline=False)
     with pytest.raises(SystemExit, match="not the weights of"):
         add_offline_graph(run, other)
+
+
+def test_a_model_file_restamped_to_answer_sooner_keeps_its_weights(tmp_path):
+    import shutil
+
+    import onnx
+
+    from gaitrt.model import bundled_model_path, load_model
+    from gaitrt_train.onnx_export import stamp_answer_from
+
+    path = tmp_path / "m.onnx"
+    shutil.copy(bundled_model_path("gaitrt-window.onnx"), path)
+    before = onnx.load(str(path)).graph
+    stamp_answer_from(path, 12)
+    assert load_model(path).info.min_context == 12
+    assert onnx.load(str(path)).graph == before  # the same graph and weights
+    for bad in (0, 201):
+        with pytest.raises(ValueError, match="answers from 1 to 200 frames"):
+            stamp_answer_from(path, bad)

@@ -140,5 +140,6 @@ def test_the_card_says_from_how_much_context_the_model_answers_from_the_runs_con
     assert _timing_text({"config": {"data": {"rate_hz": 120.0, "window": 200, "min_context": 12}}}) == (
         "Model rate 120 Hz (any input rate is resampled), window 200 frames (1.67 s), answers from 12 frames (0.10 s) of valid input.")
     assert "answers from 30 frames (0.25 s)" in _timing_text({})  # runs from before the config was recorded
+    assert "answers from 12 frames" in _timing_text({"config": {"data": {"min_context": 30}, "export": {"answer_from": 12}}})  # the export's policy
     text = card(_runs(tmp_path, GAIT, config={"data": {"rate_hz": 120.0, "window": 200, "min_context": 12}}), None, "streaming", None, None)
     assert "answers from 12 frames (0.10 s) of valid input" in text and "30 frames" not in text

@@ -83,6 +83,8 @@ def test_robust_normalisation_spreads_every_feature_alike_and_bounds_outliers(tm
 def test_the_smoke_experiment_runs_the_whole_path_and_resumes(tmp_path):
     from click.testing import CliRunner
 
+    from gaitrt.model import load_model
+
     from gaitrt_train.config import load_experiment_config
 
     from gaitrt.cli import main
@@ -90,7 +92,7 @@ def test_the_smoke_experiment_runs_the_whole_path_and_resumes(tmp_path):
     data_path(HDM05_JOG)
     config = tmp_path / "smoke.toml"
     text = (EXPORT / "configs" / "smoke.toml").read_text().replace('dir = "../../../shared/data"', f'dir = "{DATA}"')
-    config.write_text(text)
+    config.write_text(text + "answer_from = 12\n")  # into [export]: the files answer sooner than the windows start
     r = CliRunner().invoke(main, ["train", "--config", str(config), "-o", str(tmp_path / "runs")])
     assert r.exit_code == 0, r.output
     for kind in ("tcn", "streaming"):
@@ -99,6 +101,7 @@ def test_the_smoke_experiment_runs_the_whole_path_and_resumes(tmp_path):
         assert metrics["onnx_parity_max_abs"] <= 1e-4 and not metrics["leaky"]
         assert {"accuracy", "precision", "recall", "f1", "sensitivity", "specificity", "auc", "mcc", "confusion"} <= set(metrics)
         assert (run / "loss.png").exists() and (run / "confusion.png").exists() and (run / f"gaitrt-{kind}.onnx").exists()
+        assert load_model(run / f"gaitrt-{kind}.onnx").info.min_context == 12 and metrics["config"]["data"]["min_context"] == 30
         # The run says what it was trained with: the config resolved, defaults filled in.
         assert metrics["config"]["path"] == str(config) and metrics["config"]["train"]["class_weight_power"] == 1.0
         assert metrics["config"]["data"]["classes"] == list(load_experiment_config(config).data.classes)

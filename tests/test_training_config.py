@@ -61,6 +61,13 @@ def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):
         load_experiment_config(tmp_path / "bad_places.toml")
     (tmp_path / "late.toml").write_text('[augment]\nstart_s = [0, 2]\n')
     assert load_experiment_config(tmp_path / "late.toml").augment.augmentation.start_s == (0, 2)
+    (tmp_path / "answer.toml").write_text('[export]\nanswer_from = 12\n')
+    assert load_experiment_config(tmp_path / "answer.toml").export.answer_from == 12
+    assert load_experiment_config(tmp_path / "late.toml").export.answer_from is None  # the file answers from min_context
+    for bad in ("0", "201", "1.5"):
+        (tmp_path / "bad_answer.toml").write_text(f'[export]\nanswer_from = {bad}\n')
+        with pytest.raises(gaitrt.ConfigError, match=r"bad_answer.toml: \[export\] answer_from must be a whole number of frames from 1 to the window \(200\)"):
+            load_experiment_config(tmp_path / "bad_answer.toml")
     (tmp_path / "bad_late.toml").write_text('[augment]\nstart_s = [2, 1]\n')
     with pytest.raises(gaitrt.ConfigError, match=r"bad_late.toml: \[augment\] start_s must be \[low, high\] seconds"):
         load_experiment_config(tmp_path / "bad_late.toml")

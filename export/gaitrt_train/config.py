@@ -67,6 +67,11 @@ class ModelConfig:
 class ExportConfig:
     onnx: bool = True
     parity_frames: int = 2000
+    # The valid frames a stream needs before the model's first answer (the file's min_context);
+    # None: [data] min_context, where the training windows start. A model trained on windows
+    # from 30 frames answers as well from 12 (README, "Answering sooner"): the policy is the
+    # runtime's, apart from the windows the model learnt from.
+    answer_from: int | None = None
 
 
 @dataclass(frozen=True)
@@ -148,12 +153,16 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
     train = _typed(path, "train", TrainSettings, raw.get("train", {}))
     if train.teachers and "streaming" in own.get("kinds", ()):
         raise ConfigError(f"{path}: [train] teachers are for window models; a streaming model trains on streams the teachers do not score")
+    data = _typed(path, "data", DataConfig, raw.get("data", {}))
+    export = _typed(path, "export", ExportConfig, raw.get("export", {}))
+    if export.answer_from is not None and not (isinstance(export.answer_from, int) and 1 <= export.answer_from <= data.window):
+        raise ConfigError(f"{path}: [export] answer_from must be a whole number of frames from 1 to the window ({data.window}), got {export.answer_from!r}")
     return ExperimentConfig(
         path=path,
-        data=_typed(path, "data", DataConfig, raw.get("data", {})),
+        data=data,
         split=_typed(path, "split", SplitConfig, raw.get("split", {})),
         model=ModelConfig(**{k: tuple(v) if isinstance(v, list) else v for k, v in own.items()}, architecture={k: tuple(v) if isinstance(v, list) else v for k, v in model.items()}),
         train=train,
-        export=_typed(path, "export", ExportConfig, raw.get("export", {})),
+        export=export,
         augment=augment,
     )

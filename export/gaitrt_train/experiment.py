@@ -18,7 +18,8 @@
               folds, test on fold k), "random" (LEAKY); seed
     [model]   kinds (any of "cnn", "bitcn", "tcn", "streaming"), channels, kernel, head, ...
     [train]   TrainSettings fields
-    [export]  onnx (true/false): the ONNX file of every run, with a parity check
+    [export]  onnx (true/false): the ONNX file of every run, with a parity check;
+              answer_from: the valid frames before the file's first answer (default min_context)
 
 Test sets hold real recordings, and the stairs and steps made from their walks (no real
 stairs recording exists to test on: `Clip.stairs`). Synthetic clips (augmented copies,
@@ -178,6 +179,7 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
     cfg = load_experiment_config(config_path)
     classes = list(cfg.data.classes)
     rate, length, min_context = cfg.data.rate_hz, cfg.data.window, cfg.data.min_context
+    answer_from = cfg.export.answer_from or min_context  # the file's min_context: when the runtime first answers
     real, synthetic = _clips(cfg)
     clips = real + synthetic
     windows = make_windows(clips, classes, length, cfg.data.stride, min_context, cfg.data.label_rule)
@@ -235,11 +237,11 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
                 }
                 onnx_path = run_dir / f"gaitrt-{kind}.onnx"
                 if kind == "streaming":
-                    export_step_model(model, onnx_path, classes, rate, length, min_context, info)
+                    export_step_model(model, onnx_path, classes, rate, length, answer_from, info)
                     long = np.concatenate([clips[i].features for i in sorted(set(test_w.clip.tolist()))])[: cfg.export.parity_frames]
                     metrics["onnx_parity_max_abs"] = parity(model, onnx_path, long)
                 else:
-                    export_window_model(model, onnx_path, classes, rate, length, min_context, info)
+                    export_window_model(model, onnx_path, classes, rate, length, answer_from, info)
                     metrics["onnx_parity_max_abs"] = parity(model, onnx_path, test_w.x[:64].transpose(0, 2, 1).copy())
                 metrics["onnx"] = str(onnx_path)
             (run_dir / "metrics.json").write_text(json.dumps(metrics, indent=1))

@@ -70,6 +70,18 @@ def stamp_feature_config(path: Path) -> None:
     _save_with_metadata(path, meta)
 
 
+def stamp_answer_from(path: Path, frames: int) -> None:
+    """Make a model file answer from `frames` valid frames (its `gaitrt.min_context`), its weights
+    untouched: when a stream first gets an answer is the runtime's policy, not the training's
+    (`[export] answer_from`, README "Answering sooner")."""
+    meta = metadata_of(path)
+    window = int(meta["gaitrt.window"])
+    if not (isinstance(frames, int) and 1 <= frames <= window):
+        raise ValueError(f"{path}: a model answers from 1 to {window} frames (its window), got {frames!r}")
+    meta["gaitrt.min_context"] = str(frames)
+    _save_with_metadata(path, meta)
+
+
 def _save_with_metadata(path: Path, meta: dict[str, str]) -> None:
     model = onnx.load(str(path))
     del model.metadata_props[:]
@@ -166,3 +178,20 @@ def parity(normalised: Normalised, path: Path, inputs: np.ndarray) -> float:
             stepper = loaded.stepper()
             got = np.stack([stepper.step(row) for row in inputs.astype(np.float32)])
     return float(np.max(np.abs(want - got)))
+
+
+def main() -> None:
+    """`python -m gaitrt_train.onnx_export --answer-from N FILE...`: re-stamp exported files."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description="Set when exported model files first answer (their min_context), weights untouched.")
+    ap.add_argument("files", type=Path, nargs="+")
+    ap.add_argument("--answer-from", type=int, required=True, help="valid frames at the model rate before the first answer")
+    args = ap.parse_args()
+    for path in args.files:
+        stamp_answer_from(path, args.answer_from)
+        print(f"{path}: answers from {args.answer_from} frames")
+
+
+if __name__ == "__main__":
+    main()

@@ -141,8 +141,10 @@ def _departures(m: dict) -> str:
 def _timing_text(m: dict) -> str:
     """The model's rate, window and the context it answers from, as its run was trained (runs from
     before the config was recorded: the defaults they were trained with)."""
-    data = m.get("config", {}).get("data", {})
-    rate, window, first = float(data.get("rate_hz", 120.0)), int(data.get("window", 200)), int(data.get("min_context", 30))
+    config = m.get("config", {})
+    data = config.get("data", {})
+    rate, window = float(data.get("rate_hz", 120.0)), int(data.get("window", 200))
+    first = int(config.get("export", {}).get("answer_from") or data.get("min_context", 30))
     return f"Model rate {rate:g} Hz (any input rate is resampled), window {window} frames ({window / rate:.2f} s), answers from {first} frame{'s' if first != 1 else ''} ({first / rate:.2f} s) of valid input."
 
 
