@@ -12,7 +12,7 @@ streaming model's offline graph run over thousands of frames per call (`gaitrt c
 
 On invalid input (a body lost longer than the extractor bridges) the engine is reset and
 the mode is `unknown`; after recovery the first answer comes once the model has
-`min_context` valid frames (0.25 s for the shipped models), so a stream is never blind for
+`min_context` valid frames (0.1 s for the shipped default models), so a stream is never blind for
 a whole window. `first_prediction_s` reports how long that took from the stream's start.
 
 Whatever arrives, one push costs at most a few model steps (`frames.guard`, the
