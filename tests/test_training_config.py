@@ -88,3 +88,15 @@ def test_gaitrt_train_with_a_bad_config_is_one_line_and_exit_2(tmp_path):
     (tmp_path / "typo.toml").write_text('[train]\nepoch = 5\n')
     result = CliRunner().invoke(main, ["train", "--config", str(tmp_path / "typo.toml"), "-o", str(tmp_path / "runs")])
     assert result.exit_code == 2 and "no setting 'epoch'" in result.output and "Traceback" not in result.output
+
+
+def test_the_shipped_files_answer_from_what_the_shipping_config_says():
+    from gaitrt_train.config import load_experiment_config
+    from gaitrt_train.onnx_export import metadata_of
+
+    from gaitrt.model import bundled_model_path
+
+    want = load_experiment_config(EXPORT / "configs" / "people.toml").export.answer_from
+    assert want == 12  # README, "Answering sooner"
+    for name in ("gaitrt-streaming.onnx", "gaitrt-streaming.offline.onnx", "gaitrt-window.onnx", "gaitrt-stairs-streaming.onnx", "gaitrt-stairs-streaming.offline.onnx", "gaitrt-stairs-window.onnx"):
+        assert int(metadata_of(bundled_model_path(name))["gaitrt.min_context"]) == want, name
