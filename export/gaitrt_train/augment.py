@@ -91,6 +91,11 @@ class Augmentation:
     def __post_init__(self) -> None:
         if len(self.start_s) != 2 or not 0.0 <= self.start_s[0] <= self.start_s[1]:
             raise ConfigError(f"[augment] start_s must be [low, high] seconds with 0 <= low <= high, got {list(self.start_s)}")
+        object.__setattr__(self, "start_s", (float(self.start_s[0]), float(self.start_s[1])))  # TOML's [0, 2] is the same setting as [0.0, 2.0]
+
+    @property
+    def starts_late(self) -> bool:
+        return self.start_s != (0.0, 0.0)
 
 
 @dataclass

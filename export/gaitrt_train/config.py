@@ -74,6 +74,11 @@ class ExportConfig:
     answer_from: int | None = None
 
 
+def answers_within(frames, window: int) -> bool:
+    """Whether a model of this window can answer from `frames` valid frames (a whole number, 1 to the window)."""
+    return isinstance(frames, int) and not isinstance(frames, bool) and 1 <= frames <= window
+
+
 @dataclass(frozen=True)
 class ExperimentConfig:
     path: Path
@@ -155,7 +160,7 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
         raise ConfigError(f"{path}: [train] teachers are for window models; a streaming model trains on streams the teachers do not score")
     data = _typed(path, "data", DataConfig, raw.get("data", {}))
     export = _typed(path, "export", ExportConfig, raw.get("export", {}))
-    if export.answer_from is not None and not (isinstance(export.answer_from, int) and 1 <= export.answer_from <= data.window):
+    if export.answer_from is not None and not answers_within(export.answer_from, data.window):
         raise ConfigError(f"{path}: [export] answer_from must be a whole number of frames from 1 to the window ({data.window}), got {export.answer_from!r}")
     return ExperimentConfig(
         path=path,

@@ -247,7 +247,7 @@ def synthetic_clips(
             for k in range(aug.copies):
                 a = augment(take.recording, take.labels, rng, aug, take.toes)
                 on_clock, labels = resample_recording(a.recording, rate_hz, a.labels)
-                if aug.start_s != (0.0, 0.0):
+                if aug.starts_late:
                     on_clock, labels = late_start(on_clock, labels, late, aug.start_s)
                 copy = Take(f"{take.name}#aug{k}", take.source, take.group, on_clock, labels, None, take.parts)
                 out.append(clip_of_take(copy, synthetic=True))
@@ -258,7 +258,7 @@ def synthetic_clips(
     from .stairs import MATERIAL_VERSION
     from .starts import STARTS_VERSION
 
-    described = repr(aug) if aug.start_s != (0.0, 0.0) else repr(aug).replace(", start_s=(0.0, 0.0)", "")  # older material keeps its name
+    described = repr(aug) if aug.starts_late else repr(aug).replace(", start_s=(0.0, 0.0)", "")  # older material keeps its name
     keys = [sorted(t.name for t in takes), described, joins, seed] + ([stairs, steps, MATERIAL_VERSION] if stairs or steps else []) + ([list(step_places)] if steps and tuple(step_places) != ("walk",) else []) + ([f"starts{starts}", STARTS_VERSION] if starts else [])  # older material keeps its name
     digest = hashlib.sha1(json.dumps(keys).encode()).hexdigest()[:12]
     return _cache(f"synthetic-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{digest}{_settings_tag(feature_settings(MODEL_UNITS))}", build)

@@ -19,6 +19,7 @@ from torch import nn
 
 import gaitrt
 
+from .config import answers_within
 from .data import MODEL_UNITS, TRAINING_FEATURE_CONFIG
 
 from .models import Normalised
@@ -76,7 +77,7 @@ def stamp_answer_from(path: Path, frames: int) -> None:
     (`[export] answer_from`, README "Answering sooner")."""
     meta = metadata_of(path)
     window = int(meta["gaitrt.window"])
-    if not (isinstance(frames, int) and 1 <= frames <= window):
+    if not answers_within(frames, window):
         raise ValueError(f"{path}: a model answers from 1 to {window} frames (its window), got {frames!r}")
     meta["gaitrt.min_context"] = str(frames)
     _save_with_metadata(path, meta)
