@@ -16,7 +16,7 @@ classify` reports them (the command line's hysteresis):
    the first stance after the switch half a riser off the floor; the walker, mid-stride at
    the switch, lands there 0.3 to 0.9 s after it), and beside it from the script's switch.
 
-    python benches/bench_stairs.py [RUNS] [--runs-matching 'group-*/*'] [--model FILE] [--step-places walk,start,stop] [--quick] [--name NAME]
+    python benches/bench_stairs.py [RUNS] [--runs-matching 'group-*/*'] [--model FILE] [--step-places walk,start,stop] [--stairs-material 2|3] [--quick] [--name NAME]
 
 RUNS is a training folder (e.g. after `gaitrt train --config configs/people_stairs_logo.toml`);
 without it only part 2 runs, on --model or the bundled `stairs` label set's streaming model.
@@ -112,9 +112,12 @@ def _scores(takes: list[tuple], take_modes: list[np.ndarray], classes: list[str]
     return r
 
 
-def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool, places: tuple[str, ...] = ("walk",)) -> dict:
+def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool, places: tuple[str, ...] = ("walk",), material: int | None = None) -> dict:
     from gaitrt_train.data import shared_clips, shared_takes, stair_takes
     from gaitrt_train.experiment import real_split, trained_with_mixed_trials
+    from gaitrt_train.stairs import DEFAULT_MATERIAL
+
+    material = DEFAULT_MATERIAL if material is None else material
 
     out = {}
     for metrics_path in sorted(runs.glob(f"{pattern}/metrics.json")):
@@ -127,14 +130,14 @@ def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool, places: tu
         mixed = trained_with_mixed_trials(m)  # the clips the run's split was made over
         clips, takes = shared_clips(DATA, 120.0, mixed_trials=mixed), {t.name: t for t in shared_takes(DATA, 120.0, mixed_trials=mixed)}
         held = [takes[clips[k].name] for k in real_split(m["split"], clips, 0)[2]]
-        made = stair_takes(held, 2, 1, np.random.default_rng(SEED), places)
+        made = stair_takes(held, 2, 1, np.random.default_rng(SEED), places, material)
         if quick:
             made = made[::5]
         if not made:
             print(f"{m['split']:40s} {m['model']:24s} no level walk of the held-out people can carry stairs")
             continue
         r = scored_takes([(t.recording, t.labels, t.recording.metadata["stairs"], t.recording.metadata["first_tread_s"]) for t in made], model, hop)
-        r.update(model=m["model"], split=m["split"], walkers=sorted({t.group for t in made}))
+        r.update(model=m["model"], split=m["split"], walkers=sorted({t.group for t in made}), stairs_material=material)
         out[f"{m['split']}/{m['model']}"] = r
         report(f"{m['split']} {m['model']}", r)
     return out
@@ -175,6 +178,7 @@ def main() -> None:
     ap.add_argument("--hop", type=int, default=DEFAULT_HOP, help="window engine: frames between window runs")
     ap.add_argument("--quick", action="store_true", help="every 5th made take, 2 simulated builds")
     ap.add_argument("--step-places", default="walk", help="where the held-out walkers' single steps are: walk (mid-walk), start, stop, comma-separated")
+    ap.add_argument("--stairs-material", type=int, choices=(2, 3), help="the stairs maker's version for the held-out walkers' takes (gaitrt_train.stairs.MATERIALS; default: its default)")
     ap.add_argument("--name", help="results/NAME.json (default: stairs, with the pattern when one is given)")
     args = ap.parse_args()
     result = {"seed": SEED, "scripts": SCRIPTS}
@@ -182,7 +186,7 @@ def main() -> None:
         result["runs"] = str(args.runs)
         places = tuple(args.step_places.split(","))
         result["step_places"] = list(places)
-        result["held_out_walkers"] = held_out_walkers(args.runs, args.runs_matching, args.hop, args.quick, places)
+        result["held_out_walkers"] = held_out_walkers(args.runs, args.runs_matching, args.hop, args.quick, places, args.stairs_material)
     path = args.model or bundled_model_for("stairs")
     model = load_model(path)
     if set(STAIRS) <= set(model.info.classes):

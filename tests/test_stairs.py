@@ -15,7 +15,7 @@ from gaitrt.labels import UNLABELLED
 
 pytest.importorskip("torch")  # gaitrt_train is installed with the training extra
 
-from gaitrt_train.stairs import PLACES, STOP_S, StairSpec, draw_spec, fallback_places, make_stairs  # noqa: E402
+from gaitrt_train.stairs import MATERIALS, PLACES, STOP_S, StairSpec, draw_spec, fallback_places, make_stairs  # noqa: E402
 
 DT = 1 / 120
 
@@ -40,11 +40,12 @@ def _footfalls(rec):
     return sorted(out, key=lambda z: z[0]), up
 
 
+@pytest.mark.parametrize("material", MATERIALS)
 @pytest.mark.parametrize("direction", [1, -1])
-def test_a_staircase_from_a_real_walk_has_the_gait_of_stairs(walk, direction):
+def test_a_staircase_from_a_real_walk_has_the_gait_of_stairs(walk, direction, material):
     rec, labels = walk
     spec = StairSpec(direction, 5, 0.17, 0.28, slow=1.2, approach_s=1.0)
-    st = make_stairs(rec, labels, spec)
+    st = make_stairs(rec, labels, spec, material=material)
     assert st is not None
     out = st.recording
     falls, up = _footfalls(out)
@@ -165,9 +166,55 @@ def test_stair_takes_put_single_steps_where_the_walk_starts_or_stops_when_asked_
 
 def test_a_take_that_cannot_carry_stairs_is_refused(walk):
     rec, labels = walk
-    assert make_stairs(rec, labels, StairSpec(1, 40, 0.17, 0.28)) is None  # more treads than footfalls
+    assert make_stairs(rec, labels, StairSpec(1, 40, 0.17, 0.28), material=2) is None  # more treads than footfalls (3 fits them)
     still = type(rec)(t=rec.t, base=rec.base[:1].repeat(len(rec), 0), left=rec.left[:1].repeat(len(rec), 0), right=rec.right[:1].repeat(len(rec), 0), base_quat=rec.base_quat, valid=rec.valid, rate_hz=rec.rate_hz, up=rec.up, forward_axis=rec.forward_axis)
     assert make_stairs(still, labels, StairSpec(1, 3, 0.17, 0.28)) is None  # nobody walks
+    with pytest.raises(ValueError, match=r"stairs material 4: one of \(2, 3\)"):
+        make_stairs(rec, labels, StairSpec(1, 3, 0.17, 0.28), material=4)
+
+
+def test_a_staircase_fitted_to_a_short_walk_gets_the_treads_it_has_footfalls_for(walk):
+    rec, labels = walk
+    st = make_stairs(rec, labels, StairSpec(1, 40, 0.17, 0.28), material=3)
+    assert st is not None and 3 <= st.spec.steps < 40
+    falls, up = _footfalls(st.recording)
+    levels = np.round(np.array([z[3] - falls[0][3] for z in falls]) / 0.17).astype(int)
+    assert levels.max() == st.spec.steps  # the last tread reached, then the landing
+    assert make_stairs(rec, labels, StairSpec(1, 1, 0.2, 0.28), material=3).spec.steps == 1  # a single step stays one
+    n = len(rec) // 3  # too few footfalls for MIN_FITTED_STEPS treads
+    short = type(rec)(t=rec.t[:n], base=rec.base[:n], left=rec.left[:n], right=rec.right[:n], base_quat=rec.base_quat[:n], valid=rec.valid[:n], rate_hz=rec.rate_hz, up=rec.up, forward_axis=rec.forward_axis)
+    assert make_stairs(short, labels[:n], StairSpec(1, 40, 0.17, 0.28, approach_s=0.5), material=3) is None
+
+
+def _turned_back(rec, labels, at: int):
+    """The walk up to frame `at`, then back the way it came (the same frames backwards:
+    every position continuous, the path retraced over the stairs)."""
+    index = np.concatenate([np.arange(at + 1), np.arange(at - 1, -1, -1)])
+    t = np.arange(len(index)) / rec.rate_hz
+    back = type(rec)(t=t, base=rec.base[index], left=rec.left[index], right=rec.right[index], base_quat=rec.base_quat[index], valid=rec.valid[index], rate_hz=rec.rate_hz, up=rec.up, forward_axis=rec.forward_axis)
+    return back, np.asarray(labels, dtype=object)[index]
+
+
+@pytest.mark.parametrize("direction", [1, -1])
+def test_a_walk_that_turns_back_is_cut_where_it_comes_back_over_the_stairs(walk, direction):
+    rec, labels = walk
+    spec = StairSpec(direction, 3, 0.17, 0.28, slow=1.0, approach_s=1.0)
+    straight = make_stairs(rec, labels, spec, material=3)
+    ends = straight.footfalls[straight.first + spec.steps][1]  # the trailing foot's stance on the landing ends
+    turned, back_labels = _turned_back(rec, labels, min(len(rec) - 1, ends + 60))
+    assert make_stairs(turned, back_labels, spec, material=2) is None  # the whole take is not straight
+    st = make_stairs(turned, back_labels, spec, material=3)
+    assert st is not None
+    assert st.recording.t[-1] - st.recording.t[0] < turned.t[-1] - 1.0  # cut where it comes back
+    falls, up = _footfalls(st.recording)
+    levels = np.array([z[3] - falls[0][3] for z in falls]) / (direction * spec.riser)
+    assert np.allclose(levels, np.round(levels), atol=0.06)  # every stance on a tread or a landing, none pressed wrong
+    assert np.round(levels).max() == spec.steps and np.all(np.diff(np.round(levels)) >= -1)
+    landing = [z[4] for z, lv in zip(falls, np.round(levels)) if lv == spec.steps]
+    ahead = landing[0] - falls[0][4]
+    ahead -= (ahead @ up) * up
+    along = [(p - landing[0]) @ ahead / np.linalg.norm(ahead) for p in landing]
+    assert min(along) > -0.1  # no footfall of the walk back stands on the landing's level above the treads
 
 
 def test_drawn_staircases_stay_in_the_documented_ranges():
@@ -242,3 +289,18 @@ def test_the_swing_foot_goes_over_every_nosing_not_through_the_riser(walk, direc
                 clearances.append(height[c] - stance - max(level(k - 1), level(k)))
     assert len(clearances) >= 2 * spec.steps - 2  # every foot over (nearly) every edge
     assert min(clearances) > -0.03
+
+
+@pytest.mark.parametrize("material", MATERIALS)
+def test_the_configured_stairs_material_makes_the_training_stairs_and_names_their_cache(monkeypatch, tmp_path, material):
+    import gaitrt_train.data as data
+    from gaitrt_train.augment import Augmentation
+
+    seen = []
+    monkeypatch.setattr(data, "stair_takes", lambda takes, stairs, steps, rng, places, m: seen.append(m) or [])
+    monkeypatch.setenv("GAITRT_CACHE", str(tmp_path))
+    data.synthetic_clips([], Augmentation(), 0, 0, 120.0, stairs=2, steps=1, stairs_material=material)
+    assert seen == [material]
+    assert len(list(tmp_path.glob("synthetic-*.pkl"))) == 1
+    data.synthetic_clips([], Augmentation(), 0, 0, 120.0, stairs=2, steps=1, stairs_material=5 - material)  # the other material: its own cache
+    assert len(list(tmp_path.glob("synthetic-*.pkl"))) == 2

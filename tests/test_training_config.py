@@ -56,6 +56,13 @@ def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):
     assert a.step_places == ("walk",)
     (tmp_path / "places.toml").write_text('[augment]\nsteps = 1\nstep_places = ["walk", "stop"]\n')
     assert load_experiment_config(tmp_path / "places.toml").augment.step_places == ("walk", "stop")
+    assert a.stairs_material == 3  # the latest stairs material unless asked
+    (tmp_path / "material.toml").write_text('[augment]\nstairs = 2\nstairs_material = 2\n')
+    assert load_experiment_config(tmp_path / "material.toml").augment.stairs_material == 2
+    for bad in ("4", "true", '"3"'):
+        (tmp_path / "bad_material.toml").write_text(f'[augment]\nstairs_material = {bad}\n')
+        with pytest.raises(gaitrt.ConfigError, match=r"bad_material.toml: \[augment\] stairs_material must be one of 2, 3, found"):
+            load_experiment_config(tmp_path / "bad_material.toml")
     (tmp_path / "bad_places.toml").write_text('[augment]\nstep_places = ["kerb"]\n')
     with pytest.raises(gaitrt.ConfigError, match=r"bad_places.toml: \[augment\] step_places must be a list of 'walk', 'start', 'stop', found \['kerb'\]"):
         load_experiment_config(tmp_path / "bad_places.toml")

@@ -18,7 +18,7 @@ from gaitrt.errors import ConfigError
 
 from .augment import Augmentation
 from .models import Architecture
-from .stairs import PLACES
+from .stairs import DEFAULT_MATERIAL, MATERIALS, PLACES
 from .train import TrainSettings
 
 DEFAULT_CLASSES = ("stand", "walk", "jog", "quasi-static", "jump")
@@ -46,6 +46,7 @@ class AugmentConfig:
     steps: int = 0  # single steps onto or off a platform made from each
     starts: int = 0  # walks started from standing and stopped in it made from each walk (gaitrt_train.starts)
     step_places: tuple[str, ...] = ("walk",)  # where single steps are: mid-walk, the walk's start, its stop (gaitrt_train.stairs)
+    stairs_material: int = DEFAULT_MATERIAL  # the stairs maker's version (gaitrt_train.stairs.MATERIALS)
     augmentation: Augmentation = field(default_factory=Augmentation)
 
 
@@ -151,7 +152,10 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
         places = table.pop("step_places", ["walk"])
         if not isinstance(places, list) or not places or any(p not in PLACES for p in places):
             raise ConfigError(f"{path}: [augment] step_places must be a list of {', '.join(repr(p) for p in PLACES)}, found {places!r}")
-        augment = AugmentConfig(int(joins), int(seed), int(stairs), int(steps), int(starts), tuple(places), _typed(path, "augment", Augmentation, table))
+        material = table.pop("stairs_material", DEFAULT_MATERIAL)
+        if isinstance(material, bool) or material not in MATERIALS:
+            raise ConfigError(f"{path}: [augment] stairs_material must be one of {', '.join(map(str, MATERIALS))}, found {material!r}")
+        augment = AugmentConfig(int(joins), int(seed), int(stairs), int(steps), int(starts), tuple(places), int(material), _typed(path, "augment", Augmentation, table))
     model = dict(raw.get("model", {}))
     own = {k: model.pop(k) for k in ("kinds", "tag", "init_from") if k in model}
     _check_keys(path, "[model]", model, {f.name for f in fields(Architecture)} - {"kind", "context", "extra"})

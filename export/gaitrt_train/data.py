@@ -33,6 +33,7 @@ from gaitrt.labels import UNLABELLED, read_labels
 from gaitrt.paths import cache_dir
 
 from .augment import Augmentation, augment, late_start
+from .stairs import DEFAULT_MATERIAL
 
 CACHE_LAYOUT = 8  # bump when what a cached take or clip holds changes (or the features do, before a version ships)
 MODEL_UNITS = "body"  # the models read body units (gaitrt.FeatureConfig(units="body"))
@@ -184,11 +185,12 @@ def _mostly_walking(take: Take) -> bool:
     return bool(np.mean(np.asarray(take.labels) == "walk") >= 0.5)
 
 
-def stair_takes(takes: list[Take], stairs: int, steps: int, rng: np.random.Generator, places: tuple[str, ...] = ("walk",)) -> list[Take]:
+def stair_takes(takes: list[Take], stairs: int, steps: int, rng: np.random.Generator, places: tuple[str, ...] = ("walk",), material: int = DEFAULT_MATERIAL) -> list[Take]:
     """`stairs` staircases and `steps` single steps (at `places` of the walk: mid-walk, its
     start, its stop) made from every take that is mostly level walking
-    (`gaitrt_train.stairs`; a take that cannot carry one is passed over). Each keeps its
-    walk's performer and parts: a walker's stairs are never on both sides of a split."""
+    (`gaitrt_train.stairs`, its version `material`; a take that cannot carry one is passed
+    over). Each keeps its walk's performer and parts: a walker's stairs are never on both
+    sides of a split."""
     from .stairs import draw_spec, fallback_places, make_stairs
 
     out = []
@@ -199,7 +201,7 @@ def stair_takes(takes: list[Take], stairs: int, steps: int, rng: np.random.Gener
             spec = draw_spec(rng, single=k >= stairs, places=places)
             made = None
             for at in fallback_places(spec.at):  # a walk that does not start (stop) standing: the other end, or mid-walk
-                made = made or make_stairs(take.recording, take.labels, replace(spec, at=at), take.toes)
+                made = made or make_stairs(take.recording, take.labels, replace(spec, at=at), take.toes, material)
             if made is not None:
                 out.append(Take(f"{take.name}#{made.spec.label}{k}", take.source, take.group, made.recording, made.labels, made.toes, list(take.parts)))
     return out
@@ -223,7 +225,8 @@ def start_stop_takes(takes: list[Take], per_walk: int, rng: np.random.Generator)
 
 
 def synthetic_clips(
-    takes: list[Take], aug: Augmentation, joins: int, seed: int, rate_hz: float, use_cache: bool = True, stairs: int = 0, steps: int = 0, starts: int = 0, step_places: tuple[str, ...] = ("walk",)
+    takes: list[Take], aug: Augmentation, joins: int, seed: int, rate_hz: float, use_cache: bool = True, stairs: int = 0, steps: int = 0, starts: int = 0, step_places: tuple[str, ...] = ("walk",),
+    stairs_material: int = DEFAULT_MATERIAL,
 ) -> list[Clip]:
     """Training material beyond the real recordings: `joins` joined takes per group
     (`gaitrt_train.joins`), `stairs` staircases and `steps` single steps from every level
@@ -236,7 +239,7 @@ def synthetic_clips(
     def build() -> list[Clip]:
         rng = np.random.default_rng(seed)
         joined = joined_takes(takes, joins, rng)
-        climbed = stair_takes(takes, stairs, steps, rng, step_places)
+        climbed = stair_takes(takes, stairs, steps, rng, step_places, stairs_material)
         # Drawn after the stairs, from their own generator: the other material is what it was without them.
         joined += start_stop_takes(takes, starts, np.random.default_rng([seed, 1])) + climbed
         out = [clip_of_take(t, synthetic=True) for t in joined]
@@ -255,11 +258,10 @@ def synthetic_clips(
 
     if not use_cache:
         return build()
-    from .stairs import MATERIAL_VERSION
     from .starts import STARTS_VERSION
 
     described = repr(aug) if aug.starts_late else repr(aug).replace(", start_s=(0.0, 0.0)", "")  # older material keeps its name
-    keys = [sorted(t.name for t in takes), described, joins, seed] + ([stairs, steps, MATERIAL_VERSION] if stairs or steps else []) + ([list(step_places)] if steps and tuple(step_places) != ("walk",) else []) + ([f"starts{starts}", STARTS_VERSION] if starts else [])  # older material keeps its name
+    keys = [sorted(t.name for t in takes), described, joins, seed] + ([stairs, steps, stairs_material] if stairs or steps else []) + ([list(step_places)] if steps and tuple(step_places) != ("walk",) else []) + ([f"starts{starts}", STARTS_VERSION] if starts else [])  # older material keeps its name
     digest = hashlib.sha1(json.dumps(keys).encode()).hexdigest()[:12]
     return _cache(f"synthetic-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{digest}{_settings_tag(feature_settings(MODEL_UNITS))}", build)
 

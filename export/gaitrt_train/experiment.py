@@ -79,7 +79,7 @@ def _clips(cfg: ExperimentConfig) -> tuple[list[Clip], list[Clip]]:
     if cfg.augment is None:
         return real, []
     a = cfg.augment
-    return real, synthetic_clips(takes, a.augmentation, a.joins, a.seed, data.rate_hz, stairs=a.stairs, steps=a.steps, starts=a.starts, step_places=a.step_places)
+    return real, synthetic_clips(takes, a.augmentation, a.joins, a.seed, data.rate_hz, stairs=a.stairs, steps=a.steps, starts=a.starts, step_places=a.step_places, stairs_material=a.stairs_material)
 
 
 def trained_with_mixed_trials(metrics: dict) -> bool:

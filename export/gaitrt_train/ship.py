@@ -169,10 +169,11 @@ def _settings_line() -> str:
 STAIRS_METHOD = (
     "No real stairs recording was in training (none public could be obtained). The stairs and steps were made from the real level walks of "
     "the shared recordings (`gaitrt_train/stairs.py`, issue 15): each footfall after a level approach of 0.8 to 2 s lands on the next tread "
-    "(risers 0.15 to 0.20 m, treads 0.25 to 0.32 m, 3 to 15 steps, a third step-to-step), the swing foot lifted over the nosing or lowered "
-    "onto the tread, the pelvis carried with the feet, the footfalls pressed to one tread apart, the time on the stairs 1.1 to 1.35 times "
-    "slower; single steps 0.15 to 0.25 m onto or off a platform. Two staircases and one step per level walk (295 takes: Bandai's and CMU's "
-    "straight walks; HDM05's are too short or curved), then augmented like every take. Checked against published stair gait "
+    "(risers 0.15 to 0.20 m, treads 0.25 to 0.32 m, 3 to 15 steps or as many as the walk has footfalls for, at least 3; a third step-to-step), "
+    "the swing foot lifted over the nosing or lowered onto the tread, the pelvis carried with the feet, the footfalls pressed to one tread apart, "
+    "the time on the stairs 1.1 to 1.35 times slower; single steps 0.15 to 0.25 m onto or off a platform. Two staircases and one step per level "
+    "walk straight where the stairs are, a walk that turns back onto them cut there (stairs material 3: 543 takes, 442 from Bandai's walks and "
+    "101 from CMU's; HDM05's are too short), then augmented like every take. Checked against published stair gait "
     "(`tests/test_stairs.py`: cadence 70 to 110 steps/min, stance 55 to 80% of the cycle, one riser per tread, the pelvis rising with them)."
 )
 

@@ -10,7 +10,10 @@ turned into a climb or a descent of the same person, footfall by footfall:
    footfalls land on successive treads `riser` m higher (ascent) or lower (descent):
    step-over-step, one tread per footfall; step-to-step, the leading foot up a tread and the
    other beside it (two footfalls a tread). After `steps` treads the walk goes on on the
-   landing. A single step onto or off a platform is one tread, stepped over.
+   landing. A single step onto or off a platform is one tread, stepped over. A staircase
+   drawn longer than the walk has footfalls for is fitted to it (`fit`: as many treads as
+   it has, at least MIN_FITTED_STEPS): most shared walks last 3 to 6 s, five to ten
+   footfalls, and a draw of 3 to 15 treads left nearly all of CMU's walks without stairs.
 3. **Feet.** A foot in stance stands exactly on its tread (its own height motion kept: the
    heel rises at push-off as it did). Between two stances its level changes with a
    smoothstep over the swing: climbing it is lifted in the first 70% of the swing,
@@ -24,7 +27,12 @@ turned into a climb or a descent of the same person, footfall by footfall:
 5. **Treads are short.** Along the walk's direction every position in the stairs is pressed
    together so that a footfall advances one tread depth (`tread` m) instead of a level step
    (positions beyond the stairs are moved back by what was taken out: nothing jumps); a
-   planted foot stays planted, since the mapping is of positions, not of time.
+   planted foot stays planted, since the mapping is of positions, not of time. The walk
+   must be straight (MIN_STRAIGHTNESS) only where the stairs are, from the last level
+   footfall to the trailing foot's stance on the landing, not over the whole take: half of
+   Bandai's walks turn somewhere. A take that turns back onto the stairs' line before or
+   after them is cut there (`_level_either_side`), so that no position away from the stairs
+   is pressed as if it were on them.
 6. **Cadence.** People are slower on stairs: time runs `slow` times slower over the stairs
    (ramped in and out over `RAMP_S`), and the take is put back on its clock.
 
@@ -67,16 +75,23 @@ from gaitrt.labelling import true_runs
 from gaitrt.labels import UNLABELLED
 from gaitrt.recording import Recording
 
-# In the cache name of the material made with stairs: 2 = the nosings cleared and reversed
-# climbs labelled descents (`augment.REVERSED_LABELS`).
-MATERIAL_VERSION = 2
+# The stairs material's versions (`[augment] stairs_material`, in the cache name): 2 = the
+# nosings cleared and reversed climbs labelled descents (`augment.REVERSED_LABELS`), the
+# whole take straight; 3 = straight only where the stairs are (a take cut where it turns
+# back), staircases fitted to short walks (measured better on held-out walkers over two
+# seeds: README, "Stairs material 3").
+MATERIALS = (2, 3)
+DEFAULT_MATERIAL = 3
 STANCE_SPEED = 1.0
 STANCE_HEIGHT = 0.08
 MIN_STANCE_S = 0.1
 PELVIS_SMOOTH_S = 0.25
 RAMP_S = 0.5
 MARGIN_S = 0.2
-MIN_STRAIGHTNESS = 0.9  # displacement over path length: the pressing works along one line
+MIN_STRAIGHTNESS = 0.9  # displacement over path length where the stairs are: the pressing works along one line
+MIN_STAIRS_PATH_M = 0.5  # the pelvis's path over the stairs (from the last level footfall to the landing)
+MIN_FITTED_STEPS = 3  # the fewest treads a staircase fitted to a short walk gets (make_stairs' `fit`)
+MIN_LEVEL_S = 0.5  # level walking kept before the first lift-off and after the landing, when a take is cut
 NOSING_LEAD_M = 0.03  # a swinging foot is at a tread's level this far before its edge (climbing) or past it (descending)
 NOSING_RAMP_M = 0.08  # ... reached over this distance (lead and ramp under half the shortest tread)
 SWING_FADE = 0.15  # share of a swing at each end over which that requirement fades in and out
@@ -211,6 +226,22 @@ def _first_stair_footfall(falls: list[tuple[int, int, int]], t: np.ndarray, spec
     return next((j for j, (a, _, _) in enumerate(falls) if t[a] - t[0] >= spec.approach_s and j > 0), None)
 
 
+def _level_either_side(bodies, along, start: float, end: float, a0: int, a1: int) -> tuple[int, int]:
+    """[lo, hi): the frames of a take that the pressing along the stairs' line maps right
+    (step 5): before frame `a0` every body behind the first riser's edge (`start`), after
+    `a1` every body past the landing's (`end`). A walk that turns back onto the stairs' line
+    beyond them (Bandai's walk in circles) is cut where it does, instead of pressed wrong."""
+    ahead = np.zeros(len(bodies[0]), dtype=bool)
+    behind = np.zeros(len(bodies[0]), dtype=bool)
+    for p in bodies:
+        u = along(p)[0]
+        ahead |= u > start
+        behind |= u < end
+    before = np.flatnonzero(ahead[:a0])
+    after = np.flatnonzero(behind[a1:])
+    return (int(before[-1]) + 1 if len(before) else 0, a1 + int(after[0]) if len(after) else len(bodies[0]))
+
+
 @dataclass
 class StairTake:
     recording: Recording
@@ -221,9 +252,14 @@ class StairTake:
     first: int  # the first stair footfall's index in `footfalls`
 
 
-def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes: tuple[np.ndarray, np.ndarray] | None = None) -> StairTake | None:
+def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes: tuple[np.ndarray, np.ndarray] | None = None, material: int = DEFAULT_MATERIAL) -> StairTake | None:
     """The walk climbed or descended as `spec` says (module doc), or None when the take
-    cannot carry it (gaps, a curved path, too few footfalls after the approach)."""
+    cannot carry it (gaps, a curved path, too few footfalls after the approach). Material 3
+    (MATERIALS): the path need be straight only where the stairs are, a take that turns back
+    onto them is cut, and a staircase of more treads than the walk has footfalls for gets
+    as many as it has (at least MIN_FITTED_STEPS; steps 2 and 5)."""
+    if material not in MATERIALS:
+        raise ValueError(f"stairs material {material!r}: one of {MATERIALS}")
     if not recording.valid.all() or len(recording) < 10:
         return None
     up = up_vector(recording)
@@ -232,18 +268,27 @@ def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes:
     per_foot = [stances(f, up, dt) for f in feet]
     falls = sorted((a, b, k) for k in (0, 1) for a, b in per_foot[k])
     flat = lambda p: floor_part(p, up)  # noqa: E731
-    path = flat(recording.base)
-    length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
-    travel = path[-1] - path[0]
-    if length < 1.0 or np.linalg.norm(travel) < MIN_STRAIGHTNESS * length:
-        return None
     first = _first_stair_footfall(falls, recording.t, spec)
     if first is None:
         return None
     per_tread = 2 if spec.step_to_step else 1
+    if material >= 3 and spec.steps > 1:  # as many treads as the walk has footfalls for, down to MIN_FITTED_STEPS
+        room = (len(falls) - 2 - first) // per_tread + 1
+        if room < MIN_FITTED_STEPS:
+            return None
+        spec = replace(spec, steps=min(spec.steps, room))
     top = first + (spec.steps - 1) * per_tread  # the first footfall on the far landing
     trailing = top + 1  # the other foot joins it there: the end of the stairs
     if trailing >= len(falls):
+        return None
+    # Straight where the stairs are (step 5): the pelvis from the last level footfall to the
+    # trailing foot's stance on the landing, not the whole take (most walks turn somewhere).
+    # Material 2: the whole take.
+    local = material >= 3
+    path = flat(recording.base[falls[first - 1][0] : falls[trailing][1]] if local else recording.base)
+    length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    travel = path[-1] - path[0]
+    if length < (MIN_STAIRS_PATH_M if local else 1.0) or np.linalg.norm(travel) < MIN_STRAIGHTNESS * length:
         return None
     # Tread of every footfall (0 before the stairs, `steps` from the landing on).
     tread = [0 if j < first else min((j - first) // per_tread + 1, spec.steps) for j in range(len(falls))]
@@ -294,11 +339,19 @@ def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes:
     margin = int(round(MARGIN_S / dt))
     for edge in (lift, land):
         out_labels[max(0, edge - margin) : edge + margin] = UNLABELLED
+    lo, hi = _level_either_side(feet + (recording.base,), along, start, end, falls[first - 1][0], falls[trailing][1]) if local else (0, len(t))
+    if (lo > 0 and t[lift] - t[lo] < MIN_LEVEL_S) or (hi < len(t) and t[hi - 1] - t[land] < MIN_LEVEL_S):
+        return None
+    cut = slice(lo, hi)
+    if new_toes is not None:
+        new_toes = (new_toes[0][cut], new_toes[1][cut])
+    t = t[cut]
     stretched = Recording(
-        t=t, base=base, left=left, right=right, base_quat=recording.base_quat, valid=recording.valid, rate_hz=recording.rate_hz,
+        t=t, base=base[cut], left=left[cut], right=right[cut], base_quat=recording.base_quat[cut], valid=recording.valid[cut], rate_hz=recording.rate_hz,
         up=recording.up, forward_axis=recording.forward_axis, source=recording.source, format=recording.format,
-        metadata={**recording.metadata, "stairs": spec.label, "stairs_at": spec.at, "first_tread_s": float(t[falls[first][0]])},
+        metadata={**recording.metadata, "stairs": spec.label, "stairs_at": spec.at, "first_tread_s": float(t[falls[first][0] - lo])},
     )
+    out_labels = out_labels[cut]
     on_clock, carried = resample_recording(stretched, recording.rate_hz, out_labels)
     if new_toes is not None:  # the toes ride along on the same clock
         index = np.clip(np.searchsorted(t, on_clock.t), 1, len(t) - 1)
