@@ -143,3 +143,12 @@ def test_the_card_says_from_how_much_context_the_model_answers_from_the_runs_con
     assert "answers from 12 frames" in _timing_text({"config": {"data": {"min_context": 30}, "export": {"answer_from": 12}}})  # the export's policy
     text = card(_runs(tmp_path, GAIT, config={"data": {"rate_hz": 120.0, "window": 200, "min_context": 12}}), None, "streaming", None, None)
     assert "answers from 12 frames (0.10 s) of valid input" in text and "30 frames" not in text
+
+
+def test_the_card_says_which_stairs_material_the_runs_stairs_were_made_with(tmp_path):
+    delay = {"takes": 3, "median": 0.4, "p90": 0.6, "missed": 1}
+    (tmp_path / "stairs.json").write_text(json.dumps({"simulated": {"model": "/x/m.onnx", "takes": 4, "per_class_f1": dict.fromkeys(STAIRS, 0.5), "first_step_delay_s": dict.fromkeys(STAIRS, delay)}}))
+    third = card(_runs(tmp_path / "a", GAIT + STAIRS, config={"augment": {"stairs": 2, "stairs_material": 3}}), None, "streaming", None, tmp_path / "stairs.json")
+    assert "stairs material 3: 543 takes" in third and "as many as the walk has footfalls for" in third
+    before = card(_runs(tmp_path / "b", GAIT + STAIRS, config={"augment": {"stairs": 2}}), None, "streaming", None, tmp_path / "stairs.json")
+    assert "stairs material 2: 295 takes" in before and "material 3" not in before  # runs from before the setting

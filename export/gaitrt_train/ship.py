@@ -166,21 +166,33 @@ def _settings_line() -> str:
             "double support with these (jogs: 26 to 80% flight).")
 
 
-STAIRS_METHOD = (
+_STAIRS_MADE = (
     "No real stairs recording was in training (none public could be obtained). The stairs and steps were made from the real level walks of "
     "the shared recordings (`gaitrt_train/stairs.py`, issue 15): each footfall after a level approach of 0.8 to 2 s lands on the next tread "
-    "(risers 0.15 to 0.20 m, treads 0.25 to 0.32 m, 3 to 15 steps or as many as the walk has footfalls for, at least 3; a third step-to-step), "
-    "the swing foot lifted over the nosing or lowered onto the tread, the pelvis carried with the feet, the footfalls pressed to one tread apart, "
-    "the time on the stairs 1.1 to 1.35 times slower; single steps 0.15 to 0.25 m onto or off a platform. Two staircases and one step per level "
-    "walk straight where the stairs are, a walk that turns back onto them cut there (stairs material 3: 543 takes, 442 from Bandai's walks and "
-    "101 from CMU's; HDM05's are too short), then augmented like every take. Checked against published stair gait "
-    "(`tests/test_stairs.py`: cadence 70 to 110 steps/min, stance 55 to 80% of the cycle, one riser per tread, the pelvis rising with them)."
+    "(risers 0.15 to 0.20 m, treads 0.25 to 0.32 m, {treads}; a third step-to-step), the swing foot lifted over the nosing or lowered onto "
+    "the tread, the pelvis carried with the feet, the footfalls pressed to one tread apart, the time on the stairs 1.1 to 1.35 times slower; "
+    "single steps 0.15 to 0.25 m onto or off a platform. Two staircases and one step per level walk {which}, then augmented like every take. "
+    "Checked against published stair gait (`tests/test_stairs.py`: cadence 70 to 110 steps/min, stance 55 to 80% of the cycle, one riser per "
+    "tread, the pelvis rising with them)."
 )
+STAIRS_METHODS = {  # by the stairs material a run was trained on (`[augment] stairs_material`)
+    2: _STAIRS_MADE.format(treads="3 to 15 steps", which="(stairs material 2: 295 takes, Bandai's and CMU's straight walks; HDM05's are too short or curved)"),
+    3: _STAIRS_MADE.format(treads="3 to 15 steps or as many as the walk has footfalls for, at least 3",
+                           which="straight where the stairs are, a walk that turns back onto them cut there (stairs material 3: 543 takes, 442 from "
+                                 "Bandai's walks and 101 from CMU's; HDM05's are too short)"),
+}
 
 
-def _stairs_lines(stairs: dict) -> list[str]:
-    """The stairs section: the held-out walkers' made stairs and the simulated ones (benches/bench_stairs.py)."""
-    lines = ["## Stairs and steps (made from real walks: no real stairs recording in training)", "", STAIRS_METHOD, "",
+def _stairs_method(metrics: dict) -> str:
+    """How the run's stairs were made: its config's stairs material (runs from before the
+    setting were trained on material 2)."""
+    return STAIRS_METHODS[((metrics.get("config") or {}).get("augment") or {}).get("stairs_material", 2)]
+
+
+def _stairs_lines(stairs: dict, metrics: dict) -> list[str]:
+    """The stairs section: how the stairs of the run (`metrics`) were made, the held-out
+    walkers' made stairs and the simulated ones (benches/bench_stairs.py)."""
+    lines = ["## Stairs and steps (made from real walks: no real stairs recording in training)", "", _stairs_method(metrics), "",
              "Scored frame by frame through the runtime (`benches/bench_stairs.py`): stairs made with another seed from the walks each fold held out "
              "(people never seen in the leave-one-group-out folds; beside them the recording split, whose walkers may be in training), and the SIMULATED walker's scripted stairs and steps for 10 random builds. F1 over every frame of those takes "
              "(the walking before and after included); the delay runs from the first foot landing on a tread (simulated too: found on the feet, about 0.3 to 0.9 s after the script's switch) "
@@ -199,7 +211,7 @@ def _stairs_lines(stairs: dict) -> list[str]:
     return lines + [""]
 
 
-def _beside_lines(folds: dict, stairs_folds: dict, stairs_result: dict) -> list[str]:
+def _beside_lines(folds: dict, stairs_folds: dict, stairs_result: dict, stairs_metrics: dict) -> list[str]:
     """The stairs label set shipped beside the default: why, the comparison on the classes
     both know (leave-one-group-out, frame level), and the stairs figures."""
     by_split = {r["split"]: r for r in stairs_folds.values()}
@@ -214,7 +226,7 @@ def _beside_lines(folds: dict, stairs_folds: dict, stairs_result: dict) -> list[
              "| held out | default macro-F1 | stairs model macro-F1 | real frames the stairs model reads as stairs |", "|---|---|---|---|"]
     for g, s in sorted(pairs, key=lambda p: p[0]["split"]):
         lines.append(f"| {g['split']} | {g['macro_f1']:.3f} | {s['macro_f1']:.3f} | {s.get('read_as_stairs', float('nan')):.1%} |")
-    return lines + [""] + _stairs_lines(stairs_result)
+    return lines + [""] + _stairs_lines(stairs_result, stairs_metrics)
 
 
 KEPT_STAIRS_NOTE = ("These two files are unchanged from the previous build (trained before the default took CMU's mixed trials); this "
@@ -306,7 +318,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
         _verdict(folds), *_seeds_lines(folds, [json.loads(o.read_text()) for o in other_seeds]),
         "Confusion matrices per fold: `docs/figures/` in the repository.", "",
-        *(_stairs_lines(stairs_result) if climbs else kept_sections or _beside_lines(folds, stairs_folds, stairs_result) if beside else []),
+        *(_stairs_lines(stairs_result, window) if climbs else kept_sections or _beside_lines(folds, stairs_folds, stairs_result, stairs_window) if beside else []),
         "## Training data and licences", "", SOURCES, "",
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
         f"({_mixed_trials_text(window)}; kicks are left out; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`; "
