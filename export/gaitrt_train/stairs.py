@@ -11,8 +11,8 @@ turned into a climb or a descent of the same person, footfall by footfall:
    step-over-step, one tread per footfall; step-to-step, the leading foot up a tread and the
    other beside it (two footfalls a tread). After `steps` treads the walk goes on on the
    landing. A single step onto or off a platform is one tread, stepped over. A staircase
-   drawn longer than the walk has footfalls for is fitted to it (`fit`: as many treads as
-   it has, at least MIN_FITTED_STEPS): most shared walks last 3 to 6 s, five to ten
+   drawn longer than the walk has footfalls for is fitted to it (material 3: as many treads
+   as it has, at least MIN_FITTED_STEPS): most shared walks last 3 to 6 s, five to ten
    footfalls, and a draw of 3 to 15 treads left nearly all of CMU's walks without stairs.
 3. **Feet.** A foot in stance stands exactly on its tread (its own height motion kept: the
    heel rises at push-off as it did). Between two stances its level changes with a
@@ -27,12 +27,12 @@ turned into a climb or a descent of the same person, footfall by footfall:
 5. **Treads are short.** Along the walk's direction every position in the stairs is pressed
    together so that a footfall advances one tread depth (`tread` m) instead of a level step
    (positions beyond the stairs are moved back by what was taken out: nothing jumps); a
-   planted foot stays planted, since the mapping is of positions, not of time. The walk
-   must be straight (MIN_STRAIGHTNESS) only where the stairs are, from the last level
-   footfall to the trailing foot's stance on the landing, not over the whole take: half of
-   Bandai's walks turn somewhere. A take that turns back onto the stairs' line before or
-   after them is cut there (`_level_either_side`), so that no position away from the stairs
-   is pressed as if it were on them.
+   planted foot stays planted, since the mapping is of positions, not of time. With
+   material 3 the walk must be straight (MIN_STRAIGHTNESS) only where the stairs are, from
+   the last level footfall to the trailing foot's stance on the landing (material 2: the
+   whole take; half of Bandai's walks turn somewhere), and a take that turns back onto the
+   stairs' line before or after them is cut there (`_level_either_side`), so that no
+   position away from the stairs is pressed as if it were on them.
 6. **Cadence.** People are slower on stairs: time runs `slow` times slower over the stairs
    (ramped in and out over `RAMP_S`), and the take is put back on its clock.
 
@@ -90,7 +90,7 @@ RAMP_S = 0.5
 MARGIN_S = 0.2
 MIN_STRAIGHTNESS = 0.9  # displacement over path length where the stairs are: the pressing works along one line
 MIN_STAIRS_PATH_M = 0.5  # the pelvis's path over the stairs (from the last level footfall to the landing)
-MIN_FITTED_STEPS = 3  # the fewest treads a staircase fitted to a short walk gets (make_stairs' `fit`)
+MIN_FITTED_STEPS = 3  # the fewest treads a staircase fitted to a short walk gets (material 3)
 MIN_LEVEL_S = 0.5  # level walking kept before the first lift-off and after the landing, when a take is cut
 NOSING_LEAD_M = 0.03  # a swinging foot is at a tread's level this far before its edge (climbing) or past it (descending)
 NOSING_RAMP_M = 0.08  # ... reached over this distance (lead and ramp under half the shortest tread)
