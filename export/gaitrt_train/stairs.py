@@ -260,6 +260,7 @@ def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes:
     as many as it has (at least MIN_FITTED_STEPS; steps 2 and 5)."""
     if material not in MATERIALS:
         raise ValueError(f"stairs material {material!r}: one of {MATERIALS}")
+    local = material >= 3  # straight only where the stairs are, cut where it turns back, fitted to the footfalls
     if not recording.valid.all() or len(recording) < 10:
         return None
     up = up_vector(recording)
@@ -272,7 +273,7 @@ def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes:
     if first is None:
         return None
     per_tread = 2 if spec.step_to_step else 1
-    if material >= 3 and spec.steps > 1:  # as many treads as the walk has footfalls for, down to MIN_FITTED_STEPS
+    if local and spec.steps > 1:  # as many treads as the walk has footfalls for, down to MIN_FITTED_STEPS
         room = (len(falls) - 2 - first) // per_tread + 1
         if room < MIN_FITTED_STEPS:
             return None
@@ -284,7 +285,6 @@ def make_stairs(recording: Recording, labels: np.ndarray, spec: StairSpec, toes:
     # Straight where the stairs are (step 5): the pelvis from the last level footfall to the
     # trailing foot's stance on the landing, not the whole take (most walks turn somewhere).
     # Material 2: the whole take.
-    local = material >= 3
     path = flat(recording.base[falls[first - 1][0] : falls[trailing][1]] if local else recording.base)
     length = float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
     travel = path[-1] - path[0]
