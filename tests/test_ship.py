@@ -9,7 +9,7 @@ import pytest
 
 pytest.importorskip("torch")  # gaitrt_train is installed with the training extra
 
-from gaitrt_train.ship import card  # noqa: E402
+from gaitrt_train.card import card  # noqa: E402
 
 GAIT = ["stand", "walk"]
 STAIRS = ["stairs-up", "stairs-down", "step-up", "step-down"]
@@ -95,14 +95,14 @@ def test_the_model_card_gives_the_folds_of_other_seeds_beside_its_own(tmp_path):
 
 
 def test_the_card_says_how_the_shipped_run_took_cmus_mixed_trials():
-    from gaitrt_train.ship import _mixed_trials_text
+    from gaitrt_train.card import _mixed_trials_text
 
     assert "by their rule" in _mixed_trials_text({"config": {"data": {"mixed_trials": True}}})
     assert _mixed_trials_text({"config": {"data": {}}}) == "CMU's `mixed` trials are left out"  # runs from before they had a rule
 
 
 def test_the_card_says_whether_walks_were_made_to_start_and_stop_from_the_runs_config(tmp_path):
-    from gaitrt_train.ship import _starts_text
+    from gaitrt_train.card import _starts_text
 
     assert "started from standing and stopped in it" in _starts_text({"config": {"augment": {"starts": 1}}})
     assert _starts_text({"config": {"augment": {"starts": 0}}}) == _starts_text({"config": {}}) == ""  # runs from before the option
@@ -126,7 +126,7 @@ def test_a_new_default_beside_kept_stairs_files_carries_their_rows_and_sections_
 
 
 def test_the_card_says_which_held_out_sets_lack_which_classes_from_the_figures():
-    from gaitrt_train.ship import _absent_text
+    from gaitrt_train.card import _absent_text
 
     folds = {"a": {"split": "group:bd", "per_class_f1": {"stand": 0.9, "jump": 0.8}}, "b": {"split": "source:x", "per_class_f1": {"stand": 0.9}},
              "r": {"split": "recording", "per_class_f1": {}}}  # the recording split is not a held-out group
@@ -135,7 +135,7 @@ def test_the_card_says_which_held_out_sets_lack_which_classes_from_the_figures()
 
 
 def test_the_card_says_from_how_much_context_the_model_answers_from_the_runs_config(tmp_path):
-    from gaitrt_train.ship import _timing_text
+    from gaitrt_train.card import _timing_text
 
     assert _timing_text({"config": {"data": {"rate_hz": 120.0, "window": 200, "min_context": 12}}}) == (
         "Model rate 120 Hz (any input rate is resampled), window 200 frames (1.67 s), answers from 12 frames (0.10 s) of valid input.")

@@ -1,0 +1,347 @@
+"""The model card (`python/gaitrt/models/MODEL_CARD.md`): its text made from a training
+folder's results and the benchmarks' JSON (`gaitrt_train.ship` writes it beside the files it
+copies). Pure: paths in, text out; a figure not measured says so instead of a number."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import gaitrt
+
+from gaitrt.labels import STAIRS_CLASSES as STAIRS
+
+SOURCES = """- Bandai-Namco-Research-Motiondataset 1 and 2 (BandaiNamcoResearchInc, GitHub), **CC BY-NC 4.0**:
+  the models trained on it are for **non-commercial use only**.
+- HDM05 motion capture database (Müller, Röder, Clausen, Eberhardt, Krüger, Weber; Univ. Bonn,
+  TR CG-2007-2), free for research use.
+- CMU Graphics Lab Motion Capture Database, 20 subjects: "The data used in this project was obtained
+  from mocap.cs.cmu.edu. The database was created with funding from NSF EIA-0196217." Free for research
+  and commercial use."""
+
+
+def _people_table(people: dict, classes: list[str]) -> list[str]:
+    lines = ["| held out (never trained on) | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " | window macro-F1 |",
+             "|---|---|---|---|---|" + "---|" * len(classes) + "---|"]
+    for r in sorted(people.values(), key=lambda r: (r["split"] == "recording", r["split"])):
+        f1 = " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes)
+        held = "(beside it) the recording split: people on both sides" if r["split"] == "recording" else r["split"]
+        lines.append(f"| {held} | {r['model']} | {r['recordings']} | {r['frames']:,} | **{r['macro_f1']:.3f}** | {f1} | {r['window_macro_f1']:.3f} |")
+    return lines
+
+
+def _absent_text(folds: dict, classes: list[str]) -> str:
+    """Which held-out sets lack which classes (the table's '-'), from the figures themselves."""
+    absent = [f"{r['split']} no {', '.join(c for c in classes if c not in r['per_class_f1'])}" for r in _logo(folds)
+              if any(c not in r["per_class_f1"] for c in classes)]
+    return f" (a '-' is a class it does not hold: {'; '.join(absent)})" if absent else ""
+
+
+def _logo(folds: dict) -> list[dict]:
+    return [r for r in folds.values() if r["split"] != "recording"]
+
+
+def _verdict(folds: dict) -> str:
+    logo = _logo(folds)
+    if not logo:
+        return ""
+    met = [r for r in logo if r["macro_f1"] >= 0.90]
+    worst = min(logo, key=lambda r: r["macro_f1"])
+    return (f"**{len(met)} of {len(logo)} folds reach the wanted 0.90** (the weakest: {worst['split']}, {worst['macro_f1']:.3f}). Most HDM05 "
+            "clips are shorter than one window, so their frames are a stream's cold start (an edge-padded window); held out whole, Bandai takes "
+            "the bows (its only quasi-static frames, few once their still ends are standing) with it.")
+
+
+def _seeds_lines(folds: dict, others: list[dict]) -> list[str]:
+    """The same folds trained again with other seeds (bench_people results of each), beside
+    the table's: how much of a fold's figure is the draw of one training."""
+    mine = {r["split"]: r["macro_f1"] for r in _logo(folds)}
+    if not mine or not others:
+        return []
+    runs = [{r["split"]: r["macro_f1"] for r in _logo(o["folds"]) if r["split"] in mine} for o in others]
+    for r in runs:  # every fold, or the mean says nothing
+        if set(r) != set(mine):
+            raise ValueError(f"--other-seeds: a result lacks the folds {', '.join(sorted(set(mine) - set(r)))}")
+    means = [sum(r.values()) / len(r) for r in runs]
+    moves = max(abs(r[k] - mine[k]) for r in runs for k in mine)
+    return [f"The same recipe trained again with {'another seed' if len(runs) == 1 else f'{len(runs)} other seeds'} (training and augmentation; "
+            f"every fold retrained) scores a mean of {' and '.join(f'{m:.3f}' for m in means)} against this table's "
+            f"{sum(mine.values()) / len(mine):.3f}; one fold moves by up to {moves:.3f} between trainings, so a change of a few hundredths "
+            "in one training's figures is not a finding."]
+
+
+def _range_line(folds: dict) -> str:
+    logo = _logo(folds)
+    if not logo:
+        return "- People never seen: not measured in this build."
+    values = sorted(r["macro_f1"] for r in logo)
+    return f"- People never seen: frame macro-F1 {values[0]:.2f} to {values[-1]:.2f} per leave-one-group-out fold (above)."
+
+
+def _read(path: Path | None) -> dict:
+    return json.loads(path.read_text()) if path is not None and path.exists() else {}
+
+
+def _delay_line(delay: dict, delay_model: dict) -> str:
+    """The detection delays of `benches/suite.py --delay-only` (the shipped models) and with
+    `--delay-model` (a fold's model, whose held-out people the joined clips are)."""
+    if not delay:
+        return "- Detection delay: not measured for this build."
+    d = delay["delay"]
+    s = lambda k: f"{d[k]['median_ms'] / 1000:.2f} / {d[k]['p90_ms'] / 1000:.2f} s"  # noqa: E731
+    line = "- Detection delay (`benches/suite.py --delay-only`, median / p90) on joined real Bandai clips: "
+    if delay_model:
+        m = delay_model["delay"]["window, joined real clips"]
+        fold = Path(delay_model["model"]).parent.parent.name
+        line += (f"with the window model of the fold `{fold}` (people never seen) {m['median_ms'] / 1000:.2f} / {m['p90_ms'] / 1000:.2f} s, "
+                 f"{m['false_switches_per_min']:.1f} false switches per minute; ")
+    real, simulated = "streaming, joined real clips", "streaming, SIMULATED switches"
+    return line + (f"the shipped streaming model, which trained on most of those recordings, {s(real)} and {d[real]['false_switches_per_min']:.2f} "
+                   f"false switches per minute; on SIMULATED switches {s(simulated)} ({d[simulated]['detected']} of {d[simulated]['switches']} detected).")
+
+
+def _simulator_line(invariance: dict) -> str:
+    """The SIMULATED walker's build sweep and scripts (`benches/bench_invariance.py`)."""
+    if not invariance:
+        return "- The SIMULATED walker: not measured for this build."
+    span = lambda lo, hi: f"{lo:.0%}" if f"{lo:.0%}" == f"{hi:.0%}" else f"{lo:.0%} to {hi:.0%}"  # noqa: E731
+    sweep = ", ".join(f"{c} {span(min(v.values()), max(v.values()))}" for c, v in invariance["build_sweep"].items())
+    scripts = invariance["scripts"]
+    builds = [v["agreement"] for k, v in scripts.items() if k.startswith("random build")]
+    demo = scripts.get("demo walker", {}).get("agreement")
+    return (f"- The SIMULATED walker (`benches/bench_invariance.py`), frames read as scripted at pelvis heights 0.75 to 1.05 m: {sweep}; "
+            f"the demo script agrees on {demo:.0%} of answered frames, random builds (seeds 0 to 9) {span(min(builds), max(builds))}.")
+
+
+def _departures(m: dict) -> str:
+    """Why a run departs from the reference design, where it does."""
+    said = []
+    if m["architecture"].get("now"):
+        said.append("the head also sees the last frame's encoding (pooled over the whole window, the reference head cannot tell where in the window a motion was)")
+    if (m.get("normalisation") or {}).get("kind") == "robust":
+        said.append("the inputs are normalised by median and robust spread, clipped (min-max let one outlier set a feature's span)")
+    return f" Departures from the reference, each measured on two leave-one-group-out folds before it was adopted (README): {'; '.join(said)}." if said else ""
+
+
+def _timing_text(m: dict) -> str:
+    """The model's rate, window and the context it answers from, as its run was trained (runs from
+    before the config was recorded: the defaults they were trained with)."""
+    config = m.get("config", {})
+    data = config.get("data", {})
+    rate, window = float(data.get("rate_hz", 120.0)), int(data.get("window", 200))
+    first = int(config.get("export", {}).get("answer_from") or data.get("min_context", 30))
+    return f"Model rate {rate:g} Hz (any input rate is resampled), window {window} frames ({window / rate:.2f} s), answers from {first} frame{'s' if first != 1 else ''} ({first / rate:.2f} s) of valid input."
+
+
+def _head_and_inputs(m: dict) -> str:
+    """What a run's head sees beyond the reference's pooled encodings, and its input normalisation."""
+    now = "; the head also sees the last frame's encoding (not in the reference)" if m["architecture"].get("now") else ""
+    norm = m.get("normalisation") or {"kind": "minmax"}
+    inputs = f"; inputs: median and robust spread, clipped at ±{norm['clip']:g}" if norm["kind"] == "robust" else "; inputs: min-max"
+    return now + inputs
+
+
+def _settings_line() -> str:
+    from .data import TRAINING_FEATURE_SETTINGS
+
+    said = ", ".join(f"`{k}={v}`" for k, v in TRAINING_FEATURE_SETTINGS.items())
+    return (f"{said} (recorded in the file; the runtime computes them unless told otherwise). The defaults (0.5 m/s, 4 cm) "
+            "suit a foot body that stays still in stance; an ankle joint moves faster and rises higher while the foot still bears weight, "
+            "so Bandai's and CMU's walks read as 11 and 16% flight and 3 and 0% double support with them, and 0 and 1% flight and 26 and 17% "
+            "double support with these (jogs: 26 to 80% flight).")
+
+
+_STAIRS_MADE = (
+    "No real stairs recording was in training (none public could be obtained). The stairs and steps were made from the real level walks of "
+    "the shared recordings (`gaitrt_train/stairs.py`, issue 15): each footfall after a level approach of 0.8 to 2 s lands on the next tread "
+    "(risers 0.15 to 0.20 m, treads 0.25 to 0.32 m, {treads}; a third step-to-step), the swing foot lifted over the nosing or lowered onto "
+    "the tread, the pelvis carried with the feet, the footfalls pressed to one tread apart, the time on the stairs 1.1 to 1.35 times slower; "
+    "single steps 0.15 to 0.25 m onto or off a platform. Two staircases and one step per level walk {which}, then augmented like every take. "
+    "Checked against published stair gait (`tests/test_stairs.py`: cadence 70 to 110 steps/min, stance 55 to 80% of the cycle, one riser per "
+    "tread, the pelvis rising with them)."
+)
+STAIRS_METHODS = {  # by the stairs material a run was trained on (`[augment] stairs_material`)
+    2: _STAIRS_MADE.format(treads="3 to 15 steps", which="(stairs material 2: 295 takes, Bandai's and CMU's straight walks; HDM05's are too short or curved)"),
+    3: _STAIRS_MADE.format(treads="3 to 15 steps or as many as the walk has footfalls for, at least 3",
+                           which="straight where the stairs are, a walk that turns back onto them cut there (stairs material 3: 543 takes, 442 from "
+                                 "Bandai's walks and 101 from CMU's; HDM05's are too short)"),
+}
+
+
+def _stairs_method(metrics: dict) -> str:
+    """How the run's stairs were made: its config's stairs material (runs from before the
+    setting were trained on material 2)."""
+    return STAIRS_METHODS[((metrics.get("config") or {}).get("augment") or {}).get("stairs_material", 2)]
+
+
+def _stairs_lines(stairs: dict, metrics: dict) -> list[str]:
+    """The stairs section: how the stairs of the run (`metrics`) were made, the held-out
+    walkers' made stairs and the simulated ones (benches/bench_stairs.py)."""
+    lines = ["## Stairs and steps (made from real walks: no real stairs recording in training)", "", _stairs_method(metrics), "",
+             "Scored frame by frame through the runtime (`benches/bench_stairs.py`): stairs made with another seed from the walks each fold held out "
+             "(people never seen in the leave-one-group-out folds; beside them the recording split, whose walkers may be in training), and the SIMULATED walker's scripted stairs and steps for 10 random builds. F1 over every frame of those takes "
+             "(the walking before and after included); the delay runs from the first foot landing on a tread (simulated too: found on the feet, about 0.3 to 0.9 s after the script's switch) "
+             "to the first frame reporting the class.", "",
+             "| takes of | model | takes | " + " | ".join(f"F1 {c}" for c in STAIRS) + " | " + " | ".join(f"delay {c} (median s, missed)" for c in STAIRS) + " |",
+             "|---|---|---|" + "---|" * 2 * len(STAIRS)]
+    folds = sorted(stairs.get("held_out_walkers", {}).values(), key=lambda r: r["split"] == "recording")  # people never seen first
+    rows = [("held-out recordings (recording split: people on both sides)" if r["split"] == "recording" else f"people never seen ({r['split']})", r) for r in folds]
+    if "simulated" in stairs:
+        rows.append(("SIMULATED walker, random builds", {**stairs["simulated"], "model": Path(stairs["simulated"]["model"]).name}))
+    for name, r in rows:
+        f1 = " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in STAIRS)
+        d = r["first_step_delay_s"]
+        delay = " | ".join((f"{d[c]['median']:.2f} ({d[c]['missed']})" if d[c]["median"] is not None else f"- ({d[c]['missed']})") if c in d else "-" for c in STAIRS)
+        lines.append(f"| {name} | {r['model']} | {r['takes']} | {f1} | {delay} |")
+    return lines + [""]
+
+
+def _beside_lines(folds: dict, stairs_folds: dict, stairs_result: dict, stairs_metrics: dict) -> list[str]:
+    """The stairs label set shipped beside the default: why, the comparison on the classes
+    both know (leave-one-group-out, frame level), and the stairs figures."""
+    by_split = {r["split"]: r for r in stairs_folds.values()}
+    pairs = [(g, by_split[g["split"]]) for g in folds.values() if g["split"] != "recording" and g["split"] in by_split]
+    mean = lambda rs: sum(r["macro_f1"] for r in rs) / len(rs) if rs else float("nan")  # noqa: E731
+    gait, stairs = mean([g for g, _ in pairs]), mean([s for _, s in pairs])
+    lines = ["## The stairs label set (`--label-set stairs`), beside the default", "",
+             f"`gaitrt-stairs-streaming.onnx` and `gaitrt-stairs-window.onnx` know the default's classes and stairs-up, stairs-down, step-up, step-down. "
+             f"On the classes both know, people never seen (leave-one-group-out, frame level as above) they score **{stairs:.3f}** macro-F1 on average "
+             f"against the default's **{gait:.3f}**; the default would change only at no loss (within 0.01 on average), so they ship beside it. "
+             "Choose them with `--label-set stairs` (`gaitrt stream`, `classify`, `serve`) or `Classifier(label_set=\"stairs\")`.", "",
+             "| held out | default macro-F1 | stairs model macro-F1 | real frames the stairs model reads as stairs |", "|---|---|---|---|"]
+    for g, s in sorted(pairs, key=lambda p: p[0]["split"]):
+        lines.append(f"| {g['split']} | {g['macro_f1']:.3f} | {s['macro_f1']:.3f} | {s.get('read_as_stairs', float('nan')):.1%} |")
+    return lines + [""] + _stairs_lines(stairs_result, stairs_metrics)
+
+
+KEPT_STAIRS_NOTE = ("These two files are unchanged from the previous build (trained before the default took CMU's mixed trials); this "
+                    "section and the next are that build's, and the default they are compared with here is that build's default.")
+
+
+def _kept_stairs(previous_card: str) -> tuple[list[str], list[str]]:
+    """The stairs label set's rows of the file table and its two sections, from the card the
+    stairs files shipped with: for a build that ships a new default beside unchanged stairs
+    files (`--keep-stairs`), whose figures are not on disk to be made again."""
+    rows = [line for line in previous_card.splitlines() if line.startswith("| gaitrt-stairs-")]
+    start, end = previous_card.find("## The stairs label set"), previous_card.find("## Training data")
+    if not rows or start < 0 or end < start:
+        raise ValueError("--keep-stairs: the current model card has no stairs label set to keep")
+    heading, *body = previous_card[start:end].rstrip().splitlines()
+    return rows, [heading, "", KEPT_STAIRS_NOTE, *body, ""]
+
+
+def _starts_text(metrics: dict) -> str:
+    """The walks started from standing and stopped in it, when the run's config made them."""
+    per_walk = ((metrics.get("config") or {}).get("augment") or {}).get("starts", 0)
+    if not per_walk:
+        return ""
+    return (f"{per_walk} walk{'s' if per_walk > 1 else ''} per real walk started from standing and stopped in it (`gaitrt_train/starts.py`: "
+            "the speed ramped up from rest and down to it over 0.8 to 1.6 s, the feet side by side while standing 1 to 3 s; almost no shared "
+            "walk starts or stops: they are cut from longer captures); ")
+
+
+def _mixed_trials_text(metrics: dict) -> str:
+    """How the shipped run's data took CMU's mixed trials (its own config says)."""
+    from .experiment import trained_with_mixed_trials
+
+    if trained_with_mixed_trials(metrics):
+        return ("CMU's `mixed` trials by their rule: navigation as walking, those in one place as standing and quasi-static work with only "
+                "their real jumps (the pelvis lifted faster than 1 m/s at take-off) as `jump`, walks on uneven terrain left out")
+    return "CMU's `mixed` trials are left out"
+
+
+def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None,
+         stairs_runs: Path | None = None, stairs_people: Path | None = None, *, delay: Path | None = None, delay_model: Path | None = None,
+         invariance: Path | None = None, other_seeds: tuple[Path, ...] = (), kept_stairs: str | None = None) -> str:
+    table = json.loads((runs / "table.json").read_text())
+    honest = [m for m in table.values() if not m["leaky"]]
+    leaky = [m for m in table.values() if m["leaky"]]
+    window = json.loads((runs / "recording" / "tcn" / "metrics.json").read_text())
+    stream = json.loads((runs / "recording" / streaming_run / "metrics.json").read_text())
+    classes = list(window["per_class_f1"]) if window.get("per_class_f1") else []
+    row = lambda m: f"| {m['model']} | {m['split']}{' (LEAKY)' if m['leaky'] else ''} | {m['train_loss']:.3f} | {m['val_loss']:.3f} | {m['accuracy']:.3f} | {m['precision']:.3f} | {m['recall']:.3f} | {m['f1']:.3f} | {m['mcc']:.3f} |"  # noqa: E731
+    folds = json.loads(people.read_text())["folds"] if people is not None and people.exists() else {}
+    climbs = set(STAIRS) <= set(classes)
+    kept_rows, kept_sections = _kept_stairs(kept_stairs) if kept_stairs is not None and stairs_runs is None else ([], [])
+    beside = stairs_runs is not None or bool(kept_rows)
+    stairs_result = json.loads(stairs.read_text()) if (climbs or beside) and stairs is not None and stairs.exists() else {}
+    stairs_folds = json.loads(stairs_people.read_text())["folds"] if beside and stairs_people is not None and stairs_people.exists() else {}
+    if climbs:
+        label_set = f"Label set: {', '.join(classes)} (the four stairs classes learned from stairs made from real level walks: **no real stairs recording was in training**, below). "
+    elif beside:
+        label_set = (f"Label set: {', '.join(classes)}; the `stairs` label set beside it adds stairs-up, stairs-down, step-up and step-down, learned from stairs made "
+                     "from real level walks: **no real stairs recording was in training** (below). ")
+    else:
+        label_set = f"Label set: {', '.join(classes)} (what the shared recordings support: no stairs or steps were available). "
+    lines = [
+        "# gaitrt bundled models", "",
+        "| file | engine | architecture | parameters |", "|---|---|---|---|",
+        f"| gaitrt-streaming.onnx | streaming (default) | causal TCN, channels {stream['architecture']['channels']}, kernel {stream['architecture']['kernel']}, causal SE and pooling over the last {stream['architecture']['context']} frames{_head_and_inputs(stream)} | {stream['parameters']:,} |",
+        "| gaitrt-streaming.offline.onnx | (the streaming model's offline graph: `Classifier.classify`, `gaitrt classify`) | the same weights over many frames per call, its state carried across calls; tied to the streaming file by the weights' SHA-256 | (the same) |",
+        f"| gaitrt-window.onnx | window | the paper's TCN, channels {window['architecture']['channels']}, kernel {window['architecture']['kernel']}, window {window['architecture']['context']}{_head_and_inputs(window)} | {window['parameters']:,} |",
+    ]
+    lines += kept_rows
+    if stairs_runs is not None:
+        stairs_window = json.loads((stairs_runs / "recording" / "tcn" / "metrics.json").read_text())
+        stairs_stream = json.loads((stairs_runs / "recording" / streaming_run / "metrics.json").read_text())
+        lines += [f"| gaitrt-stairs-streaming.onnx (+ .offline.onnx) | streaming, `--label-set stairs` | the streaming TCN, channels {stairs_stream['architecture']['channels']}, with the stairs classes{_head_and_inputs(stairs_stream)} | {stairs_stream['parameters']:,} |",
+                  f"| gaitrt-stairs-window.onnx | window, `--label-set stairs --engine window` | the window TCN, channels {stairs_window['architecture']['channels']}, with the stairs classes{_head_and_inputs(stairs_window)} | {stairs_window['parameters']:,} |"]
+    if classical is not None:
+        lines.append("| gaitrt-classical.npz | classical | weighted KNN (k=10, 1/d^2) on GA-selected stride parameters | - |")
+    lines += [
+        "", label_set + _timing_text(stream) + " "
+        f"Feature version {gaitrt.FEATURE_VERSION}, in **body units** (`FeatureConfig(units=\"body\")`, recorded in the file and applied by the runtime): "
+        "lengths over a leg length that the stream itself gives (the pelvis height over the feet, followed up fast and down only slowly while upright), "
+        "speeds over sqrt(g L), rates times sqrt(L / g), accelerations over g, the feet's height below the base as a share of that leg and their "
+        "fore-aft position from a running posture baseline (Hof 1996). A tall and a short person, or a waist body on a belt and at the hip joint, "
+        "give (nearly) the same inputs; no calibration step.", "",
+        "## Accuracy on people the model never saw (the headline)", "",
+        "Leave-one-group-out: each HDM05 actor, the Bandai source as a whole, CMU's subjects in two halves; the model of each row never saw "
+        "any recording of the held-out people (nor any augmented or joined take made from them). Scored frame by frame through the runtime "
+        "(`benches/bench_people.py`: window engine, hop 10, the command line's hysteresis of 12 frames) against the rule-based labels; "
+        f"macro-F1 over the classes each test set holds{_absent_text(folds, classes)}.", "",
+        *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
+        _verdict(folds), *_seeds_lines(folds, [json.loads(o.read_text()) for o in other_seeds]),
+        "Confusion matrices per fold: `docs/figures/` in the repository.", "",
+        *(_stairs_lines(stairs_result, window) if climbs else kept_sections or _beside_lines(folds, stairs_folds, stairs_result, stairs_window) if beside else []),
+        "## Training data and licences", "", SOURCES, "",
+        "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
+        f"({_mixed_trials_text(window)}; kicks are left out; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`; "
+        "in jump trials the figures below count only the jump itself as `jump`, from 0.2 s before take-off to 0.3 s after landing (the "
+        "flight: both feet off the ground, found with the extractor's default contact thresholds), the crouch, walk-up and recovery left out; "
+        "in quasi-static clips, where the pelvis stands still, upright and level before, after or while reaching or aiming, too: three rigid "
+        "bodies cannot tell that from Bandai's standing gestures).", "",
+        "Training material (`export/configs/people.toml`): every labelled real recording; joined takes of one performer's clips (8 per performer: "
+        "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); " + _starts_text(window) + "two augmented copies of "
+        "every take, real, joined and made (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "
+        "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, playback speed 0.85 to 1.2 (cadence "
+        "and speed, so speed alone does not make a jog; standing and quasi-static takes 0.5 to 1.2: people squat and bend slower than HDM05's actors), "
+        "a quarter of the copies played backwards (backward walks), half of them mirrored (the feet swapped: no class has a side, the sources' "
+        "turns and side steps do), input rate 30 to 240 Hz, "
+        "noise up to 2 mm, short occlusion gaps).", "",
+        f"Extractor settings: {_settings_line()}", "",
+        "## Window-level tables", "",
+        "| model | split | train loss | val loss | accuracy | precision | recall | F1 | MCC |", "|---|---|---|---|---|---|---|---|---|",
+        *[row(m) for m in honest], *[row(m) for m in leaky], "",
+        "Test windows: 200-frame windows every 50 frames of the held-out real recordings, never across clips, edge-padded at a clip's start; "
+        "labelled by their last frame (the mode now, what the runtime reports per frame). The recording split (70/15/15 of the recordings, stratified by class) keeps a recording on one side but not a person: "
+        "it is shown beside the leave-one-group-out figures, not instead of them. The paper's random split of overlapping windows leaks and is "
+        "shown only as such.", "",
+        "## Known limitations", "",
+        _range_line(folds),
+        _delay_line(_read(delay), _read(delay_model)),
+        _simulator_line(_read(invariance)),
+        "- Jumping is scarce (0.3 minutes of labelled frames, HDM05's single hops and a few CMU jumps): its F1 is the weakest and varies most between folds.",
+        "- Standing is mostly Bandai's performers gesturing; HDM05 gives a few seconds per actor, CMU a few standing starts and ends.",
+        "- The leg estimate starts from the first frames: a stream that starts crouched reads its crouch as upright until the person stands once, "
+        "unless the person's leg is given (`--leg-length`, `Classifier.calibrate`).",
+        "- Body units scale lengths and speeds, not the window: a 200-frame window is 1.67 s for everyone (a taller person's slower cadence is left to the augmentation).",
+        ("- Stairs and steps were learned from stairs made from level walks (above), never from a real climb: real stairs (a handrail, a landing "
+         "turn, a child's or an older person's gait, a foot body that hides the riser) may read otherwise until real recordings are trained on."
+         if climbs or beside else "- No stairs or steps in the label set (no public recordings of them were available)."), "",
+        "## Why these", "",
+        "The streaming TCN is the default engine: it meets the per-frame budget at 240 Hz input with one new column per layer per frame "
+        "(see the README's runtime figures). Widths 32/64/128 (not the paper's 128/256/512) keep training on this 2-core machine to minutes per "
+        "model and a frame's inference well under 1 ms." + _departures(stream),
+    ]
+    return "\n".join(lines) + "\n"
