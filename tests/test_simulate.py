@@ -72,6 +72,23 @@ def test_labels_line_up_with_the_motion(take):
     assert np.median(f[settled(labels, "walk-backward"), col("base_vel_x")]) < -0.6
 
 
+@pytest.mark.parametrize("first, then", [("jog", "stand"), ("jog", "walk"), ("walk", "jog"), ("stand", "jog"), ("jog", "squat"), ("jog", "stairs-down"), ("stairs-up", "stand"), ("walk", "stand")])
+def test_a_mode_switch_moves_no_body_faster_than_the_gaits_on_either_side(first, then):
+    """A swing in progress when the mode switches runs on to its landing (it used to jump to
+    it in one frame, up to 0.7 m: the duty factor changed under it), and the pelvis' bounce
+    fades out when the walker stops (it dropped by up to 3 cm in one frame)."""
+    def peak(script):
+        rec, _ = simulate(script, rate_hz=RATE, up="z")
+        feet = max(np.linalg.norm(np.diff(p, axis=0), axis=1).max() for p in (rec.left, rec.right))
+        return feet * RATE, np.abs(np.diff(rec.base[:, 2])).max() * RATE
+
+    steady = [peak(f"{m} 4s") for m in (first, then)]
+    for offset in range(0, 60, 7):  # the switch at several points of the stride
+        feet, rise = peak(f"{first} {3 + offset / RATE}s, {then} 3s")
+        assert feet <= 1.25 * max(f for f, _ in steady), (offset, feet, steady)  # the jumps were 2.4 to 9 times
+        assert rise <= 1.05 * max(r for _, r in steady) + 0.25, (offset, rise, steady)  # m/s: the stop adds no drop
+
+
 def test_the_heading_does_not_change_the_features():
     script = "stand 1s, walk 3s, turn-left 3s"
     a, _ = simulate(script, heading_deg=0.0)

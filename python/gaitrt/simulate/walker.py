@@ -120,6 +120,11 @@ class _Foot:
     lift: np.ndarray
     target: np.ndarray
     swinging: bool = False
+    # Where in the stride its swing started (the duty factor, or later when a mode switch
+    # starts it late): a swing runs from there to the landing whatever the mode does meanwhile
+    # (it once jumped to its landing in a frame when the duty factor changed under it).
+    duty: float = 0.6
+    clearance: float = 0.0  # its swing's lift, kept likewise
 
 
 def parse_script(script: str) -> list[Segment]:
@@ -188,7 +193,7 @@ def walk(
     for f in feet:
         f.lift, f.target = f.pos.copy(), f.pos.copy()
     bounds = np.cumsum([0] + [int(round(s.duration_s * rate_hz)) for s in segments])
-    squat_clock = ground = sway = 0.0
+    squat_clock = ground = sway = gait = 0.0
     step_count = 0
     for k in range(n):
         seg_index = int(np.searchsorted(bounds, k, side="right") - 1)
@@ -227,10 +232,10 @@ def walk(
         for i, f in enumerate(feet):
             frac = (phase + 0.5 * i) % 1.0
             stride_s = 120.0 / max(cadence, 60.0)
-            duty = mode.duty if target_cadence > 0 else 0.6
+            duty = f.duty if f.swinging else mode.duty if target_cadence > 0 else 0.6
             in_swing = frac >= duty and (target_cadence > 0 or f.swinging)
             if in_swing and not f.swinging:
-                f.swinging, f.lift = True, f.pos.copy()
+                f.swinging, f.lift, f.duty, f.clearance = True, f.pos.copy(), frac, mode.clearance
                 remaining = (1.0 - frac) * stride_s
                 other = feet[1 - i]
                 land_yaw = yaw + yaw_rate * remaining
@@ -252,19 +257,20 @@ def walk(
                 f.target = np.array([*(land_xy + offset), z])
                 step_count += 1
             if f.swinging:
-                if frac < duty and frac < 0.5:  # landed (the phase wrapped)
+                if frac < f.duty and frac < 0.5:  # landed (the phase wrapped)
                     f.swinging, f.pos = False, f.target.copy()
                 else:
-                    s = min(max((frac - duty) / (1.0 - duty), 0.0), 1.0)
+                    s = min(max((frac - f.duty) / (1.0 - f.duty), 0.0), 1.0)
                     e = _smoothstep(s)
                     top = max(f.lift[2], f.target[2])
                     lift_z = (1 - e) * f.lift[2] + e * f.target[2]
-                    arc = math.sin(math.pi * s) * (mode.clearance + max(0.0, top - lift_z))
+                    arc = math.sin(math.pi * s) * (f.clearance + max(0.0, top - lift_z))
                     f.pos = np.array([*(f.lift[:2] + e * (f.target[:2] - f.lift[:2])), lift_z + arc])
 
         ground += smooth * (np.mean([f.target[2] if f.swinging else f.pos[2] for f in feet]) - ground)
         moving = cadence > 1.0 and (target_cadence > 0 or any_swing)
-        z = body.pelvis_height + ground - drop + (bounce * math.cos(4 * math.pi * phase) if moving else 0.0)
+        gait += smooth * (float(moving) - gait)  # the bounce fades in and out: a stop does not drop the pelvis in one frame
+        z = body.pelvis_height + ground - drop + gait * bounce * math.cos(4 * math.pi * phase)
         # Sway: slow, incommensurate sines about the standing pose (sideways, fore-aft, up, yaw).
         tk = k * dt
         sx = sway * (0.6 * math.sin(2 * math.pi * 0.23 * tk) + 0.4 * math.sin(2 * math.pi * 0.71 * tk + 1.0))
