@@ -42,6 +42,7 @@ from _common import DATA, RESULTS, machine, write
 from bench_runtime import end_to_end, features_alone, inference_alone
 from gaitrt.frames import recording_frames, resample_recording
 from gaitrt.joins import join, join_labels
+from gaitrt.labels import UNLABELLED
 from gaitrt.model import BUNDLED, bundled_model_path, load_model
 from gaitrt.runtime import Classifier
 from gaitrt.runtime.events import DEFAULT_HOLD, ModeTracker
@@ -53,14 +54,28 @@ ENGINES = BUNDLED
 
 # --- detection delay ---------------------------------------------------------------------
 
+def true_switches(truth: np.ndarray, classes: list[str]) -> list[int]:
+    """Frames where the truth becomes a class other than the last decided one (undecided
+    frames, the empty label, between them are passed over)."""
+    out, last = [], None
+    for k, label in enumerate(truth):
+        if label == UNLABELLED:
+            continue
+        if last is not None and label != last and label in classes:
+            out.append(k)
+        last = label
+    return out
+
+
 def delays(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[int], keep_s: float = 0.5) -> tuple[list[float], int]:
     """Delay (s) from each true switch to the first frame reporting the new mode and keeping
-    it for `keep_s` (or to the segment's end); None when never. Also false switches: reported
-    changes to a mode that is not the truth there, outside 1.5 s after a true switch."""
+    it for `keep_s` (or to the segment's end: the truth's next other decided class); None
+    when never. Also false switches: reported changes to a mode that is not the truth there,
+    where the truth is decided, outside 1.5 s after a true switch."""
     out = []
     for k in switches:
         new = truth[k]
-        end = next((j for j in range(k + 1, len(truth)) if truth[j] != new), len(truth))
+        end = next((j for j in range(k + 1, len(truth)) if truth[j] not in (new, UNLABELLED)), len(truth))
         found = None
         for j in range(k, end):
             if modes[j] == new:
@@ -73,7 +88,7 @@ def delays(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[in
         out.append(found)
     false = 0
     for j in range(1, len(modes)):
-        if modes[j] != modes[j - 1] and modes[j] not in ("unknown", truth[j]):
+        if modes[j] != modes[j - 1] and modes[j] not in ("unknown", truth[j]) and truth[j] != UNLABELLED:
             if not any(0 <= t[j] - t[k] < 1.5 for k in switches):
                 false += 1
     return out, false
@@ -83,7 +98,7 @@ def _scored(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[list[st
     """The delays and false switches of each recording's reported modes, summed up."""
     all_delays, false, minutes, missed = [], 0, 0.0, 0
     for (rec, truth), reported in zip(recs, modes):
-        switches = [k for k in range(1, len(truth)) if truth[k] != truth[k - 1] and truth[k] in classes]
+        switches = true_switches(truth, classes)
         d, f = delays(reported, rec.t, truth, switches)
         all_delays += [x for x in d if x is not None]
         missed += sum(x is None for x in d)

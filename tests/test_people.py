@@ -102,6 +102,25 @@ def test_a_join_is_continuous_in_position_and_heading():
     assert rec.t[len(a)] - rec.t[len(a) - 1] == pytest.approx(1 / 120)
 
 
+def test_a_joined_take_learns_its_switch_from_the_lead_on_when_asked():
+    pytest.importorskip("torch")
+    from gaitrt_train.data import Take
+    from gaitrt.joins import BLEND_S
+    from gaitrt_train.joins import MARGIN_S, join_takes
+
+    (a, la), (b, lb) = _take("walk 3s", 0), _take("stand 3s", 3)
+    ta, tb = Take("a", "sim", "p", a, la), Take("b", "sim", "p", b, lb)
+    before = join_takes(ta, tb).labels
+    blend, margin = int(round(BLEND_S * 120)), int(round(MARGIN_S * 120))
+    assert set(before[len(a) : len(a) + blend + margin]) == {""} and before[len(a) + blend + margin] == "stand"
+    led = join_takes(ta, tb, lead_s=0.1).labels
+    assert set(led[len(a) : len(a) + 12]) == {""} and set(led[len(a) + 12 : len(a) + blend + margin + 1]) == {"stand"}
+    assert (led[: len(a)] == before[: len(a)]).all() and (led[len(a) + blend + margin :] == before[len(a) + blend + margin :]).all()
+    undecided = lb.copy()
+    undecided[:60] = ""  # the new take not decided right after the blend: the seam stays as before
+    assert (join_takes(ta, Take("b", "sim", "p", b, undecided), lead_s=0.1).labels == join_takes(ta, Take("b", "sim", "p", b, undecided)).labels).all()
+
+
 def test_a_join_needs_one_rate():
     a, _ = _take("walk 1s")
     b, _ = simulate("stand 1s", rate_hz=60.0)

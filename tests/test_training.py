@@ -40,6 +40,34 @@ def test_windows_never_cross_clips_and_short_clips_are_edge_padded():
     assert list(w.y[w.clip == 1]) == [1] * 10 and (w.clip == 2).sum() == 1  # a clip under min_context still gives one window
 
 
+def test_synthetic_clips_get_extra_windows_after_each_switch_for_training_only():
+    from gaitrt_train.experiment import _split
+    from gaitrt_train.windows import switch_ends
+
+    labels = np.array(["walk"] * 100 + [""] * 10 + ["stand"] * 40 + ["walk"] * 150, dtype=object)
+    # from the switch's first frame, every 10 frames over 25 frames, never past the new run
+    assert switch_ends(labels, 10, 25, 30) == [111, 121, 131, 151, 161, 171]
+    assert switch_ends(labels, 10, 25, 115) == [121, 131, 151, 161, 171]  # min_context still holds
+    assert switch_ends(labels[:100], 10, 25, 30) == []  # no switch, none
+
+    def clip(name, synthetic):
+        n = len(labels)
+        return Clip(name, "s", name, np.zeros((n, 34), np.float32), np.ones(n, bool), labels.copy(), (name.split("#")[0],), synthetic)
+
+    clips = [clip(f"r{i}", False) for i in range(12)] + [clip(f"r{i}#aug0", True) for i in range(12)]
+    plain = make_windows(clips, ["stand", "walk"], 200, 50, 30, "last")
+    dense = make_windows(clips, ["stand", "walk"], 200, 50, 30, "last", switch_stride=10, switch_span=25)
+    assert not plain.after_switch.any() and dense.clip[dense.after_switch].min() >= 12  # real clips: none
+    assert dense.after_switch.sum() == 12 * 6 and len(dense) == len(plain) + 12 * 6
+    assert set(dense.end[dense.after_switch]) == {111, 121, 131, 151, 161, 171}
+    assert list(dense.y[dense.after_switch][:6]) == [0, 0, 0, 1, 1, 1]  # the new class, by the last frame
+    for c in clips[12:]:
+        c.stairs = True  # made stairs are validated and tested on too: their extra windows are not
+    tr, va, te = _split("group:r0", clips, dense, 0)
+    assert dense.after_switch[tr].any() and len(te) and not dense.after_switch[va].any() and not dense.after_switch[te].any()
+    assert set(dense.clip[te]) == {0, 12}  # the held-out walker's own clip and the stairs made of it, regular windows only
+
+
 def test_the_split_by_recording_shares_no_recording():
     clips = [Clip(f"r{i}", "s", f"r{i}", np.zeros((10, 34), np.float32), np.ones(10, bool), np.array(["ab"[i % 2]] * 10, dtype=object)) for i in range(40)]
     train, val, test = split_by_recording(clips)

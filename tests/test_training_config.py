@@ -63,6 +63,18 @@ def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):
         (tmp_path / "bad_material.toml").write_text(f'[augment]\nstairs_material = {bad}\n')
         with pytest.raises(gaitrt.ConfigError, match=r"bad_material.toml: \[augment\] stairs_material must be one of 2, 3, found"):
             load_experiment_config(tmp_path / "bad_material.toml")
+    assert a.join_lead_s is None  # the seams as before unless asked
+    (tmp_path / "lead.toml").write_text('[augment]\njoin_lead_s = 0.1\n[data]\nswitch_stride = 10\n')
+    led = load_experiment_config(tmp_path / "lead.toml")
+    assert led.augment.join_lead_s == 0.1 and led.data.switch_stride == 10 and led.data.switch_span_s == 0.5
+    for bad in ("0.5", "-0.1", "true", '"0.1"'):
+        (tmp_path / "bad_lead.toml").write_text(f'[augment]\njoin_lead_s = {bad}\n')
+        with pytest.raises(gaitrt.ConfigError, match=r"bad_lead.toml: \[augment\] join_lead_s must be seconds from 0 to the blend's 0.4 s, found"):
+            load_experiment_config(tmp_path / "bad_lead.toml")
+    for bad in ("switch_stride = -1", "switch_stride = 2.5", "switch_span_s = 0"):
+        (tmp_path / "bad_switch.toml").write_text(f"[data]\n{bad}\n")
+        with pytest.raises(gaitrt.ConfigError, match=r"bad_switch.toml: \[data\] switch_stride must be a whole number of frames \(0: off\)"):
+            load_experiment_config(tmp_path / "bad_switch.toml")
     (tmp_path / "bad_places.toml").write_text('[augment]\nstep_places = ["kerb"]\n')
     with pytest.raises(gaitrt.ConfigError, match=r"bad_places.toml: \[augment\] step_places must be a list of 'walk', 'start', 'stop', found \['kerb'\]"):
         load_experiment_config(tmp_path / "bad_places.toml")

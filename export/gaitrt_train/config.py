@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from gaitrt.errors import ConfigError
+from gaitrt.joins import BLEND_S
 
 from .augment import Augmentation
 from .models import Architecture
@@ -35,6 +36,10 @@ class DataConfig:
     min_context: int = 30
     label_rule: str = "majority"  # or "last": a window is labelled by its last frame
     limit: int | None = None  # clips (a quick run)
+    # Extra training windows after each switch in the synthetic clips (gaitrt_train.windows):
+    # ending every `switch_stride` frames over `switch_span_s`; 0: none, as before.
+    switch_stride: int = 0
+    switch_span_s: float = 0.5
     mixed_trials: bool = False  # CMU's mixed trials too, labelled by their rule (gaitrt.labelling.MIXED_RULES); off: the data every split was made of before
 
 
@@ -47,6 +52,9 @@ class AugmentConfig:
     starts: int = 0  # walks started from standing and stopped in it made from each walk (gaitrt_train.starts)
     step_places: tuple[str, ...] = ("walk",)  # where single steps are: mid-walk, the walk's start, its stop (gaitrt_train.stairs)
     stairs_material: int = DEFAULT_MATERIAL  # the stairs maker's version (gaitrt_train.stairs.MATERIALS)
+    # Joined takes' seams: the new take's class from this long after the seam (s, within the
+    # blend); None: the blend and 0.2 s after it unlabelled (gaitrt_train.joins).
+    join_lead_s: float | None = None
     augmentation: Augmentation = field(default_factory=Augmentation)
 
 
@@ -155,7 +163,12 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
         material = table.pop("stairs_material", DEFAULT_MATERIAL)
         if isinstance(material, bool) or material not in MATERIALS:
             raise ConfigError(f"{path}: [augment] stairs_material must be one of {', '.join(map(str, MATERIALS))}, found {material!r}")
-        augment = AugmentConfig(int(joins), int(seed), int(stairs), int(steps), int(starts), tuple(places), int(material), _typed(path, "augment", Augmentation, table))
+        lead = table.pop("join_lead_s", None)
+        if lead is not None and (isinstance(lead, bool) or not isinstance(lead, (int, float)) or not 0 <= lead <= BLEND_S):
+            raise ConfigError(f"{path}: [augment] join_lead_s must be seconds from 0 to the blend's {BLEND_S} s, found {lead!r}")
+        augment = AugmentConfig(
+            int(joins), int(seed), int(stairs), int(steps), int(starts), tuple(places), int(material), None if lead is None else float(lead), _typed(path, "augment", Augmentation, table)
+        )
     model = dict(raw.get("model", {}))
     own = {k: model.pop(k) for k in ("kinds", "tag", "init_from") if k in model}
     _check_keys(path, "[model]", model, {f.name for f in fields(Architecture)} - {"kind", "context", "extra"})
@@ -163,6 +176,8 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
     if train.teachers and "streaming" in own.get("kinds", ()):
         raise ConfigError(f"{path}: [train] teachers are for window models; a streaming model trains on streams the teachers do not score")
     data = _typed(path, "data", DataConfig, raw.get("data", {}))
+    if isinstance(data.switch_stride, bool) or not isinstance(data.switch_stride, int) or data.switch_stride < 0 or not data.switch_span_s > 0:
+        raise ConfigError(f"{path}: [data] switch_stride must be a whole number of frames (0: off) and switch_span_s positive seconds, found {data.switch_stride!r} and {data.switch_span_s!r}")
     export = _typed(path, "export", ExportConfig, raw.get("export", {}))
     if export.answer_from is not None and not answers_within(export.answer_from, data.window):
         raise ConfigError(f"{path}: [export] answer_from must be a whole number of frames from 1 to the window ({data.window}), got {export.answer_from!r}")

@@ -226,10 +226,10 @@ def start_stop_takes(takes: list[Take], per_walk: int, rng: np.random.Generator)
 
 def synthetic_clips(
     takes: list[Take], aug: Augmentation, joins: int, seed: int, rate_hz: float, use_cache: bool = True, stairs: int = 0, steps: int = 0, starts: int = 0, step_places: tuple[str, ...] = ("walk",),
-    stairs_material: int = DEFAULT_MATERIAL,
+    stairs_material: int = DEFAULT_MATERIAL, join_lead_s: float | None = None,
 ) -> list[Clip]:
     """Training material beyond the real recordings: `joins` joined takes per group
-    (`gaitrt_train.joins`), `stairs` staircases and `steps` single steps from every level
+    (`gaitrt_train.joins`, their seams labelled from `join_lead_s` when given), `stairs` staircases and `steps` single steps from every level
     walk (`stair_takes`, the steps at `step_places`), `starts` walks started from standing and stopped in it from every
     walk (`start_stop_takes`), then `aug.copies` augmented copies of every take, real,
     joined, climbed and started (`gaitrt_train.augment`), each back on the model clock in
@@ -238,7 +238,7 @@ def synthetic_clips(
 
     def build() -> list[Clip]:
         rng = np.random.default_rng(seed)
-        joined = joined_takes(takes, joins, rng)
+        joined = joined_takes(takes, joins, rng, join_lead_s)
         climbed = stair_takes(takes, stairs, steps, rng, step_places, stairs_material)
         # Drawn after the stairs, from their own generator: the other material is what it was without them.
         joined += start_stop_takes(takes, starts, np.random.default_rng([seed, 1])) + climbed
@@ -261,7 +261,7 @@ def synthetic_clips(
     from .starts import STARTS_VERSION
 
     described = repr(aug) if aug.starts_late else repr(aug).replace(", start_s=(0.0, 0.0)", "")  # older material keeps its name
-    keys = [sorted(t.name for t in takes), described, joins, seed] + ([stairs, steps, stairs_material] if stairs or steps else []) + ([list(step_places)] if steps and tuple(step_places) != ("walk",) else []) + ([f"starts{starts}", STARTS_VERSION] if starts else [])  # older material keeps its name
+    keys = [sorted(t.name for t in takes), described, joins, seed] + ([stairs, steps, stairs_material] if stairs or steps else []) + ([list(step_places)] if steps and tuple(step_places) != ("walk",) else []) + ([f"starts{starts}", STARTS_VERSION] if starts else []) + ([f"lead{join_lead_s:g}"] if join_lead_s is not None else [])  # older material keeps its name
     digest = hashlib.sha1(json.dumps(keys).encode()).hexdigest()[:12]
     return _cache(f"synthetic-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{digest}{_settings_tag(feature_settings(MODEL_UNITS))}", build)
 

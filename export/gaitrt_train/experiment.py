@@ -79,7 +79,7 @@ def _clips(cfg: ExperimentConfig) -> tuple[list[Clip], list[Clip]]:
     if cfg.augment is None:
         return real, []
     a = cfg.augment
-    return real, synthetic_clips(takes, a.augmentation, a.joins, a.seed, data.rate_hz, stairs=a.stairs, steps=a.steps, starts=a.starts, step_places=a.step_places, stairs_material=a.stairs_material)
+    return real, synthetic_clips(takes, a.augmentation, a.joins, a.seed, data.rate_hz, stairs=a.stairs, steps=a.steps, starts=a.starts, step_places=a.step_places, stairs_material=a.stairs_material, join_lead_s=a.join_lead_s)
 
 
 def trained_with_mixed_trials(metrics: dict) -> bool:
@@ -121,7 +121,8 @@ def _split(kind: str, clips: list[Clip], windows: Windows, seed: int) -> tuple[n
     tr += [k for k, c in enumerate(clips) if c.synthetic and set(c.parts) <= names[0]]
     va += [k for k, c in enumerate(clips) if c.stairs and set(c.parts) <= names[1]]
     te += [k for k, c in enumerate(clips) if c.stairs and set(c.parts) <= names[2]]
-    return tuple(np.flatnonzero(np.isin(windows.clip, p)) for p in (tr, va, te))  # type: ignore[return-value]
+    tr_w, va_w, te_w = (np.flatnonzero(np.isin(windows.clip, p)) for p in (tr, va, te))
+    return tr_w, va_w[~windows.after_switch[va_w]], te_w[~windows.after_switch[te_w]]  # the extra windows after switches train only
 
 
 def _figures(run_dir: Path, history: dict, metrics: dict, classes: list[str], title: str) -> None:
@@ -182,7 +183,8 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
     answer_from = cfg.export.answer_from or min_context  # the file's min_context: when the runtime first answers
     real, synthetic = _clips(cfg)
     clips = real + synthetic
-    windows = make_windows(clips, classes, length, cfg.data.stride, min_context, cfg.data.label_rule)
+    switch_span = int(round(cfg.data.switch_span_s * rate))
+    windows = make_windows(clips, classes, length, cfg.data.stride, min_context, cfg.data.label_rule, cfg.data.switch_stride, switch_span)
     if len(windows) == 0:
         raise ConfigError(f"{config_path}: no labelled windows: check the classes against the labels")
     settings = cfg.train

@@ -6,7 +6,11 @@ these transitions.
 Joins stay within one performer where the data tells (HDM05 actor, CMU subject); Bandai's
 files do not name the actor, so its joins stay within one style of one dataset, whose
 performers are alike. A sequence is `PARTS` takes of different classes in a row; the blend
-at each seam and `MARGIN_S` after it are unlabelled (the mode is changing there).
+at each seam and `MARGIN_S` after it are unlabelled (the mode is changing there). With a
+`lead_s` (`[augment] join_lead_s`), the blend is the new take's class from `lead_s` after
+the seam on instead, where the new take is decided right after the blend: a switch is then
+learnt from its first fraction of a second, as the delay benchmarks count it (the true
+switch is the blend's start).
 """
 
 from __future__ import annotations
@@ -40,21 +44,24 @@ def _majority(labels: np.ndarray) -> str:
     return str(names[np.argmax(counts)])
 
 
-def join_takes(a: Take, b: Take) -> Take:
+def join_takes(a: Take, b: Take, lead_s: float | None = None) -> Take:
     rec, seam = join(a.recording, b.recording)
     labels = join_labels(a.labels, b.labels, seam, UNLABELLED)
-    margin = int(round(MARGIN_S * rec.rate_hz))
     start = seam.a_end + seam.blend_frames
-    labels[start : start + margin] = UNLABELLED
+    after = labels[start] if start < len(labels) else UNLABELLED
+    if lead_s is not None and after != UNLABELLED:
+        labels[seam.a_end + int(round(lead_s * rec.rate_hz)) : start] = after
+    else:
+        labels[start : start + int(round(MARGIN_S * rec.rate_hz))] = UNLABELLED
     toes = None
     if a.toes is not None and b.toes is not None:
         toes = (seam.carry(a.toes[0], b.toes[0]), seam.carry(a.toes[1], b.toes[1]))
     return Take(f"{a.name}+{b.name}", a.source, a.group, rec, labels, toes, a.parts + b.parts)
 
 
-def joined_takes(takes: list[Take], per_group: int, rng: np.random.Generator) -> list[Take]:
+def joined_takes(takes: list[Take], per_group: int, rng: np.random.Generator, lead_s: float | None = None) -> list[Take]:
     """`per_group` sequences of `PARTS` takes of different classes for every join group
-    with at least two classes."""
+    with at least two classes (the seams labelled as `join_takes` says)."""
     groups: dict[str, dict[str, list[Take]]] = {}
     for take in takes:
         if take.recording.base_quat is None or not take.recording.valid.all(axis=1).any():
@@ -76,6 +83,6 @@ def joined_takes(takes: list[Take], per_group: int, rng: np.random.Generator) ->
             parts = [by_class[c][int(rng.integers(len(by_class[c])))] for c in sequence]
             joined = parts[0]
             for p in parts[1:]:
-                joined = join_takes(joined, p)
+                joined = join_takes(joined, p, lead_s)
             out.append(joined)
     return out

@@ -10,6 +10,13 @@ window without the label showing it, so it is not done here.
 A window's label is the majority of its labelled real frames (the paper), or with
 `label_rule="last"` the label of its last frame (what an online system predicts). Windows
 with fewer than half their real frames labelled are left out.
+
+With a `switch_stride`, synthetic clips (joined takes, augmented copies: training only) also
+get windows ending every `switch_stride` frames over the `switch_span` frames after each
+switch, the first labelled frame of a class after another class's: at a stride of 50 about
+one window in a switch's first 0.5 s is trained on, which is what the detection delay is
+made of. They are marked (`Windows.after_switch`) and never validated or tested on. Measured
+with the joins' `lead_s` and not adopted (README, "Switches learnt from their first 0.1 s").
 """
 
 from __future__ import annotations
@@ -31,12 +38,17 @@ class Windows:
     clip: np.ndarray  # (N,) index of the clip each window was cut from
     end: np.ndarray  # (N,) end frame (exclusive) within its clip
     real: np.ndarray  # (N,) frames of the window that come from the clip (the rest is padding)
+    after_switch: np.ndarray | None = None  # (N,) bool: an extra window after a switch (training only)
+
+    def __post_init__(self) -> None:
+        if self.after_switch is None:
+            self.after_switch = np.zeros(len(self.y), bool)
 
     def __len__(self) -> int:
         return len(self.y)
 
     def subset(self, index: np.ndarray) -> "Windows":
-        return Windows(self.x[index], self.y[index], self.clip[index], self.end[index], self.real[index])
+        return Windows(self.x[index], self.y[index], self.clip[index], self.end[index], self.real[index], self.after_switch[index])
 
 
 def window_label(labels: np.ndarray, rule: str) -> str:
@@ -58,11 +70,31 @@ def window_ends(n: int, stride: int, min_context: int) -> list[int]:
     return ends
 
 
-def make_windows(clips: list[Clip], classes: list[str], length: int = 200, stride: int = 50, min_context: int = 30, label_rule: str = "majority") -> Windows:
+def switch_ends(labels: np.ndarray, stride: int, span: int, min_context: int) -> list[int]:
+    """Window ends (exclusive) every `stride` frames over the `span` frames from each
+    switch: a labelled frame whose previous labelled frame has another class. The first
+    end takes in the switch's first frame; none runs past the new class's run."""
+    marked = np.flatnonzero(labels != UNLABELLED)
+    out = []
+    for prev, k in zip(marked[:-1], marked[1:]):
+        if labels[k] == labels[prev]:
+            continue
+        run_end = k + 1
+        while run_end < min(len(labels), k + span) and labels[run_end] == labels[k]:
+            run_end += 1
+        out += [e for e in range(k + 1, run_end + 1, stride) if e >= min_context]
+    return out
+
+
+def make_windows(
+    clips: list[Clip], classes: list[str], length: int = 200, stride: int = 50, min_context: int = 30, label_rule: str = "majority", switch_stride: int = 0, switch_span: int = 0
+) -> Windows:
     index = {c: i for i, c in enumerate(classes)}
-    xs, ys, owners, ends, reals = [], [], [], [], []
+    xs, ys, owners, ends, reals, extra = [], [], [], [], [], []
     for k, clip in enumerate(clips):
-        for end in window_ends(len(clip.labels), stride, min_context):
+        regular = window_ends(len(clip.labels), stride, min_context)
+        more = sorted(set(switch_ends(clip.labels, switch_stride, switch_span, min_context)) - set(regular)) if switch_stride and clip.synthetic else []
+        for end, after_switch in [(e, False) for e in regular] + [(e, True) for e in more]:
             label = window_label(clip.labels[max(0, end - length) : end], label_rule)
             if label not in index:
                 continue
@@ -71,9 +103,10 @@ def make_windows(clips: list[Clip], classes: list[str], length: int = 200, strid
             owners.append(k)
             ends.append(end)
             reals.append(min(end, length))
+            extra.append(after_switch)
     n_features = clips[0].features.shape[1] if clips else 0
     x = np.stack(xs).astype(np.float32) if xs else np.zeros((0, n_features, length), np.float32)
-    return Windows(x, np.array(ys, int), np.array(owners, int), np.array(ends, int), np.array(reals, int))
+    return Windows(x, np.array(ys, int), np.array(owners, int), np.array(ends, int), np.array(reals, int), np.array(extra, bool))
 
 
 def split_by_recording(clips: list[Clip], fractions=(0.7, 0.15, 0.15), seed: int = 0) -> tuple[list[int], list[int], list[int]]:

@@ -1,0 +1,55 @@
+"""The delay benchmarks' own measures (benches/suite.py, benches/bench_switching.py): a true
+switch passes over undecided frames, a reported change where the truth is undecided is not
+a false switch, and the change detector studied beside the hold switches sooner the stronger
+the evidence."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
+
+from bench_switching import cusum_modes, held_modes, split_of  # noqa: E402
+from suite import delays, true_switches  # noqa: E402
+
+CLASSES = ["stand", "walk", "jog"]
+
+
+def test_a_true_switch_passes_over_undecided_frames():
+    truth = np.array(["stand"] * 5 + [""] * 3 + ["walk"] * 4 + [""] * 2 + ["walk"] * 2 + ["jump"] * 2 + ["jog"] * 3, dtype=object)
+    assert true_switches(truth, CLASSES) == [8, 18]  # walk after stand; jog after a class the model lacks; not walk after walk
+
+
+def test_delays_count_from_the_switch_and_no_false_switch_where_the_truth_is_undecided():
+    t = np.arange(200) / 100.0
+    truth = np.array(["stand"] * 100 + [""] * 20 + ["walk"] * 80, dtype=object)
+    modes = ["stand"] * 110 + ["jog"] * 5 + ["stand"] * 15 + ["walk"] * 70  # a jog reported only where undecided
+    found, false = delays(modes, t, truth, true_switches(truth, CLASSES))
+    assert np.allclose(found, [0.1])  # walk from frame 130, the switch at 120
+    assert false == 0
+    modes[50:55] = ["jog"] * 5  # where the truth says stand: false
+    assert delays(modes, t, truth, true_switches(truth, CLASSES))[1] == 1
+
+
+def test_the_change_detector_switches_sooner_on_stronger_evidence_and_the_hold_after_its_frames():
+    def run(p_new):
+        probs = np.array([[0.9, 0.05, 0.05]] * 10 + [[1 - p_new - 0.02, p_new, 0.02]] * 40)
+        ok = np.ones(len(probs), bool)
+        modes = cusum_modes(probs, ok, CLASSES, clip=2.0, threshold=12.0)
+        return modes.index("walk") - 10 if "walk" in modes else None
+
+    strong, weak = run(0.95), run(0.6)
+    assert strong is not None and weak is not None and strong < weak
+    assert run(0.3) is None  # never leads: never reported
+    probs = np.array([[0.9, 0.05, 0.05]] * 10 + [[0.1, 0.85, 0.05]] * 20)
+    held = held_modes(probs, np.ones(30, bool), np.arange(30) / 120.0, CLASSES, 12)
+    assert held.index("walk") == 10 + 11  # the 12th frame that walk leads
+
+
+def test_a_run_folder_names_its_split():
+    assert split_of("group-bd") == "group:bd"
+    assert split_of("folds-cmu_subsets-0-2") == "folds:cmu_subsets:0/2"
+    assert split_of("source-bandai_namco_motiondataset") == "source:bandai_namco_motiondataset"
