@@ -10,7 +10,7 @@ stairs classes is also scored on how many real frames it reads as stairs (none c
 stairs themselves: bench_stairs.py). Writes results/NAME.json, results/NAME.md and the
 confusion figures in results/NAME/ (NAME: people, or --name).
 
-    python benches/bench_people.py RUNS [--quick] [--hop 10] [--runs-matching 'group-*/*'] [--name NAME]
+    python benches/bench_people.py RUNS [--quick] [--hop 10] [--hold 12] [--runs-matching 'group-*/*'] [--name NAME]
 
 RUNS is e.g. export/runs-people after `gaitrt train --config configs/people.toml` and
 `configs/people_logo.toml`. Needs gaitrt-train (the splits are its own).
@@ -36,17 +36,17 @@ from gaitrt.runtime.events import DEFAULT_HOLD
 HOLD = DEFAULT_HOLD  # the command line's hysteresis
 
 
-def recording_modes(rec, model, hop: int) -> np.ndarray:
+def recording_modes(rec, model, hop: int, hold: int = HOLD) -> np.ndarray:
     """The runtime's mode at every frame of a recording on the model's clock."""
-    c = Classifier.for_recording(rec, model, hop=hop, hold=HOLD)
+    c = Classifier.for_recording(rec, model, hop=hop, hold=hold)
     return np.array([c.push_frame(f).mode for f in recording_frames(rec)], dtype=object)
 
 
-def frame_modes(entry, model, hop: int, n_labels: int) -> np.ndarray:
+def frame_modes(entry, model, hop: int, n_labels: int, hold: int = HOLD) -> np.ndarray:
     """The runtime's mode at every model-rate frame of a recording, aligned with its clip
     (clips start at their first valid frame)."""
     rec, _ = resample_recording(read_entry(entry), model.info.rate_hz)
-    modes = recording_modes(rec, model, hop)
+    modes = recording_modes(rec, model, hop, hold)
     return modes[len(modes) - n_labels :]
 
 
@@ -103,6 +103,7 @@ def main() -> None:
     ap.add_argument("runs", type=Path)
     ap.add_argument("--quick", action="store_true", help="every 5th test recording")
     ap.add_argument("--hop", type=int, default=DEFAULT_HOP, help="window engine: frames between window runs")
+    ap.add_argument("--hold", type=int, default=HOLD, help="the runtime's hysteresis in model frames (the command line's --hold)")
     ap.add_argument("--runs-matching", default="*/*", help="which runs under RUNS (a glob of SPLIT/MODEL folders, e.g. 'recording/streaming*')")
     ap.add_argument("--with-mixed-trials", action="store_true", help="score runs of group, groups and source splits trained without CMU's mixed trials on them too (they never saw them); other splits are made over the run's own clips")
     ap.add_argument("--name", help="results/NAME.json and .md (default: people, with the pattern when one is given)")
@@ -132,7 +133,7 @@ def main() -> None:
         for k in test:
             clip = clips[k]
             keep = np.isin(clip.labels, classes) & (clip.labels != UNLABELLED)
-            modes = frame_modes(entries[clip.name], model, args.hop, len(clip.labels))
+            modes = frame_modes(entries[clip.name], model, args.hop, len(clip.labels), args.hold)
             truth.append(clip.labels[keep]), pred.append(modes[keep]), warm.append((np.arange(len(keep)) >= model.info.window)[keep])
         truth, pred, warm = np.concatenate(truth), np.concatenate(pred), np.concatenate(warm)
         r = score(truth, pred, classes)
@@ -152,7 +153,7 @@ def main() -> None:
         lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + f" | {warm} | {r['macro_f1_if_every_answer_were_right']:.3f} |")
     (RESULTS / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
-    print(f"wrote {write(name, {'runs': str(args.runs), 'hold': HOLD, 'hop': args.hop, 'folds': results})}")
+    print(f"wrote {write(name, {'runs': str(args.runs), 'hold': args.hold, 'hop': args.hop, 'folds': results})}")
 
 
 if __name__ == "__main__":
