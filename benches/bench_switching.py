@@ -32,7 +32,7 @@ from gaitrt.labels import UNLABELLED
 from gaitrt.model import load_model
 from gaitrt.runtime import Classifier
 from gaitrt.runtime.events import UNKNOWN, ModeTracker
-from suite import delays, true_switches
+from suite import scored_delays
 
 DEV_FOLDS = ("group-bd", "group-bk", "group-dg", "folds-cmu_subsets-0-2", "folds-cmu_subsets-1-2")
 HOLDS = (1, 6, 12, 18, 24)
@@ -119,16 +119,8 @@ def cusum_modes(probs: np.ndarray, answered: np.ndarray, classes: list[str], cli
 
 
 def scored(traces: list[tuple], modes_of, classes: list[str]) -> dict:
-    all_delays, missed, false, minutes = [], 0, 0, 0.0
-    for rec, truth, probs, answered in traces:
-        d, f = delays(modes_of(probs, answered, rec.t), rec.t, truth, true_switches(truth, classes))
-        all_delays += [x for x in d if x is not None]
-        missed += sum(x is None for x in d)
-        false += f
-        minutes += rec.duration_s / 60
-    ms = np.array(all_delays) * 1e3
-    return {"switches": len(all_delays) + missed, "detected": len(all_delays), "median_ms": float(np.median(ms)) if len(ms) else None,
-            "p90_ms": float(np.percentile(ms, 90)) if len(ms) else None, "false_switches_per_min": false / max(minutes, 1e-9)}
+    """`suite.scored_delays` of one decision rule over every trace."""
+    return scored_delays([(rec, truth) for rec, truth, *_ in traces], [modes_of(p, a, rec.t) for rec, _, p, a in traces], classes)
 
 
 def main() -> None:

@@ -94,7 +94,7 @@ def delays(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[in
     return out, false
 
 
-def _scored(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[list[str]], classes: list[str]) -> dict:
+def scored_delays(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[list[str]], classes: list[str]) -> dict:
     """The delays and false switches of each recording's reported modes, summed up."""
     all_delays, false, minutes, missed = [], 0, 0.0, 0
     for (rec, truth), reported in zip(recs, modes):
@@ -115,7 +115,7 @@ def run_delays(engine: str, recs: list[tuple[gaitrt.Recording, np.ndarray]], pat
         c = Classifier.for_recording(rec, model)  # the default hysteresis, as the command line
         modes.append([c.push_frame(f).mode for f in recording_frames(rec)])
         classes = c.classes
-    return _scored(recs, modes, classes)
+    return scored_delays(recs, modes, classes)
 
 
 def run_hold_sweep(recs: list[tuple[gaitrt.Recording, np.ndarray]], path: Path, holds: list[int]) -> dict:
@@ -141,7 +141,7 @@ def run_hold_sweep(recs: list[tuple[gaitrt.Recording, np.ndarray]], path: Path, 
                 if p.steps:
                     tracker.update(p.t, p.probabilities, p.valid)
                 modes[-1].append(tracker.mode)
-        out[hold] = _scored(recs, modes, classes)
+        out[hold] = scored_delays(recs, modes, classes)
     return out
 
 

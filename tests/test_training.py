@@ -1,7 +1,7 @@
-"""Training (gaitrt-train, needs PyTorch): windows that never cross clips, the input
-normalisation, the whole path to ONNX in seconds, determinism, the class weights and the
-leave-one-group-out splits. The architectures: test_models.py; the configs:
-test_training_config.py; the exported graphs' parity with torch: test_export.py."""
+"""Training (gaitrt-train, needs PyTorch): the input normalisation, the whole path to ONNX in
+seconds, determinism, the class weights, evaluation and distillation. Windows and splits:
+test_windows.py; the architectures: test_models.py; the configs: test_training_config.py;
+the exported graphs' parity with torch: test_export.py."""
 
 from __future__ import annotations
 
@@ -14,65 +14,15 @@ import pytest
 
 torch = pytest.importorskip("torch")
 
-from gaitrt_train.data import Clip  # noqa: E402
 from gaitrt_train.metrics import scores  # noqa: E402
 from gaitrt_train.models import Architecture  # noqa: E402
 from gaitrt_train.onnx_export import export_window_model, parity  # noqa: E402
-from gaitrt_train.windows import make_windows, split_by_recording, window_ends  # noqa: E402
 
 import gaitrt  # noqa: E402
 from conftest import DATA, HDM05_JOG, data_path  # noqa: E402
 from tcn_setup import SMALL  # noqa: E402
 
 EXPORT = Path(__file__).resolve().parents[1] / "export"
-
-
-def test_windows_never_cross_clips_and_short_clips_are_edge_padded():
-    def clip(value, n, label):
-        return Clip(f"c{value}", "test", f"g{value}", np.full((n, 34), value, np.float32), np.ones(n, bool), np.array([label] * n, dtype=object))
-
-    clips = [clip(1.0, 130, "walk"), clip(2.0, 450, "jog"), clip(3.0, 20, "walk")]
-    w = make_windows(clips, ["walk", "jog"], length=200, stride=50, min_context=30)
-    for k in range(len(w)):
-        assert np.all(w.x[k] == w.x[k, 0, 0])  # one clip's values only, padding included
-        assert w.x[k, 0, 0] == w.clip[k] + 1
-    assert window_ends(450, 50, 30) == [30, 80, 130, 180, 230, 280, 330, 380, 430, 450]
-    assert list(w.y[w.clip == 1]) == [1] * 10 and (w.clip == 2).sum() == 1  # a clip under min_context still gives one window
-
-
-def test_synthetic_clips_get_extra_windows_after_each_switch_for_training_only():
-    from gaitrt_train.experiment import _split
-    from gaitrt_train.windows import switch_ends
-
-    labels = np.array(["walk"] * 100 + [""] * 10 + ["stand"] * 40 + ["walk"] * 150, dtype=object)
-    # from the switch's first frame, every 10 frames over 25 frames, never past the new run
-    assert switch_ends(labels, 10, 25, 30) == [111, 121, 131, 151, 161, 171]
-    assert switch_ends(labels, 10, 25, 115) == [121, 131, 151, 161, 171]  # min_context still holds
-    assert switch_ends(labels[:100], 10, 25, 30) == []  # no switch, none
-
-    def clip(name, synthetic):
-        n = len(labels)
-        return Clip(name, "s", name, np.zeros((n, 34), np.float32), np.ones(n, bool), labels.copy(), (name.split("#")[0],), synthetic)
-
-    clips = [clip(f"r{i}", False) for i in range(12)] + [clip(f"r{i}#aug0", True) for i in range(12)]
-    plain = make_windows(clips, ["stand", "walk"], 200, 50, 30, "last")
-    dense = make_windows(clips, ["stand", "walk"], 200, 50, 30, "last", switch_stride=10, switch_span=25)
-    assert not plain.after_switch.any() and dense.clip[dense.after_switch].min() >= 12  # real clips: none
-    assert dense.after_switch.sum() == 12 * 6 and len(dense) == len(plain) + 12 * 6
-    assert set(dense.end[dense.after_switch]) == {111, 121, 131, 151, 161, 171}
-    assert list(dense.y[dense.after_switch][:6]) == [0, 0, 0, 1, 1, 1]  # the new class, by the last frame
-    for c in clips[12:]:
-        c.stairs = True  # made stairs are validated and tested on too: their extra windows are not
-    tr, va, te = _split("group:r0", clips, dense, 0)
-    assert dense.after_switch[tr].any() and len(te) and not dense.after_switch[va].any() and not dense.after_switch[te].any()
-    assert set(dense.clip[te]) == {0, 12}  # the held-out walker's own clip and the stairs made of it, regular windows only
-
-
-def test_the_split_by_recording_shares_no_recording():
-    clips = [Clip(f"r{i}", "s", f"r{i}", np.zeros((10, 34), np.float32), np.ones(10, bool), np.array(["ab"[i % 2]] * 10, dtype=object)) for i in range(40)]
-    train, val, test = split_by_recording(clips)
-    assert not (set(train) & set(test)) and not (set(val) & set(test)) and not (set(train) & set(val))
-    assert {clips[i].majority for i in test} == {"a", "b"}
 
 
 def test_scores_on_a_known_confusion():
@@ -304,60 +254,6 @@ def test_evaluate_makes_the_split_over_cmus_mixed_trials_when_told_the_model_had
     r = CliRunner().invoke(main, ["evaluate", str(bundled_model_path("gaitrt-window.onnx")), "--data", str(DATA), "--split", "groups:cmu14,cmu02"])
     assert r.exit_code == 0, r.output
     assert with_them["n"] > json.loads(r.stdout)["n"]  # cmu14 has only mixed trials, cmu02 one of four
-
-
-# --- the leave-one-group-out splits ------------------------------------------------------
-
-def test_synthetic_clips_train_only_when_every_part_is_in_training():
-    from gaitrt_train.experiment import _split
-
-    def clip(name, group, parts=(), synthetic=False):
-        return Clip(name, "s", group, np.zeros((60, 34), np.float32), np.ones(60, bool), np.array(["walk"] * 60, dtype=object), parts, synthetic)
-
-    real = [clip(f"r{i}", "a" if i < 10 else "b") for i in range(20)]
-    synthetic = [clip("r0#aug0", "a", ("r0",), True), clip("r15#aug0", "b", ("r15",), True), clip("r0+r15", "a", ("r0", "r15"), True)]
-    clips = real + synthetic
-    w = make_windows(clips, ["walk"], length=50, stride=50, min_context=30)
-    tr, va, te = _split("group:b", clips, w, 0)
-    trained = {clips[k].name for k in w.clip[tr]}
-    assert "r0#aug0" in trained and "r15#aug0" not in trained and "r0+r15" not in trained
-    assert {clips[k].group for k in w.clip[te]} == {"b"} and not any(clips[k].synthetic for k in w.clip[np.concatenate([va, te])])
-
-
-def test_several_groups_are_held_out_together_by_name():
-    from gaitrt_train.experiment import real_split
-
-    real = [Clip(f"r{i}", "s", "abc"[i % 3], np.zeros((60, 34), np.float32), np.ones(60, bool), np.array(["walk"] * 60, dtype=object)) for i in range(30)]
-    tr, va, te = real_split("groups:a,c", real, 0)
-    assert {real[k].group for k in te} == {"a", "c"} and {real[k].group for k in tr + va} == {"b"}
-    assert sorted(tr + va + te) == list(range(30))
-
-
-def test_stairs_made_from_held_out_walks_are_validated_and_tested_never_trained():
-    from gaitrt_train.experiment import _split
-
-    def clip(name, group, parts=(), synthetic=False, stairs=False):
-        c = Clip(name, "s", group, np.zeros((60, 34), np.float32), np.ones(60, bool), np.array(["walk"] * 60, dtype=object), parts, synthetic)
-        c.stairs = stairs
-        return c
-
-    real = [clip(f"r{i}", "a" if i < 10 else "b") for i in range(20)]
-    made = [clip(f"r{i}#stairs-up0", "a" if i < 10 else "b", (f"r{i}",), True, True) for i in range(20)]
-    copies = [clip(f"r{i}#stairs-up0#aug0", "a" if i < 10 else "b", (f"r{i}",), True) for i in range(20)]
-    clips = real + made + copies
-    w = make_windows(clips, ["walk"], length=50, stride=50, min_context=30)
-    tr, va, te = _split("group:b", clips, w, 0)
-    names = [{clips[k].name for k in w.clip[part]} for part in (tr, va, te)]
-    real_names = [{n for n in part if "#" not in n} for part in names]
-    for part, own in zip(names, real_names):
-        made_here = {n.split("#")[0] for n in part if n.endswith("#stairs-up0")}
-        assert made_here <= own  # a walk's stairs sit beside the walk
-    assert {n.split("#")[0] for n in names[2] if "#" in n} == real_names[2]  # every held-out walk's stairs tested
-    assert any(n.endswith("#stairs-up0") for n in names[1])  # the classes only stairs have are validated on
-    assert not any(n.endswith("#aug0") for n in names[1] | names[2])  # augmented copies: training only
-    assert not {n.split("#")[0] for n in names[0] if "#" in n} & (real_names[1] | real_names[2])
-
-
 
 
 def test_the_distilled_loss_is_the_labels_loss_with_one_hot_teachers_and_mixes_by_its_share():
