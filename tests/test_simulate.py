@@ -89,6 +89,36 @@ def test_a_mode_switch_moves_no_body_faster_than_the_gaits_on_either_side(first,
         assert rise <= 1.05 * max(r for _, r in steady) + 0.25, (offset, rise, steady)  # m/s: the stop adds no drop
 
 
+@pytest.mark.parametrize("moving", ["walk", "jog", "walk-backward", "turn-left", "sideways-right"])
+@pytest.mark.parametrize("offset", [0, 23, 41])
+def test_a_stop_ends_on_both_feet_side_by_side_under_the_pelvis(moving, offset):
+    """People end a walk or a run in one or two steps that bring the feet side by side under
+    the body (Jaeger and Vanitchatchavan 1992), wherever in the stride the stop comes. The
+    walker used to freeze its feet where they were and let the pelvis drift on: 0.7 to 0.95 m
+    between the feet, the pelvis up to 0.5 m ahead of them."""
+    rec, labels = simulate(f"{moving} {4 + offset / RATE}s, stand 4s", rate_hz=RATE, up="z")
+    stop = np.flatnonzero(labels == "stand")[0]
+    left, right, base = rec.left[-1], rec.right[-1], rec.base[-1]
+    yaw = 2 * np.arctan2(rec.base_quat[-1, 2], rec.base_quat[-1, 3])
+    forward = np.array([np.cos(yaw), np.sin(yaw)])
+    apart = left[:2] - right[:2]
+    assert abs(apart @ forward) < 0.08  # side by side, not one ahead
+    assert 0.08 < np.linalg.norm(apart) < 0.25  # about the step width apart
+    assert np.linalg.norm(base[:2] - (left[:2] + right[:2]) / 2) < 0.08  # the pelvis over them
+    last_move = max(np.flatnonzero(np.linalg.norm(np.diff(p, axis=0), axis=1) > 1e-4).max() for p in (rec.left, rec.right))
+    assert (last_move - stop) / RATE < 2.0  # within two strides of the stop (a swing under way runs on to its footprint first)
+
+
+@pytest.mark.parametrize("squat_s", [2.0, 3.0, 3.5])
+def test_a_squat_left_at_any_depth_rises_at_the_squats_own_pace(squat_s):
+    """A squat stopped at its lowest point rose at up to 3.8 m/s; a person rises as they sank."""
+    steady, _ = simulate("squat 6s", rate_hz=RATE, up="z")
+    rec, _ = simulate(f"squat {squat_s}s, stand 3s", rate_hz=RATE, up="z")
+    own = np.abs(np.diff(steady.base[:, 2])).max() * RATE
+    assert np.abs(np.diff(rec.base[:, 2])).max() * RATE <= 1.1 * own
+    assert abs(rec.base[-1, 2] - steady.base[0, 2]) < 0.02  # upright again
+
+
 def test_the_heading_does_not_change_the_features():
     script = "stand 1s, walk 3s, turn-left 3s"
     a, _ = simulate(script, heading_deg=0.0)

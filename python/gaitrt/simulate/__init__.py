@@ -63,7 +63,7 @@ def demo_path() -> Path:
     from ..paths import cache_dir
 
     folder = cache_dir()
-    path = folder / "demo-v4.csv"  # v4: the walker without its jumps at mode switches
+    path = folder / "demo-v5.csv"  # v5: the walker stops on both feet side by side (v4: without its jumps at mode switches)
     if not path.exists():
         folder.mkdir(parents=True, exist_ok=True)
         rec, labels = simulate(DEMO_SCRIPT, rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=1), heading_deg=30.0, body=DEMO_BODY)

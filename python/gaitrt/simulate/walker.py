@@ -17,8 +17,13 @@ How it moves (Z up, metres, seconds):
   by the lead foot and one by the trailing foot to the same level, then standing.
 - The pelvis is `pelvis_height` above the mean height of the two feet's ground, with a
   vertical bounce at the step frequency; a squat lowers it on a cosine.
-- Stopping: with cadence commanded to zero, the phase still runs at the last cadence until
-  the swinging foot lands, so the walker ends on both feet.
+- Stopping: with cadence commanded to zero, the walker steps on at the last cadence, at a
+  walk's duty factor, until both feet stand side by side under where the pelvis comes to
+  rest (its speed falls through the same lag): a foot further than `SETTLED_M` from its
+  place there steps to it at its next lift. People end a walk or a run so, in one or two
+  steps (Jaeger and Vanitchatchavan 1992); a swing in progress runs on to its landing.
+- A squat left part-way rises (or goes on sinking and then rises) at its own pace to
+  upright, as people do; it does not spring up through the 0.35 s lag.
 
 The label of each frame is the mode its script segment commands (the truth of a switch is
 the commanded time, to the frame).
@@ -34,6 +39,7 @@ import numpy as np
 from ..errors import ConfigError
 
 ANKLE_HEIGHT = 0.08  # the foot body's height above its ground while standing
+SETTLED_M = 0.05  # a stopping foot this close to its resting place takes no more steps
 
 
 @dataclass(frozen=True)
@@ -194,6 +200,7 @@ def walk(
         f.lift, f.target = f.pos.copy(), f.pos.copy()
     bounds = np.cumsum([0] + [int(round(s.duration_s * rate_hz)) for s in segments])
     squat_clock = ground = sway = gait = 0.0
+    squat: Mode | None = None  # the squat in progress, also after its segment
     step_count = 0
     for k in range(n):
         seg_index = int(np.searchsorted(bounds, k, side="right") - 1)
@@ -216,26 +223,43 @@ def walk(
             cadence += smooth * (target_cadence - cadence)
         bounce += smooth * (mode.bounce - bounce)
         sway += smooth * (mode.sway - sway)
-        squat_clock = squat_clock + dt if mode.squat_depth else 0.0
-        drop_target = mode.squat_depth * 0.5 * (1 - math.cos(2 * math.pi * mode.squat_hz * squat_clock))
+        if mode.squat_depth:
+            squat, squat_clock = mode, squat_clock + dt
+            drop_target = squat.squat_depth * 0.5 * (1 - math.cos(2 * math.pi * squat.squat_hz * squat_clock))
+        elif squat is not None:  # a squat left part-way: on through its cycle to upright
+            squat_clock += dt
+            cycle = squat.squat_hz * squat_clock
+            drop_target = squat.squat_depth * 0.5 * (1 - math.cos(2 * math.pi * cycle)) if cycle % 1.0 > squat.squat_hz * dt else 0.0
+            if drop_target == 0.0:
+                squat, squat_clock = None, 0.0
+        else:
+            drop_target = 0.0
         drop += smooth * 4 * (drop_target - drop)
 
-        # Advance the stride phase; with no cadence commanded, finish the swing in progress.
+        yaw += yaw_rate * dt
+        xy = xy + _rot(yaw, vel) * dt
+        # Where a stop comes to rest: the commands fall by `smooth` a frame from here.
+        ahead_s = dt * (1.0 - smooth) / smooth
+        rest_yaw = yaw + yaw_rate * ahead_s
+        rest_xy = xy + _rot(yaw, vel) * ahead_s
+        place = {id(f): rest_xy + _rot(rest_yaw, np.array([0.0, f.side * half])) for f in feet}
+        stopping = target_cadence == 0
+        unsettled = {id(f): stopping and np.linalg.norm((f.target if f.swinging else f.pos)[:2] - place[id(f)]) > SETTLED_M for f in feet}
+        # Advance the stride phase; stopping, until the feet have reached their resting places.
         any_swing = any(f.swinging for f in feet)
-        if target_cadence > 0 or any_swing:
+        stepping = target_cadence > 0 or any_swing or any(unsettled.values())
+        if stepping:
             phase += max(cadence, 60.0) / 120.0 * dt
         else:
             cadence += smooth * (0.0 - cadence)
-        yaw += yaw_rate * dt
-        xy = xy + _rot(yaw, vel) * dt
 
         for i, f in enumerate(feet):
             frac = (phase + 0.5 * i) % 1.0
             stride_s = 120.0 / max(cadence, 60.0)
             duty = f.duty if f.swinging else mode.duty if target_cadence > 0 else 0.6
-            in_swing = frac >= duty and (target_cadence > 0 or f.swinging)
+            in_swing = frac >= duty and (target_cadence > 0 or f.swinging or unsettled[id(f)])
             if in_swing and not f.swinging:
-                f.swinging, f.lift, f.duty, f.clearance = True, f.pos.copy(), frac, mode.clearance
+                f.swinging, f.lift, f.duty, f.clearance = True, f.pos.copy(), frac, mode.clearance if target_cadence > 0 else MODES["walk"].clearance
                 remaining = (1.0 - frac) * stride_s
                 other = feet[1 - i]
                 land_yaw = yaw + yaw_rate * remaining
@@ -254,7 +278,7 @@ def walk(
                         fwd = _rot(land_yaw, np.array([1.0, 0.0]))
                         base_xy = other.target[:2] + mode.tread * fwd
                         offset = base_xy - land_xy + _rot(land_yaw, np.array([0.0, f.side * half])) - _rot(land_yaw, np.array([0.0, other.side * half]))
-                f.target = np.array([*(land_xy + offset), z])
+                f.target = np.array([*(place[id(f)] if stopping else land_xy + offset), z])
                 step_count += 1
             if f.swinging:
                 if frac < f.duty and frac < 0.5:  # landed (the phase wrapped)
@@ -268,7 +292,7 @@ def walk(
                     f.pos = np.array([*(f.lift[:2] + e * (f.target[:2] - f.lift[:2])), lift_z + arc])
 
         ground += smooth * (np.mean([f.target[2] if f.swinging else f.pos[2] for f in feet]) - ground)
-        moving = cadence > 1.0 and (target_cadence > 0 or any_swing)
+        moving = cadence > 1.0 and stepping
         gait += smooth * (float(moving) - gait)  # the bounce fades in and out: a stop does not drop the pelvis in one frame
         z = body.pelvis_height + ground - drop + gait * bounce * math.cos(4 * math.pi * phase)
         # Sway: slow, incommensurate sines about the standing pose (sideways, fore-aft, up, yaw).
