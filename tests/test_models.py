@@ -63,6 +63,33 @@ def test_the_now_head_sees_the_last_frames_encoding_beside_the_pooled_ones():
     assert net.head[0].in_features == 3 * SMALL["channels"][-1] and model("tcn").model.head[0].in_features == 2 * SMALL["channels"][-1]
 
 
+def test_input_dropout_blanks_whole_features_in_training_only():
+    """`Architecture(input_dropout=p)`: in training, whole (window, feature) rows become zero
+    (the median, after the normalisation), unscaled, about a share p of them; in evaluation
+    the model is the one without it, and the state (what is exported) has no new entry."""
+    torch.manual_seed(1)
+    x = torch.randn(64, 34, 50)
+    net = model("tcn", input_dropout=0.3).model
+    drop = net.feature_dropout.train()
+    y = drop(x)
+    blank = (y == 0).all(-1)
+    assert 0.2 < blank.float().mean() < 0.4
+    assert torch.equal(y[~blank], x[~blank])  # the rest untouched, not rescaled
+    with torch.no_grad():
+        assert torch.equal(net.eval()(x), model("tcn").model(x))
+    assert net.state_dict().keys() == model("tcn").model.state_dict().keys()
+
+
+@pytest.mark.parametrize("value", ["1.0", "-0.1", "true", '"a lot"'])
+def test_a_bad_input_dropout_fails_as_the_config_is_read(tmp_path, value):
+    import gaitrt
+    from gaitrt_train.config import load_experiment_config
+
+    (tmp_path / "bad.toml").write_text(f"[model]\ninput_dropout = {value}\n")
+    with pytest.raises(gaitrt.ConfigError, match=r"bad.toml: \[model\] input_dropout must be a chance from 0 to below 1"):
+        load_experiment_config(tmp_path / "bad.toml")
+
+
 def test_causal_pooling_over_the_available_frames():
     x = torch.randn(2, 3, 50)
     for t in (0, 5, 20, 49):

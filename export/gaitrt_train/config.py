@@ -172,6 +172,9 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
     model = dict(raw.get("model", {}))
     own = {k: model.pop(k) for k in ("kinds", "tag", "init_from") if k in model}
     _check_keys(path, "[model]", model, {f.name for f in fields(Architecture)} - {"kind", "context", "extra"})
+    drop = model.get("input_dropout", 0.0)
+    if isinstance(drop, bool) or not isinstance(drop, (int, float)) or not 0.0 <= drop < 1.0:
+        raise ConfigError(f"{path}: [model] input_dropout must be a chance from 0 to below 1, got {drop!r}")
     train = _typed(path, "train", TrainSettings, raw.get("train", {}))
     if train.teachers and "streaming" in own.get("kinds", ()):
         raise ConfigError(f"{path}: [train] teachers are for window models; a streaming model trains on streams the teachers do not score")

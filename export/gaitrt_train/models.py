@@ -14,6 +14,13 @@ tell "jumped a second ago, standing now" from "jumping now", nor where in the wi
 switch happened; the last frame's encoding describes the last receptive field (85 frames,
 0.7 s) alone. It costs no state in the streaming step (the column is the one just made).
 
+`Architecture(input_dropout=p)` (not the reference): in training, each of a window's input
+features is replaced by its training median (zero after the normalisation) with chance p,
+the whole window long, so that no answer rests on one feature (Srivastava 2014's input
+dropout, per channel as in Neverova 2016's ModDrop). Why: a model that never saw a source
+told standing from quasi-static work by one cue of its training people (the pelvis height,
+the stance), which other people do not share. Nothing changes at inference: no graph node.
+
 - `padding="causal"`: (k-1)*d on both sides, the right side chomped: each output sees only
   the past. `"centred"`: the Bi-TCN baseline, (k-1)*d/2 on each side. The CNN baseline is
   centred with dilation 1 in every block.
@@ -43,6 +50,7 @@ class Architecture:
     se_reduction: int = 16
     context: int = 200  # the window, in model frames
     now: bool = False  # the head also sees the last frame's encoding (module doc)
+    input_dropout: float = 0.0  # training only: each input feature of a window replaced by its median with this chance (module doc)
     extra: dict = field(default_factory=dict)
 
     def dilation(self, i: int) -> int:
@@ -136,6 +144,22 @@ class TemporalBlock(nn.Module):
         return F.relu(self.se(y, mask) + self.residual(x))
 
 
+class FeatureDropout(nn.Module):
+    """In training, each (window, feature) row of a (B, features, T) batch zeroed with
+    chance `p` over the whole window, unscaled (zero is the feature's median after the
+    normalisation: a feature "not there", not a louder one). The identity in evaluation."""
+
+    def __init__(self, p: float):
+        super().__init__()
+        self.p = p
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        if not self.training or self.p == 0.0:
+            return x
+        keep = torch.rand(x.shape[0], x.shape[1], 1, device=x.device) >= self.p
+        return x * keep
+
+
 class GaitTCN(nn.Module):
     """TCN, Bi-TCN or CNN over a window: (B, features, T) -> (B, classes)."""
 
@@ -143,6 +167,7 @@ class GaitTCN(nn.Module):
         super().__init__()
         self.arch = arch
         streaming = arch.kind == "streaming"
+        self.feature_dropout = FeatureDropout(arch.input_dropout)
         self.input = nn.Sequential(nn.Conv1d(n_features, arch.input_channels, 1), nn.BatchNorm1d(arch.input_channels))
         blocks, cin = [], arch.input_channels
         for i, cout in enumerate(arch.channels):
@@ -152,7 +177,7 @@ class GaitTCN(nn.Module):
         self.head = nn.Sequential(nn.Linear((3 if arch.now else 2) * cin, arch.head), nn.BatchNorm1d(arch.head), nn.ReLU(), nn.Dropout(arch.dropout), nn.Linear(arch.head, n_classes))
 
     def encode(self, x: torch.Tensor, mask: torch.Tensor | None = None) -> torch.Tensor:
-        h = self.input(x)
+        h = self.input(self.feature_dropout(x))
         for block in self.blocks:
             h = block(h, mask)
         return h
