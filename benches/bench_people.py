@@ -5,7 +5,11 @@ line's hysteresis), and scored per frame against the rule-based labels: per-clas
 macro-F1 over the classes the fold's test set holds, the confusion matrix (also as a
 figure). Also scored on the frames with a full window (200 model frames, 1.67 s) of the
 recording behind them: many HDM05 clips are shorter than a window, so most of their frames
-are a stream's cold start, which a live stream meets only once. A model that knows the
+are a stream's cold start, which a live stream meets only once. The answered frames' errors
+are also counted by how long after the truth last changed they fall (undecided counts as a
+truth: the labeller leaves 0.2 s of it around a change of mode), apart from the frames whose
+truth has not changed since the recording began: a model that is right but late errs in
+the first bins, one that misreads a person throughout in the last. A model that knows the
 stairs classes is also scored on how many real frames it reads as stairs (none climb; the
 stairs themselves: bench_stairs.py). Writes results/NAME.json, results/NAME.md and the
 confusion figures in results/NAME/ (NAME: people, or --name).
@@ -72,6 +76,34 @@ def score(truth: np.ndarray, pred: np.ndarray, classes: list[str]) -> dict:
     }
 
 
+SINCE_CHANGE_S = (0.0, 0.25, 0.5, 1.0, 2.0)  # the bins' starts, s after the truth last changed
+
+
+def seconds_since_change(labels: np.ndarray, rate_hz: float) -> np.ndarray:
+    """At every frame, the seconds since the truth (undecided included) last changed;
+    infinite where it has not changed since the first frame."""
+    labels = np.asarray(labels, dtype=object)
+    change = np.flatnonzero(labels[1:] != labels[:-1]) + 1
+    frames = np.arange(len(labels))
+    last = np.searchsorted(change, frames, side="right") - 1
+    return np.where(last >= 0, (frames - change[np.maximum(last, 0)]) / rate_hz, np.inf) if len(change) else np.full(len(labels), np.inf)
+
+
+def errors_since_change(truth: np.ndarray, pred: np.ndarray, since: np.ndarray) -> dict:
+    """Answered frames and wrong ones per bin of `SINCE_CHANGE_S`, and those whose truth
+    never changed ("unchanged")."""
+    answered = pred != "unknown"
+    wrong = answered & (pred != truth)
+    edges = [*SINCE_CHANGE_S[1:], np.inf]
+    out = {}
+    for lo, hi in zip(SINCE_CHANGE_S, edges):
+        sel = answered & (since >= lo) & (since < hi)
+        out[f"{lo:g}-{hi:g} s"] = {"frames": int(sel.sum()), "wrong": int(wrong[sel].sum())}
+    sel = answered & np.isinf(since)
+    out["unchanged"] = {"frames": int(sel.sum()), "wrong": int(wrong[sel].sum())}
+    return out
+
+
 def figure(name: str, result: dict, classes: list[str], out: Path) -> Path:
     import matplotlib
 
@@ -129,14 +161,16 @@ def main() -> None:
         test = real_split(m["split"], clips, 0)[2]
         if args.quick:
             test = test[::5]
-        truth, pred, warm = [], [], []
+        truth, pred, warm, since = [], [], [], []
         for k in test:
             clip = clips[k]
             keep = np.isin(clip.labels, classes) & (clip.labels != UNLABELLED)
             modes = frame_modes(entries[clip.name], model, args.hop, len(clip.labels), args.hold)
             truth.append(clip.labels[keep]), pred.append(modes[keep]), warm.append((np.arange(len(keep)) >= model.info.window)[keep])
-        truth, pred, warm = np.concatenate(truth), np.concatenate(pred), np.concatenate(warm)
+            since.append(seconds_since_change(clip.labels, model.info.rate_hz)[keep])
+        truth, pred, warm, since = np.concatenate(truth), np.concatenate(pred), np.concatenate(warm), np.concatenate(since)
         r = score(truth, pred, classes)
+        r["errors_since_change"] = errors_since_change(truth, pred, since)
         r["with_a_full_window"] = {k: v for k, v in score(truth[warm], pred[warm], classes).items() if k != "confusion"}
         r.update(model=m["model"], split=m["split"], recordings=len(test), window_macro_f1=m.get("f1"))
         if stairs := [c for c in STAIRS if c in classes]:  # no real recording climbs: every such answer is wrong
@@ -146,11 +180,18 @@ def main() -> None:
         f1 = "  ".join(f"{c} {v:.2f}" for c, v in r["per_class_f1"].items())
         stairs_share = f"  read as stairs {r['read_as_stairs']:.2%}" if "read_as_stairs" in r else ""
         print(f"{m['split']:40s} {m['model']:24s} frame macro-F1 {r['macro_f1']:.3f} (reachable {r['macro_f1_if_every_answer_were_right']:.3f})  ({r['frames']} frames, {len(test)} recordings)  {f1}{stairs_share}")
+        late = "  ".join(f"{k} {b['wrong']}/{b['frames']}" for k, b in r["errors_since_change"].items())
+        print(f"{'':40s} wrong of answered frames, by time since the truth changed: {late}")
     lines = ["| held out | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " | macro-F1 with a full window (frames) | reachable (every answer right) |", "|---|---|---|---|---|" + "---|" * len(classes) + "---|---|"]
     for r in results.values():
         w = r["with_a_full_window"]
         warm = f"{w['macro_f1']:.3f} ({w['frames']})" if w["macro_f1"] is not None else "-"
         lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + f" | {warm} | {r['macro_f1_if_every_answer_were_right']:.3f} |")
+    bins = [f"{lo:g}-{hi:g} s" for lo, hi in zip(SINCE_CHANGE_S, [*SINCE_CHANGE_S[1:], np.inf])] + ["unchanged"]
+    lines += ["", "Wrong of answered frames, by the time since the truth last changed (unchanged: not since the recording began):", "", "| held out | model | " + " | ".join(bins) + " |", "|---|---|" + "---|" * len(bins)]
+    for r in results.values():
+        e = r["errors_since_change"]
+        lines.append(f"| {r['split']} | {r['model']} | " + " | ".join(f"{e[b]['wrong']} of {e[b]['frames']}" for b in bins) + " |")
     (RESULTS / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     print(f"wrote {write(name, {'runs': str(args.runs), 'hold': args.hold, 'hop': args.hop, 'folds': results})}")
