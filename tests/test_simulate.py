@@ -109,6 +109,15 @@ def test_a_stop_ends_on_both_feet_side_by_side_under_the_pelvis(moving, offset):
     assert (last_move - stop) / RATE < 2.0  # within two strides of the stop (a swing under way runs on to its footprint first)
 
 
+@pytest.mark.parametrize("step", ["step-up", "step-down"])
+def test_a_single_step_ends_with_both_feet_on_the_new_level_side_by_side(step):
+    """The trailing foot joins the lead one beside it (it used to land 0.54 m past it)."""
+    rec, _ = simulate(f"stand 1s, {step} 3s, stand 2s", rate_hz=RATE, up="z")
+    left, right, base = rec.left[-1], rec.right[-1], rec.base[-1]
+    assert left[2] == pytest.approx(right[2]) and abs(left[2] - rec.left[0, 2]) == pytest.approx(0.2)
+    assert abs(left[0] - right[0]) < 0.08 and np.linalg.norm(base[:2] - (left[:2] + right[:2]) / 2) < 0.08
+
+
 @pytest.mark.parametrize("squat_s", [2.0, 3.0, 3.5])
 def test_a_squat_left_at_any_depth_rises_at_the_squats_own_pace(squat_s):
     """A squat stopped at its lowest point rose at up to 3.8 m/s; a person rises as they sank."""

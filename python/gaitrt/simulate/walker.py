@@ -14,7 +14,8 @@ How it moves (Z up, metres, seconds):
   step width to the side. The foot lifts by `clearance` on a sine.
 - Stairs: each footprint lands one `rise` above (or below) the other foot, and the planned
   footprint is one `tread` ahead of it (step over step). A step-up or step-down is one step
-  by the lead foot and one by the trailing foot to the same level, then standing.
+  by the lead foot and one by the trailing foot to the same level, beside it where the
+  pelvis comes to rest, then standing.
 - The pelvis is `pelvis_height` above the mean height of the two feet's ground, with a
   vertical bounce at the step frequency; a squat lowers it on a cosine.
 - Stopping: with cadence commanded to zero, the walker steps on at the last cadence, at a
@@ -278,7 +279,9 @@ def walk(
                         fwd = _rot(land_yaw, np.array([1.0, 0.0]))
                         base_xy = other.target[:2] + mode.tread * fwd
                         offset = base_xy - land_xy + _rot(land_yaw, np.array([0.0, f.side * half])) - _rot(land_yaw, np.array([0.0, other.side * half]))
-                f.target = np.array([*(place[id(f)] if stopping else land_xy + offset), z])
+                # A stop's steps, and a single step's trailing foot, land at their resting place.
+                closing = stopping or (mode.steps and step_count == mode.steps - 1)
+                f.target = np.array([*(place[id(f)] if closing else land_xy + offset), z])
                 step_count += 1
             if f.swinging:
                 if frac < f.duty and frac < 0.5:  # landed (the phase wrapped)
