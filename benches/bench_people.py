@@ -8,8 +8,12 @@ recording behind them: many HDM05 clips are shorter than a window, so most of th
 are a stream's cold start, which a live stream meets only once. The answered frames' errors
 are also counted by how long after the truth last changed they fall (undecided counts as a
 truth: the labeller leaves 0.2 s of it around a change of mode), apart from the frames whose
-truth has not changed since the recording began: a model that is right but late errs in
-the first bins, one that misreads a person throughout in the last. A model that knows the
+truth has not changed since it was first decided in the recording, in its first second (a
+stream's start) and after it: a model that is right but late errs in
+the first bins, one that misreads a person throughout in the last. Beside them, the frame
+macro-F1 a reader always right but 0, 0.2, 0.35 or 0.5 s late would score on the same frames
+(`right_but_late`): the bound a causal recogniser with that delay meets on short clips that
+change mode. A model that knows the
 stairs classes is also scored on how many real frames it reads as stairs (none climb; the
 stairs themselves: bench_stairs.py). Writes results/NAME.json, results/NAME.md and the
 confusion figures in results/NAME/ (NAME: people, or --name).
@@ -81,17 +85,31 @@ SINCE_CHANGE_S = (0.0, 0.25, 0.5, 1.0, 2.0)  # the bins' starts, s after the tru
 
 def seconds_since_change(labels: np.ndarray, rate_hz: float) -> np.ndarray:
     """At every frame, the seconds since the truth (undecided included) last changed;
-    infinite where it has not changed since the first frame."""
+    infinite where it has not changed since its first decided frame (a clip that starts
+    undecided, the filters settling or a margin, then decided is a stream's start, not a
+    change)."""
     labels = np.asarray(labels, dtype=object)
+    decided = np.flatnonzero(labels != UNLABELLED)
     change = np.flatnonzero(labels[1:] != labels[:-1]) + 1
+    change = change[change > decided[0]] if len(decided) else change[:0]
     frames = np.arange(len(labels))
     last = np.searchsorted(change, frames, side="right") - 1
     return np.where(last >= 0, (frames - change[np.maximum(last, 0)]) / rate_hz, np.inf) if len(change) else np.full(len(labels), np.inf)
 
 
-def errors_since_change(truth: np.ndarray, pred: np.ndarray, since: np.ndarray) -> dict:
+def seconds_since_decided(labels: np.ndarray, rate_hz: float) -> np.ndarray:
+    """At every frame, the seconds since the clip's truth was first decided (negative before)."""
+    decided = np.flatnonzero(np.asarray(labels, dtype=object) != UNLABELLED)
+    return (np.arange(len(labels)) - (decided[0] if len(decided) else len(labels))) / rate_hz
+
+
+UNCHANGED_FIRST_S = 1.0  # unchanged frames this soon after the truth was first decided: a stream's start
+
+
+def errors_since_change(truth: np.ndarray, pred: np.ndarray, since: np.ndarray, since_start: np.ndarray) -> dict:
     """Answered frames and wrong ones per bin of `SINCE_CHANGE_S`, and those whose truth
-    never changed ("unchanged")."""
+    never changed: in a stream's first `UNCHANGED_FIRST_S` ("stream start") and after it
+    ("unchanged")."""
     answered = pred != "unknown"
     wrong = answered & (pred != truth)
     edges = [*SINCE_CHANGE_S[1:], np.inf]
@@ -99,8 +117,29 @@ def errors_since_change(truth: np.ndarray, pred: np.ndarray, since: np.ndarray) 
     for lo, hi in zip(SINCE_CHANGE_S, edges):
         sel = answered & (since >= lo) & (since < hi)
         out[f"{lo:g}-{hi:g} s"] = {"frames": int(sel.sum()), "wrong": int(wrong[sel].sum())}
-    sel = answered & np.isinf(since)
-    out["unchanged"] = {"frames": int(sel.sum()), "wrong": int(wrong[sel].sum())}
+    start = np.isinf(since) & (since_start < UNCHANGED_FIRST_S)
+    for name, sel in (("stream start", start), ("unchanged", np.isinf(since) & ~start)):
+        out[name] = {"frames": int((answered & sel).sum()), "wrong": int((wrong & sel).sum())}
+    return out
+
+
+LATE_BY_S = (0.0, 0.2, 0.35, 0.5)  # the delays of the right-but-late reader
+
+
+def right_but_late(labels: np.ndarray, rate_hz: float, late_s: float, first_answer: int) -> np.ndarray:
+    """What a reader that is always right but `late_s` late after every change would answer
+    at every frame of a clip: the last decided truth at or before `late_s` ago; before that
+    the clip's first decided truth, once decided (a stream's first mode is no change), and
+    nothing before the runtime's first answer. Its frame macro-F1 bounds a causal recogniser
+    with that delay: the clips are short and change mode."""
+    labels = np.asarray(labels, dtype=object)
+    frames = np.arange(len(labels))
+    decided = np.flatnonzero(labels != UNLABELLED)
+    if not len(decided):
+        return np.full(len(labels), "unknown", dtype=object)
+    last = np.maximum(np.searchsorted(decided, frames - int(round(late_s * rate_hz)), side="right") - 1, 0)
+    out = np.where(frames >= decided[0], labels[decided[last]], "unknown").astype(object)
+    out[: max(first_answer - 1, 0)] = "unknown"
     return out
 
 
@@ -161,16 +200,21 @@ def main() -> None:
         test = real_split(m["split"], clips, 0)[2]
         if args.quick:
             test = test[::5]
-        truth, pred, warm, since = [], [], [], []
+        truth, pred, warm, since, since_start = [], [], [], [], []
+        late = {d: [] for d in LATE_BY_S}
         for k in test:
             clip = clips[k]
             keep = np.isin(clip.labels, classes) & (clip.labels != UNLABELLED)
             modes = frame_modes(entries[clip.name], model, args.hop, len(clip.labels), args.hold)
             truth.append(clip.labels[keep]), pred.append(modes[keep]), warm.append((np.arange(len(keep)) >= model.info.window)[keep])
             since.append(seconds_since_change(clip.labels, model.info.rate_hz)[keep])
-        truth, pred, warm, since = np.concatenate(truth), np.concatenate(pred), np.concatenate(warm), np.concatenate(since)
+            since_start.append(seconds_since_decided(clip.labels, model.info.rate_hz)[keep])
+            for d in LATE_BY_S:
+                late[d].append(right_but_late(clip.labels, model.info.rate_hz, d, model.info.min_context)[keep])
+        truth, pred, warm, since, since_start = (np.concatenate(a) for a in (truth, pred, warm, since, since_start))
         r = score(truth, pred, classes)
-        r["errors_since_change"] = errors_since_change(truth, pred, since)
+        r["errors_since_change"] = errors_since_change(truth, pred, since, since_start)
+        r["macro_f1_if_right_but_late"] = {f"{d:g} s": score(truth, np.concatenate(late[d]), classes)["macro_f1"] for d in LATE_BY_S}
         r["with_a_full_window"] = {k: v for k, v in score(truth[warm], pred[warm], classes).items() if k != "confusion"}
         r.update(model=m["model"], split=m["split"], recordings=len(test), window_macro_f1=m.get("f1"))
         if stairs := [c for c in STAIRS if c in classes]:  # no real recording climbs: every such answer is wrong
@@ -180,18 +224,23 @@ def main() -> None:
         f1 = "  ".join(f"{c} {v:.2f}" for c, v in r["per_class_f1"].items())
         stairs_share = f"  read as stairs {r['read_as_stairs']:.2%}" if "read_as_stairs" in r else ""
         print(f"{m['split']:40s} {m['model']:24s} frame macro-F1 {r['macro_f1']:.3f} (reachable {r['macro_f1_if_every_answer_were_right']:.3f})  ({r['frames']} frames, {len(test)} recordings)  {f1}{stairs_share}")
-        late = "  ".join(f"{k} {b['wrong']}/{b['frames']}" for k, b in r["errors_since_change"].items())
-        print(f"{'':40s} wrong of answered frames, by time since the truth changed: {late}")
+        bins_text = "  ".join(f"{k} {b['wrong']}/{b['frames']}" for k, b in r["errors_since_change"].items())
+        print(f"{'':40s} wrong of answered frames, by time since the truth changed: {bins_text}")
+        bound = "  ".join(f"{k} {v:.3f}" for k, v in r["macro_f1_if_right_but_late"].items())
+        print(f"{'':40s} frame macro-F1 of a reader always right but late by: {bound}")
     lines = ["| held out | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " | macro-F1 with a full window (frames) | reachable (every answer right) |", "|---|---|---|---|---|" + "---|" * len(classes) + "---|---|"]
     for r in results.values():
         w = r["with_a_full_window"]
         warm = f"{w['macro_f1']:.3f} ({w['frames']})" if w["macro_f1"] is not None else "-"
         lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + f" | {warm} | {r['macro_f1_if_every_answer_were_right']:.3f} |")
-    bins = [f"{lo:g}-{hi:g} s" for lo, hi in zip(SINCE_CHANGE_S, [*SINCE_CHANGE_S[1:], np.inf])] + ["unchanged"]
-    lines += ["", "Wrong of answered frames, by the time since the truth last changed (unchanged: not since the recording began):", "", "| held out | model | " + " | ".join(bins) + " |", "|---|---|" + "---|" * len(bins)]
+    bins = [f"{lo:g}-{hi:g} s" for lo, hi in zip(SINCE_CHANGE_S, [*SINCE_CHANGE_S[1:], np.inf])] + ["stream start", "unchanged"]
+    lines += ["", f"Wrong of answered frames, by the time since the truth last changed (stream start, unchanged: not since it was first decided in the recording, in its first {UNCHANGED_FIRST_S:g} s and after):", "", "| held out | model | " + " | ".join(bins) + " |", "|---|---|" + "---|" * len(bins)]
     for r in results.values():
         e = r["errors_since_change"]
         lines.append(f"| {r['split']} | {r['model']} | " + " | ".join(f"{e[b]['wrong']} of {e[b]['frames']}" for b in bins) + " |")
+    lines += ["", "Frame macro-F1 of a reader always right but late (the truth of that long ago; the same first answer):", "", "| held out | model | " + " | ".join(f"late by {d:g} s" for d in LATE_BY_S) + " |", "|---|---|" + "---|" * len(LATE_BY_S)]
+    for r in results.values():
+        lines.append(f"| {r['split']} | {r['model']} | " + " | ".join(f"{v:.3f}" for v in r["macro_f1_if_right_but_late"].values()) + " |")
     (RESULTS / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     print(f"wrote {write(name, {'runs': str(args.runs), 'hold': args.hold, 'hop': args.hop, 'folds': results})}")

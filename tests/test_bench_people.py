@@ -1,5 +1,6 @@
-"""bench_people's count of errors by the time since the truth last changed: a late model
-errs right after a change, one that misreads a person where the truth never changed."""
+"""bench_people's count of errors by the time since the truth last changed (a late model
+errs right after a change, one that misreads a person where the truth never changed) and
+its reader that is always right but late."""
 
 from __future__ import annotations
 
@@ -11,7 +12,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
 
-from bench_people import errors_since_change, seconds_since_change  # noqa: E402
+from bench_people import errors_since_change, seconds_since_change, seconds_since_decided  # noqa: E402
 
 
 def test_seconds_since_change_counts_undecided_as_a_truth_and_inf_before_any_change():
@@ -20,18 +21,34 @@ def test_seconds_since_change_counts_undecided_as_a_truth_and_inf_before_any_cha
     assert np.all(np.isinf(since[:3]))
     assert since[3:] == pytest.approx([0.0, 0.1, 0.0, 0.1, 0.2])
     assert np.all(np.isinf(seconds_since_change(np.array(["walk"] * 4, dtype=object), 10.0)))
+    starts_undecided = np.array([""] * 2 + ["walk"] * 2 + ["jog"] * 2, dtype=object)  # a stream's start is no change
+    assert list(seconds_since_change(starts_undecided, 10.0)) == pytest.approx([np.inf] * 4 + [0.0, 0.1])
 
 
 def test_a_late_model_errs_in_the_first_bin_and_a_wrong_one_where_nothing_changed():
     rate = 100.0
     labels = np.array(["stand"] * 200 + ["walk"] * 200, dtype=object)
-    since = seconds_since_change(labels, rate)
+    since, since_start = seconds_since_change(labels, rate), seconds_since_decided(labels, rate)
     late = labels.copy()
     late[200:220] = "stand"  # 0.2 s late
     late[0:5] = "unknown"  # not answered: not counted
-    bins = errors_since_change(labels, late, since)
+    bins = errors_since_change(labels, late, since, since_start)
     assert bins["0-0.25 s"] == {"frames": 25, "wrong": 20}
-    assert bins["unchanged"] == {"frames": 195, "wrong": 0}
+    assert bins["stream start"] == {"frames": 95, "wrong": 0} and bins["unchanged"] == {"frames": 100, "wrong": 0}
     assert sum(b["frames"] for b in bins.values()) == 395
     wrong = np.where(labels == "stand", "walk", "stand").astype(object)
-    assert errors_since_change(labels, wrong, since)["unchanged"] == {"frames": 200, "wrong": 200}
+    bins = errors_since_change(labels, wrong, since, since_start)
+    assert bins["stream start"]["wrong"] + bins["unchanged"]["wrong"] == 200
+
+
+def test_the_right_but_late_reader_answers_the_truth_of_that_long_ago():
+    from bench_people import right_but_late
+
+    labels = np.array(["stand"] * 5 + [""] * 2 + ["walk"] * 5, dtype=object)
+    on_time = right_but_late(labels, 10.0, 0.0, 3)
+    assert list(on_time) == ["unknown"] * 2 + ["stand"] * 5 + ["walk"] * 5  # an undecided frame keeps the last truth
+    late = right_but_late(labels, 10.0, 0.3, 1)
+    assert list(late) == ["stand"] * 10 + ["walk"] * 2  # late after the change; the first mode is no change
+    starts_undecided = np.array([""] * 2 + ["walk"] * 3, dtype=object)
+    assert list(right_but_late(starts_undecided, 10.0, 0.3, 1)) == ["unknown"] * 2 + ["walk"] * 3
+    assert list(right_but_late(np.array([""] * 3, dtype=object), 10.0, 0.0, 1)) == ["unknown"] * 3
