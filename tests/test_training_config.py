@@ -75,6 +75,10 @@ def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):
         (tmp_path / "bad_switch.toml").write_text(f"[data]\n{bad}\n")
         with pytest.raises(gaitrt.ConfigError, match=r"bad_switch.toml: \[data\] switch_stride must be a whole number of frames \(0: off\)"):
             load_experiment_config(tmp_path / "bad_switch.toml")
+    for bad in ("start_stride = -1", "start_stride = 2.5", "start_span_s = 0"):
+        (tmp_path / "bad_start.toml").write_text(f"[data]\n{bad}\n")
+        with pytest.raises(gaitrt.ConfigError, match=r"bad_start.toml: \[data\] start_stride must be a whole number of frames \(0: off\)"):
+            load_experiment_config(tmp_path / "bad_start.toml")
     (tmp_path / "bad_places.toml").write_text('[augment]\nstep_places = ["kerb"]\n')
     with pytest.raises(gaitrt.ConfigError, match=r"bad_places.toml: \[augment\] step_places must be a list of 'walk', 'start', 'stop', found \['kerb'\]"):
         load_experiment_config(tmp_path / "bad_places.toml")

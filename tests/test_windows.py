@@ -43,15 +43,32 @@ def test_synthetic_clips_get_extra_windows_after_each_switch_for_training_only()
     clips = [clip(f"r{i}", False) for i in range(12)] + [clip(f"r{i}#aug0", True) for i in range(12)]
     plain = make_windows(clips, ["stand", "walk"], 200, 50, 30, "last")
     dense = make_windows(clips, ["stand", "walk"], 200, 50, 30, "last", switch_stride=10, switch_span=25)
-    assert not plain.after_switch.any() and dense.clip[dense.after_switch].min() >= 12  # real clips: none
-    assert dense.after_switch.sum() == 12 * 6 and len(dense) == len(plain) + 12 * 6
-    assert set(dense.end[dense.after_switch]) == {111, 121, 131, 151, 161, 171}
-    assert list(dense.y[dense.after_switch][:6]) == [0, 0, 0, 1, 1, 1]  # the new class, by the last frame
+    assert not plain.extra.any() and dense.clip[dense.extra].min() >= 12  # real clips: none
+    assert dense.extra.sum() == 12 * 6 and len(dense) == len(plain) + 12 * 6
+    assert set(dense.end[dense.extra]) == {111, 121, 131, 151, 161, 171}
+    assert list(dense.y[dense.extra][:6]) == [0, 0, 0, 1, 1, 1]  # the new class, by the last frame
     for c in clips[12:]:
         c.stairs = True  # made stairs are validated and tested on too: their extra windows are not
     tr, va, te = _split("group:r0", clips, dense, 0)
-    assert dense.after_switch[tr].any() and len(te) and not dense.after_switch[va].any() and not dense.after_switch[te].any()
+    assert dense.extra[tr].any() and len(te) and not dense.extra[va].any() and not dense.extra[te].any()
     assert set(dense.clip[te]) == {0, 12}  # the held-out walker's own clip and the stairs made of it, regular windows only
+
+
+def test_synthetic_clips_get_extra_windows_at_a_streams_start_for_training_only():
+    """`start_stride`: ends every stride frames from the first answer over the span, on the
+    synthetic clips only, marked extra (the split keeps them out of validation and test)."""
+    from gaitrt_train.windows import start_ends
+
+    assert start_ends(300, 10, 120, 12) == [12, 22, 32, 42, 52, 62, 72, 82, 92, 102, 112]
+    assert start_ends(40, 10, 120, 12) == [12, 22, 32] and start_ends(300, 0, 120, 12) == []
+    labels = np.array(["stand"] * 60 + ["walk"] * 240, dtype=object)
+    clips = [Clip(f"r{i}", "s", f"r{i}", np.zeros((300, 34), np.float32), np.ones(300, bool), labels.copy(), (f"r{i}",), i >= 2) for i in range(4)]
+    plain = make_windows(clips, ["stand", "walk"], 200, 50, 30, "last")
+    dense = make_windows(clips, ["stand", "walk"], 200, 50, 30, "last", start_stride=10, start_span=120, start_from=12)
+    assert set(dense.clip[dense.extra]) == {2, 3}  # the real clips: none
+    assert sorted(set(dense.end[dense.extra])) == [12, 22, 32, 42, 52, 62, 72, 82, 92, 102, 112]  # none a regular end (30, 80, ...)
+    assert len(dense) == len(plain) + 2 * 11
+    assert list(dense.y[dense.extra & (dense.end <= 52)]) == [0] * 10 and dense.real[dense.extra].min() == 12
 
 
 def test_the_split_by_recording_shares_no_recording():

@@ -40,6 +40,10 @@ class DataConfig:
     # ending every `switch_stride` frames over `switch_span_s`; 0: none, as before.
     switch_stride: int = 0
     switch_span_s: float = 0.5
+    # Extra training windows at a stream's start in the synthetic clips: ending every
+    # `start_stride` frames from the first answer ([export] answer_from) to `start_span_s`; 0: none.
+    start_stride: int = 0
+    start_span_s: float = 1.0
     mixed_trials: bool = False  # CMU's mixed trials too, labelled by their rule (gaitrt.labelling.MIXED_RULES); off: the data every split was made of before
 
 
@@ -181,6 +185,8 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
     data = _typed(path, "data", DataConfig, raw.get("data", {}))
     if isinstance(data.switch_stride, bool) or not isinstance(data.switch_stride, int) or data.switch_stride < 0 or not data.switch_span_s > 0:
         raise ConfigError(f"{path}: [data] switch_stride must be a whole number of frames (0: off) and switch_span_s positive seconds, found {data.switch_stride!r} and {data.switch_span_s!r}")
+    if isinstance(data.start_stride, bool) or not isinstance(data.start_stride, int) or data.start_stride < 0 or not data.start_span_s > 0:
+        raise ConfigError(f"{path}: [data] start_stride must be a whole number of frames (0: off) and start_span_s positive seconds, found {data.start_stride!r} and {data.start_span_s!r}")
     export = _typed(path, "export", ExportConfig, raw.get("export", {}))
     if export.answer_from is not None and not answers_within(export.answer_from, data.window):
         raise ConfigError(f"{path}: [export] answer_from must be a whole number of frames from 1 to the window ({data.window}), got {export.answer_from!r}")

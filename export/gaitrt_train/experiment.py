@@ -122,7 +122,7 @@ def _split(kind: str, clips: list[Clip], windows: Windows, seed: int) -> tuple[n
     va += [k for k, c in enumerate(clips) if c.stairs and set(c.parts) <= names[1]]
     te += [k for k, c in enumerate(clips) if c.stairs and set(c.parts) <= names[2]]
     tr_w, va_w, te_w = (np.flatnonzero(np.isin(windows.clip, p)) for p in (tr, va, te))
-    return tr_w, va_w[~windows.after_switch[va_w]], te_w[~windows.after_switch[te_w]]  # the extra windows after switches train only
+    return tr_w, va_w[~windows.extra[va_w]], te_w[~windows.extra[te_w]]  # the extra windows (after switches, at starts) train only
 
 
 def _figures(run_dir: Path, history: dict, metrics: dict, classes: list[str], title: str) -> None:
@@ -184,7 +184,8 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
     real, synthetic = _clips(cfg)
     clips = real + synthetic
     switch_span = int(round(cfg.data.switch_span_s * rate))
-    windows = make_windows(clips, classes, length, cfg.data.stride, min_context, cfg.data.label_rule, cfg.data.switch_stride, switch_span)
+    start_span = int(round(cfg.data.start_span_s * rate))
+    windows = make_windows(clips, classes, length, cfg.data.stride, min_context, cfg.data.label_rule, cfg.data.switch_stride, switch_span, cfg.data.start_stride, start_span, answer_from)
     if len(windows) == 0:
         raise ConfigError(f"{config_path}: no labelled windows: check the classes against the labels")
     settings = cfg.train

@@ -15,8 +15,12 @@ With a `switch_stride`, synthetic clips (joined takes, augmented copies: trainin
 get windows ending every `switch_stride` frames over the `switch_span` frames after each
 switch, the first labelled frame of a class after another class's: at a stride of 50 about
 one window in a switch's first 0.5 s is trained on, which is what the detection delay is
-made of. They are marked (`Windows.after_switch`) and never validated or tested on. Measured
-with the joins' `lead_s` and not adopted (README, "Switches learnt from their first 0.1 s").
+made of. Measured with the joins' `lead_s` and not adopted (README, "Switches learnt from
+their first 0.1 s"). With a `start_stride`, synthetic clips likewise get windows ending every
+`start_stride` frames from `start_from` (the runtime's first answer) over the `start_span`
+frames of a stream's start (a clip's first frames), where the runtime answers with a short,
+edge-padded window and at a stride of 50 about two windows a clip are trained on. Both kinds
+are marked (`Windows.extra`) and never validated or tested on.
 """
 
 from __future__ import annotations
@@ -38,17 +42,17 @@ class Windows:
     clip: np.ndarray  # (N,) index of the clip each window was cut from
     end: np.ndarray  # (N,) end frame (exclusive) within its clip
     real: np.ndarray  # (N,) frames of the window that come from the clip (the rest is padding)
-    after_switch: np.ndarray | None = None  # (N,) bool: an extra window after a switch (training only)
+    extra: np.ndarray | None = None  # (N,) bool: an extra window after a switch or at a stream's start (training only)
 
     def __post_init__(self) -> None:
-        if self.after_switch is None:
-            self.after_switch = np.zeros(len(self.y), bool)
+        if self.extra is None:
+            self.extra = np.zeros(len(self.y), bool)
 
     def __len__(self) -> int:
         return len(self.y)
 
     def subset(self, index: np.ndarray) -> "Windows":
-        return Windows(self.x[index], self.y[index], self.clip[index], self.end[index], self.real[index], self.after_switch[index])
+        return Windows(self.x[index], self.y[index], self.clip[index], self.end[index], self.real[index], self.extra[index])
 
 
 def window_label(labels: np.ndarray, rule: str) -> str:
@@ -86,15 +90,32 @@ def switch_ends(labels: np.ndarray, stride: int, span: int, min_context: int) ->
     return out
 
 
+def start_ends(n: int, stride: int, span: int, start_from: int) -> list[int]:
+    """Window ends (exclusive) every `stride` frames from `start_from` to `span` frames into
+    a clip of `n` frames: a stream's start."""
+    return list(range(start_from, min(n, span) + 1, stride)) if stride else []
+
+
 def make_windows(
-    clips: list[Clip], classes: list[str], length: int = 200, stride: int = 50, min_context: int = 30, label_rule: str = "majority", switch_stride: int = 0, switch_span: int = 0
+    clips: list[Clip],
+    classes: list[str],
+    length: int = 200,
+    stride: int = 50,
+    min_context: int = 30,
+    label_rule: str = "majority",
+    switch_stride: int = 0,
+    switch_span: int = 0,
+    start_stride: int = 0,
+    start_span: int = 0,
+    start_from: int | None = None,
 ) -> Windows:
     index = {c: i for i, c in enumerate(classes)}
     xs, ys, owners, ends, reals, extra = [], [], [], [], [], []
     for k, clip in enumerate(clips):
         regular = window_ends(len(clip.labels), stride, min_context)
-        more = sorted(set(switch_ends(clip.labels, switch_stride, switch_span, min_context)) - set(regular)) if switch_stride and clip.synthetic else []
-        for end, after_switch in [(e, False) for e in regular] + [(e, True) for e in more]:
+        more = set(switch_ends(clip.labels, switch_stride, switch_span, min_context)) if switch_stride and clip.synthetic else set()
+        more |= set(start_ends(len(clip.labels), start_stride, start_span, start_from or min_context)) if clip.synthetic else set()
+        for end, is_extra in [(e, False) for e in regular] + [(e, True) for e in sorted(more - set(regular))]:
             label = window_label(clip.labels[max(0, end - length) : end], label_rule)
             if label not in index:
                 continue
@@ -103,7 +124,7 @@ def make_windows(
             owners.append(k)
             ends.append(end)
             reals.append(min(end, length))
-            extra.append(after_switch)
+            extra.append(is_extra)
     n_features = clips[0].features.shape[1] if clips else 0
     x = np.stack(xs).astype(np.float32) if xs else np.zeros((0, n_features, length), np.float32)
     return Windows(x, np.array(ys, int), np.array(owners, int), np.array(ends, int), np.array(reals, int), np.array(extra, bool))
