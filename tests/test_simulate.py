@@ -118,14 +118,18 @@ def test_a_single_step_ends_with_both_feet_on_the_new_level_side_by_side(step):
     assert abs(left[0] - right[0]) < 0.08 and np.linalg.norm(base[:2] - (left[:2] + right[:2]) / 2) < 0.08
 
 
-@pytest.mark.parametrize("squat_s", [2.0, 3.0, 3.5])
+@pytest.mark.parametrize("squat_s", [2.0, 3.0, 3.5, 6.0])
 def test_a_squat_left_at_any_depth_rises_at_the_squats_own_pace(squat_s):
-    """A squat stopped at its lowest point rose at up to 3.8 m/s; a person rises as they sank."""
+    """A squat stopped at its lowest point rose at up to 3.8 m/s; a person rises as they sank,
+    and one left upright does not squat again (at 6 s one did, a rounding in the cycle's end)."""
     steady, _ = simulate("squat 6s", rate_hz=RATE, up="z")
-    rec, _ = simulate(f"squat {squat_s}s, stand 3s", rate_hz=RATE, up="z")
+    rec, labels = simulate(f"squat {squat_s}s, stand 3s", rate_hz=RATE, up="z")
     own = np.abs(np.diff(steady.base[:, 2])).max() * RATE
     assert np.abs(np.diff(rec.base[:, 2])).max() * RATE <= 1.1 * own
     assert abs(rec.base[-1, 2] - steady.base[0, 2]) < 0.02  # upright again
+    standing = rec.base[labels == "stand", 2]
+    if squat_s % 2.0 == 0.0:  # left upright (0.5 Hz): stays so
+        assert steady.base[0, 2] - standing.min() < 0.03
 
 
 def test_the_heading_does_not_change_the_features():

@@ -202,6 +202,7 @@ def walk(
     bounds = np.cumsum([0] + [int(round(s.duration_s * rate_hz)) for s in segments])
     squat_clock = ground = sway = gait = 0.0
     squat: Mode | None = None  # the squat in progress, also after its segment
+    upright_at = 0
     step_count = 0
     for k in range(n):
         seg_index = int(np.searchsorted(bounds, k, side="right") - 1)
@@ -226,15 +227,12 @@ def walk(
         sway += smooth * (mode.sway - sway)
         if mode.squat_depth:
             squat, squat_clock = mode, squat_clock + dt
-            drop_target = squat.squat_depth * 0.5 * (1 - math.cos(2 * math.pi * squat.squat_hz * squat_clock))
+            upright_at = math.ceil(squat.squat_hz * squat_clock - 1e-9)  # the cycle count at which it is next upright
         elif squat is not None:  # a squat left part-way: on through its cycle to upright
             squat_clock += dt
-            cycle = squat.squat_hz * squat_clock
-            drop_target = squat.squat_depth * 0.5 * (1 - math.cos(2 * math.pi * cycle)) if cycle % 1.0 > squat.squat_hz * dt else 0.0
-            if drop_target == 0.0:
+            if squat.squat_hz * squat_clock >= upright_at:
                 squat, squat_clock = None, 0.0
-        else:
-            drop_target = 0.0
+        drop_target = squat.squat_depth * 0.5 * (1 - math.cos(2 * math.pi * squat.squat_hz * squat_clock)) if squat is not None else 0.0
         drop += smooth * 4 * (drop_target - drop)
 
         yaw += yaw_rate * dt
