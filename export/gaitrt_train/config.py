@@ -41,7 +41,8 @@ class DataConfig:
     switch_stride: int = 0
     switch_span_s: float = 0.5
     # Extra training windows at a stream's start in the synthetic clips: ending every
-    # `start_stride` frames from the first answer ([export] answer_from) to `start_span_s`; 0: none.
+    # `start_stride` frames from the first answer ([export] answer_from) to `start_span_s`; 0: none
+    # (the default; people.toml sets 10).
     start_stride: int = 0
     start_span_s: float = 1.0
     mixed_trials: bool = False  # CMU's mixed trials too, labelled by their rule (gaitrt.labelling.MIXED_RULES); off: the data every split was made of before

@@ -19,8 +19,9 @@ made of. Measured with the joins' `lead_s` and not adopted (README, "Switches le
 their first 0.1 s"). With a `start_stride`, synthetic clips likewise get windows ending every
 `start_stride` frames from `start_from` (the runtime's first answer) over the `start_span`
 frames of a stream's start (a clip's first frames), where the runtime answers with a short,
-edge-padded window and at a stride of 50 about two windows a clip are trained on. Both kinds
-are marked (`Windows.extra`) and never validated or tested on.
+edge-padded window and at a stride of 50 about two windows a clip are trained on; measured
+and adopted (README, "Windows at a stream's start": six folds, two seeds, 0.773 against
+0.738). Both kinds are marked (`Windows.extra`) and never validated or tested on.
 """
 
 from __future__ import annotations
