@@ -233,7 +233,7 @@ def main() -> None:
         w = r["with_a_full_window"]
         warm = f"{w['macro_f1']:.3f} ({w['frames']})" if w["macro_f1"] is not None else "-"
         lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + f" | {warm} | {r['macro_f1_if_every_answer_were_right']:.3f} |")
-    bins = [f"{lo:g}-{hi:g} s" for lo, hi in zip(SINCE_CHANGE_S, [*SINCE_CHANGE_S[1:], np.inf])] + ["stream start", "unchanged"]
+    bins = list(next(iter(results.values()))["errors_since_change"]) if results else []  # errors_since_change's bins
     lines += ["", f"Wrong of answered frames, by the time since the truth last changed (stream start, unchanged: not since it was first decided in the recording, in its first {UNCHANGED_FIRST_S:g} s and after):", "", "| held out | model | " + " | ".join(bins) + " |", "|---|---|" + "---|" * len(bins)]
     for r in results.values():
         e = r["errors_since_change"]

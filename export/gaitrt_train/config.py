@@ -184,10 +184,10 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
     if train.teachers and "streaming" in own.get("kinds", ()):
         raise ConfigError(f"{path}: [train] teachers are for window models; a streaming model trains on streams the teachers do not score")
     data = _typed(path, "data", DataConfig, raw.get("data", {}))
-    if isinstance(data.switch_stride, bool) or not isinstance(data.switch_stride, int) or data.switch_stride < 0 or not data.switch_span_s > 0:
-        raise ConfigError(f"{path}: [data] switch_stride must be a whole number of frames (0: off) and switch_span_s positive seconds, found {data.switch_stride!r} and {data.switch_span_s!r}")
-    if isinstance(data.start_stride, bool) or not isinstance(data.start_stride, int) or data.start_stride < 0 or not data.start_span_s > 0:
-        raise ConfigError(f"{path}: [data] start_stride must be a whole number of frames (0: off) and start_span_s positive seconds, found {data.start_stride!r} and {data.start_span_s!r}")
+    for kind in ("switch", "start"):  # the extra windows' stride and span
+        stride, span = getattr(data, f"{kind}_stride"), getattr(data, f"{kind}_span_s")
+        if isinstance(stride, bool) or not isinstance(stride, int) or stride < 0 or not span > 0:
+            raise ConfigError(f"{path}: [data] {kind}_stride must be a whole number of frames (0: off) and {kind}_span_s positive seconds, found {stride!r} and {span!r}")
     export = _typed(path, "export", ExportConfig, raw.get("export", {}))
     if export.answer_from is not None and not answers_within(export.answer_from, data.window):
         raise ConfigError(f"{path}: [export] answer_from must be a whole number of frames from 1 to the window ({data.window}), got {export.answer_from!r}")

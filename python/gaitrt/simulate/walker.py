@@ -241,12 +241,12 @@ def walk(
         ahead_s = dt * (1.0 - smooth) / smooth
         rest_yaw = yaw + yaw_rate * ahead_s
         rest_xy = xy + _rot(yaw, vel) * ahead_s
-        place = {id(f): rest_xy + _rot(rest_yaw, np.array([0.0, f.side * half])) for f in feet}
+        place = [rest_xy + _rot(rest_yaw, np.array([0.0, f.side * half])) for f in feet]
         stopping = target_cadence == 0
-        unsettled = {id(f): stopping and np.linalg.norm((f.target if f.swinging else f.pos)[:2] - place[id(f)]) > SETTLED_M for f in feet}
+        unsettled = [stopping and np.linalg.norm((f.target if f.swinging else f.pos)[:2] - p) > SETTLED_M for f, p in zip(feet, place)]
         # Advance the stride phase; stopping, until the feet have reached their resting places.
         any_swing = any(f.swinging for f in feet)
-        stepping = target_cadence > 0 or any_swing or any(unsettled.values())
+        stepping = target_cadence > 0 or any_swing or any(unsettled)
         if stepping:
             phase += max(cadence, 60.0) / 120.0 * dt
         else:
@@ -256,7 +256,7 @@ def walk(
             frac = (phase + 0.5 * i) % 1.0
             stride_s = 120.0 / max(cadence, 60.0)
             duty = f.duty if f.swinging else mode.duty if target_cadence > 0 else 0.6
-            in_swing = frac >= duty and (target_cadence > 0 or f.swinging or unsettled[id(f)])
+            in_swing = frac >= duty and (target_cadence > 0 or f.swinging or unsettled[i])
             if in_swing and not f.swinging:
                 f.swinging, f.lift, f.duty, f.clearance = True, f.pos.copy(), frac, mode.clearance if target_cadence > 0 else MODES["walk"].clearance
                 remaining = (1.0 - frac) * stride_s
@@ -279,7 +279,7 @@ def walk(
                         offset = base_xy - land_xy + _rot(land_yaw, np.array([0.0, f.side * half])) - _rot(land_yaw, np.array([0.0, other.side * half]))
                 # A stop's steps, and a single step's trailing foot, land at their resting place.
                 closing = stopping or (mode.steps and step_count == mode.steps - 1)
-                f.target = np.array([*(place[id(f)] if closing else land_xy + offset), z])
+                f.target = np.array([*(place[i] if closing else land_xy + offset), z])
                 step_count += 1
             if f.swinging:
                 if frac < f.duty and frac < 0.5:  # landed (the phase wrapped)
