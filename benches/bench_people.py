@@ -15,7 +15,8 @@ macro-F1 a reader always right but 0, 0.2, 0.35 or 0.5 s late would score on the
 (`right_but_late`): the bound a causal recogniser with that delay meets on short clips that
 change mode. A model that knows the
 stairs classes is also scored on how many real frames it reads as stairs (none climb; the
-stairs themselves: bench_stairs.py). Writes results/NAME.json, results/NAME.md and the
+stairs themselves: bench_stairs.py). Each run's kept epoch (of those it trained) is given beside
+its figures. Writes results/NAME.json, results/NAME.md and the
 confusion figures in results/NAME/ (NAME: people, or --name).
 
     python benches/bench_people.py RUNS [--quick] [--hop 10] [--hold 12] [--runs-matching 'group-*/*'] [--name NAME]
@@ -143,6 +144,17 @@ def right_but_late(labels: np.ndarray, rate_hz: float, late_s: float, first_answ
     return out
 
 
+def kept_epoch(run_dir: Path) -> dict | None:
+    """Which epoch's weights the run kept (1-based) of how many it trained, from its history.json;
+    None for a run without one. A run kept at its first epochs stopped early on a validation set
+    of its own people (see the README's "Weight averaging")."""
+    path = run_dir / "history.json"
+    if not path.exists():
+        return None
+    history = json.loads(path.read_text())
+    return {"kept": int(history["best_epoch"]) + 1, "trained": len(history["val_loss"])}
+
+
 def figure(name: str, result: dict, classes: list[str], out: Path) -> Path:
     import matplotlib
 
@@ -216,23 +228,24 @@ def main() -> None:
         r["errors_since_change"] = errors_since_change(truth, pred, since, since_start)
         r["macro_f1_if_right_but_late"] = {f"{d:g} s": score(truth, np.concatenate(late[d]), classes)["macro_f1"] for d in LATE_BY_S}
         r["with_a_full_window"] = {k: v for k, v in score(truth[warm], pred[warm], classes).items() if k != "confusion"}
-        r.update(model=m["model"], split=m["split"], recordings=len(test), window_macro_f1=m.get("f1"))
+        r.update(model=m["model"], split=m["split"], recordings=len(test), window_macro_f1=m.get("f1"), epoch=kept_epoch(metrics_path.parent))
         if stairs := [c for c in STAIRS if c in classes]:  # no real recording climbs: every such answer is wrong
             r["read_as_stairs"] = float(np.isin(pred, stairs).mean())
         r["figure"] = str(figure(f"{m['split']} {m['model']}", r, classes, out))
         results[f"{m['split']}/{m['model']}"] = r
         f1 = "  ".join(f"{c} {v:.2f}" for c, v in r["per_class_f1"].items())
         stairs_share = f"  read as stairs {r['read_as_stairs']:.2%}" if "read_as_stairs" in r else ""
-        print(f"{m['split']:40s} {m['model']:24s} frame macro-F1 {r['macro_f1']:.3f} (reachable {r['macro_f1_if_every_answer_were_right']:.3f})  ({r['frames']} frames, {len(test)} recordings)  {f1}{stairs_share}")
+        epoch = f"  kept epoch {r['epoch']['kept']} of {r['epoch']['trained']}" if r["epoch"] else ""
+        print(f"{m['split']:40s} {m['model']:24s} frame macro-F1 {r['macro_f1']:.3f} (reachable {r['macro_f1_if_every_answer_were_right']:.3f})  ({r['frames']} frames, {len(test)} recordings)  {f1}{stairs_share}{epoch}")
         bins_text = "  ".join(f"{k} {b['wrong']}/{b['frames']}" for k, b in r["errors_since_change"].items())
         print(f"{'':40s} wrong of answered frames, by time since the truth changed: {bins_text}")
         bound = "  ".join(f"{k} {v:.3f}" for k, v in r["macro_f1_if_right_but_late"].items())
         print(f"{'':40s} frame macro-F1 of a reader always right but late by: {bound}")
-    lines = ["| held out | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " | macro-F1 with a full window (frames) | reachable (every answer right) |", "|---|---|---|---|---|" + "---|" * len(classes) + "---|---|"]
+    lines = ["| held out | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " | macro-F1 with a full window (frames) | reachable (every answer right) | kept epoch (of trained) |", "|---|---|---|---|---|" + "---|" * len(classes) + "---|---|---|"]
     for r in results.values():
         w = r["with_a_full_window"]
         warm = f"{w['macro_f1']:.3f} ({w['frames']})" if w["macro_f1"] is not None else "-"
-        lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + f" | {warm} | {r['macro_f1_if_every_answer_were_right']:.3f} |")
+        lines.append(f"| {r['split']} | {r['model']} | {r['recordings']} | {r['frames']} | {r['macro_f1']:.3f} | " + " | ".join(f"{r['per_class_f1'][c]:.3f}" if c in r["per_class_f1"] else "-" for c in classes) + f" | {warm} | {r['macro_f1_if_every_answer_were_right']:.3f} | " + (f"{r['epoch']['kept']} ({r['epoch']['trained']})" if r["epoch"] else "-") + " |")
     bins = list(next(iter(results.values()))["errors_since_change"]) if results else []  # errors_since_change's bins
     lines += ["", f"Wrong of answered frames, by the time since the truth last changed (stream start, unchanged: not since it was first decided in the recording, in its first {UNCHANGED_FIRST_S:g} s and after):", "", "| held out | model | " + " | ".join(bins) + " |", "|---|---|" + "---|" * len(bins)]
     for r in results.values():

@@ -12,7 +12,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
 
-from bench_people import errors_since_change, seconds_since_change, seconds_since_decided  # noqa: E402
+from bench_people import errors_since_change, kept_epoch, seconds_since_change, seconds_since_decided  # noqa: E402
 
 
 def test_seconds_since_change_counts_undecided_as_a_truth_and_inf_before_any_change():
@@ -52,3 +52,11 @@ def test_the_right_but_late_reader_answers_the_truth_of_that_long_ago():
     starts_undecided = np.array([""] * 2 + ["walk"] * 3, dtype=object)
     assert list(right_but_late(starts_undecided, 10.0, 0.3, 1)) == ["unknown"] * 2 + ["walk"] * 3
     assert list(right_but_late(np.array([""] * 3, dtype=object), 10.0, 0.0, 1)) == ["unknown"] * 3
+
+
+def test_the_kept_epoch_is_read_from_the_runs_history_one_based(tmp_path):
+    import json
+
+    (tmp_path / "history.json").write_text(json.dumps({"train_loss": [1, 0.9, 0.8, 0.7], "val_loss": [1, 0.9, 1.1, 1.2], "best_epoch": 0}))
+    assert kept_epoch(tmp_path) == {"kept": 1, "trained": 4}
+    assert kept_epoch(tmp_path / "elsewhere") is None  # a run without a history (an ensemble, a re-stamped file)

@@ -111,6 +111,23 @@ def test_the_card_says_whether_walks_were_made_to_start_and_stop_from_the_runs_c
     assert "started from standing" not in card(_runs(tmp_path / "b", GAIT), None, "streaming", None, None)
 
 
+def test_the_card_says_which_extra_training_windows_and_weight_average_the_runs_config_asked_for(tmp_path):
+    from gaitrt_train.card import _extra_windows_text, _weight_average_text
+
+    config = {"data": {"stride": 50, "start_stride": 10, "start_span_s": 1.0, "switch_stride": 0}, "export": {"answer_from": 12}, "train": {"weight_average": 0.995}}
+    assert "a window ending every 10 frames over the first 1 s of every joined and augmented take, from its first answer (frame 12)" in _extra_windows_text({"config": config})
+    assert "after each switch" not in _extra_windows_text({"config": config})
+    both = {"data": {**config["data"], "switch_stride": 10, "switch_span_s": 0.5}}
+    assert "every 10 frames over the 0.5 s after each switch of a joined take" in _extra_windows_text({"config": both})
+    assert _extra_windows_text({"config": {"data": {"start_stride": 0}}}) == _extra_windows_text({"config": {}}) == ""  # runs from before the options
+    assert "decay 0.995 per batch, about 200 batches" in _weight_average_text({"config": config}) and "best validation" in _weight_average_text({"config": config})
+    assert "the last epoch's" in _weight_average_text({"config": {"train": {"weight_average": 0.99, "schedule": "cosine"}}})
+    assert _weight_average_text({"config": {"train": {"weight_average": None}}}) == _weight_average_text({}) == ""
+    text = card(_runs(tmp_path / "a", GAIT, config=config), None, "streaming", None, None)
+    assert "from its first answer (frame 12)" in text and "exponential moving average" in text
+    assert "from its first answer" not in card(_runs(tmp_path / "b", GAIT), None, "streaming", None, None)
+
+
 def test_a_new_default_beside_kept_stairs_files_carries_their_rows_and_sections_over(tmp_path):
     runs = _runs(tmp_path, GAIT)
     previous = "\n".join(["# gaitrt bundled models", "", "| file | engine | architecture | parameters |", "|---|---|---|---|",

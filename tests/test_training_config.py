@@ -96,6 +96,19 @@ def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):
         load_experiment_config(tmp_path / "bad_late.toml")
 
 
+def test_weight_average_zero_switches_off_a_parents_average(tmp_path):
+    from gaitrt_train.config import load_experiment_config
+
+    (tmp_path / "base.toml").write_text('[train]\nweight_average = 0.995\nschedule = "cosine"\n')
+    (tmp_path / "off.toml").write_text('extends = "base.toml"\n[train]\nweight_average = 0\nschedule = "plateau"\n')
+    assert load_experiment_config(tmp_path / "base.toml").train.weight_average == 0.995
+    off = load_experiment_config(tmp_path / "off.toml").train
+    assert off.weight_average is None and off.schedule == "plateau"
+    (tmp_path / "bool.toml").write_text("[train]\nweight_average = false\n")
+    with pytest.raises(gaitrt.ConfigError, match="weight_average must be a decay between 0 and 1, got False"):
+        load_experiment_config(tmp_path / "bool.toml")
+
+
 def test_every_shipped_experiment_config_loads():
     from gaitrt_train.config import load_experiment_config
 

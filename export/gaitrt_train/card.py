@@ -240,6 +240,30 @@ def _starts_text(metrics: dict) -> str:
             "walk starts or stops: they are cut from longer captures); ")
 
 
+def _extra_windows_text(metrics: dict) -> str:
+    """The training's extra windows at a stream's start and after each switch, when the run's config asked for them."""
+    config = metrics.get("config") or {}
+    data, answer_from = config.get("data") or {}, (config.get("export") or {}).get("answer_from")
+    said = []
+    if data.get("start_stride"):
+        said.append(f"a window ending every {data['start_stride']} frames over the first {data.get('start_span_s', 1.0):g} s of every joined and "
+                    f"augmented take, from its first answer{f' (frame {answer_from})' if answer_from else ''}: a stream's start, where most errors of short clips were")
+    if data.get("switch_stride"):
+        said.append(f"a window ending every {data['switch_stride']} frames over the {data.get('switch_span_s', 0.5):g} s after each switch of a joined take")
+    return f"training only, beside the windows every {data.get('stride', 50)} frames: {'; '.join(said)}; " if said else ""
+
+
+def _weight_average_text(metrics: dict) -> str:
+    """The exported weights: an average over the training's last batches, when the run's config asked for it."""
+    train = (metrics.get("config") or {}).get("train") or {}
+    decay = train.get("weight_average")
+    if not decay:
+        return ""
+    kept = "the last epoch's" if train.get("schedule") == "cosine" else "kept at the epoch of the best validation figure"
+    return (f" The exported weights are an exponential moving average of the trained ones (decay {decay:g} per batch, about "
+            f"{1.0 / (1.0 - decay):.0f} batches; batch-norm statistics averaged alike), {kept}.")
+
+
 def _mixed_trials_text(metrics: dict) -> str:
     """How the shipped run's data took CMU's mixed trials (its own config says)."""
     from .experiment import trained_with_mixed_trials
@@ -312,13 +336,13 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "in quasi-static clips, where the pelvis stands still, upright and level before, after or while reaching or aiming, too: three rigid "
         "bodies cannot tell that from Bandai's standing gestures).", "",
         "Training material (`export/configs/people.toml`): every labelled real recording; joined takes of one performer's clips (8 per performer: "
-        "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); " + _starts_text(window) + "two augmented copies of "
+        "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); " + _starts_text(window) + _extra_windows_text(window) + "two augmented copies of "
         "every take, real, joined and made (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "
         "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, playback speed 0.85 to 1.2 (cadence "
         "and speed, so speed alone does not make a jog; standing and quasi-static takes 0.5 to 1.2: people squat and bend slower than HDM05's actors), "
         "a quarter of the copies played backwards (backward walks), half of them mirrored (the feet swapped: no class has a side, the sources' "
         "turns and side steps do), input rate 30 to 240 Hz, "
-        "noise up to 2 mm, short occlusion gaps).", "",
+        "noise up to 2 mm, short occlusion gaps)." + _weight_average_text(window), "",
         f"Extractor settings: {_settings_line()}", "",
         "## Window-level tables", "",
         "| model | split | train loss | val loss | accuracy | precision | recall | F1 | MCC |", "|---|---|---|---|---|---|---|---|---|",

@@ -52,12 +52,15 @@ class TrainSettings:
     # doc of `fit_normalisation`).
     normalisation: str = "minmax"
     # An exponential moving average of the weights (and batch-norm statistics) per batch,
-    # validated, kept and exported instead of the last weights: None (the reference: the
-    # weights as trained) or the decay, e.g. 0.995 (about two epochs of 100 batches).
+    # validated, kept and exported instead of the last weights: None or 0 (the reference: the
+    # weights as trained; 0 switches off a config's parent's) or the decay, e.g. 0.995 (about
+    # two epochs of 100 batches).
     # Averaged weights sit in a flatter region of the loss, reported to generalise better to
-    # unseen domains (Izmailov 2018, SWA; Cha 2021, SWAD). Measured here with 0.995 on two
-    # leave-one-group-out folds: one up 0.03, one down 0.07, within the spread of two
-    # trainings of one recipe; off in the shipped configs.
+    # unseen domains (Izmailov 2018, SWA; Cha 2021, SWAD). Measured with 0.995 on the six
+    # leave-one-group-out folds of today's recipe, two seeds: mean frame macro-F1 0.783 / 0.754
+    # against 0.741 / 0.806 (two seeds 0.768 against 0.773), the spread between the seeds per
+    # fold 0.031 against 0.073; with the cosine schedule (below) 0.786 / 0.792, two seeds
+    # 0.789, spread 0.025: adopted in people.toml (README, "Weight averaging, and which epoch is kept").
     weight_average: float | None = None
     # The class weights of the loss are (share of an even split / class's share) ** this:
     # 1 (the reference) weighs a class 20 times as rare 20 times as much; below 1 tempers
@@ -74,7 +77,8 @@ class TrainSettings:
     # rate; the best of those epochs is a noisy pick that says little about new people.
     # Measured on the six leave-one-group-out folds, one seed: mean frame macro-F1 0.722
     # against the plateau's 0.723 with the same seed and install (its trainings 0.715 to
-    # 0.764); plateau in every shipped config.
+    # 0.764). With the weights averaged (above), on today's recipe, two seeds: 0.789 against
+    # the plateau's 0.773 (its early stops had kept first-epoch weights): cosine in people.toml.
     schedule: str = "plateau"
     # Distillation (Hinton et al. 2015): `gaitrt train` output folders of other trainings of
     # the same splits (other seeds, paths relative to the config), whose window models'
@@ -93,6 +97,8 @@ class TrainSettings:
         if self.monitor not in MONITORS:
             raise ConfigError(f"[train] monitor must be 'loss' or 'macro_f1', got {self.monitor!r}")
         _check_normalisation(self.normalisation)
+        if self.weight_average == 0 and not isinstance(self.weight_average, bool):
+            self.weight_average = None  # 0: off, also where a parent config turned it on
         if self.weight_average is not None:
             _check_weight_average(self.weight_average)
         check_class_weight_power(self.class_weight_power)
