@@ -121,7 +121,7 @@ def test_the_card_says_which_extra_training_windows_and_weight_average_the_runs_
     assert "every 10 frames over the 0.5 s after each switch of a joined take" in _extra_windows_text({"config": both})
     assert _extra_windows_text({"config": {"data": {"start_stride": 0}}}) == _extra_windows_text({"config": {}}) == ""  # runs from before the options
     assert "decay 0.995 per batch, about 200 batches" in _weight_average_text({"config": config}) and "best validation" in _weight_average_text({"config": config})
-    assert "the last epoch's" in _weight_average_text({"config": {"train": {"weight_average": 0.99, "schedule": "cosine"}}})
+    assert "those of the last epoch" in _weight_average_text({"config": {"train": {"weight_average": 0.99, "schedule": "cosine"}}})
     assert _weight_average_text({"config": {"train": {"weight_average": None}}}) == _weight_average_text({}) == ""
     text = card(_runs(tmp_path / "a", GAIT, config=config), None, "streaming", None, None)
     assert "from its first answer (frame 12)" in text and "exponential moving average" in text

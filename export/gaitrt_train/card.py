@@ -259,7 +259,7 @@ def _weight_average_text(metrics: dict) -> str:
     decay = train.get("weight_average")
     if not decay:
         return ""
-    kept = "the last epoch's" if train.get("schedule") == "cosine" else "kept at the epoch of the best validation figure"
+    kept = "those of the last epoch" if train.get("schedule") == "cosine" else "those of the epoch with the best validation figure"
     return (f" The exported weights are an exponential moving average of the trained ones (decay {decay:g} per batch, about "
             f"{1.0 / (1.0 - decay):.0f} batches; batch-norm statistics averaged alike), {kept}.")
 
