@@ -147,7 +147,7 @@ def right_but_late(labels: np.ndarray, rate_hz: float, late_s: float, first_answ
 def kept_epoch(run_dir: Path) -> dict | None:
     """Which epoch's weights the run kept (1-based) of how many it trained, from its history.json;
     None for a run without one. A run kept at its first epochs stopped early on a validation set
-    of its own people (see the README's "Weight averaging")."""
+    of its own people (README, "Weight averaging, and which epoch is kept")."""
     path = run_dir / "history.json"
     if not path.exists():
         return None

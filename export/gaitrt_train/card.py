@@ -168,10 +168,15 @@ STAIRS_METHODS = {  # by the stairs material a run was trained on (`[augment] st
 }
 
 
+def _run_config(metrics: dict, table: str) -> dict:
+    """One table of the config a run's metrics.json recorded ({} for runs from before a table or key)."""
+    return (metrics.get("config") or {}).get(table) or {}
+
+
 def _stairs_method(metrics: dict) -> str:
     """How the run's stairs were made: its config's stairs material (runs from before the
     setting were trained on material 2)."""
-    return STAIRS_METHODS[((metrics.get("config") or {}).get("augment") or {}).get("stairs_material", 2)]
+    return STAIRS_METHODS[_run_config(metrics, "augment").get("stairs_material", 2)]
 
 
 def _stairs_lines(stairs: dict, metrics: dict) -> list[str]:
@@ -232,7 +237,7 @@ def _kept_stairs(previous_card: str) -> tuple[list[str], list[str]]:
 
 def _starts_text(metrics: dict) -> str:
     """The walks started from standing and stopped in it, when the run's config made them."""
-    per_walk = ((metrics.get("config") or {}).get("augment") or {}).get("starts", 0)
+    per_walk = _run_config(metrics, "augment").get("starts", 0)
     if not per_walk:
         return ""
     return (f"{per_walk} walk{'s' if per_walk > 1 else ''} per real walk started from standing and stopped in it (`gaitrt_train/starts.py`: "
@@ -242,8 +247,7 @@ def _starts_text(metrics: dict) -> str:
 
 def _extra_windows_text(metrics: dict) -> str:
     """The training's extra windows at a stream's start and after each switch, when the run's config asked for them."""
-    config = metrics.get("config") or {}
-    data, answer_from = config.get("data") or {}, (config.get("export") or {}).get("answer_from")
+    data, answer_from = _run_config(metrics, "data"), _run_config(metrics, "export").get("answer_from")
     said = []
     if data.get("start_stride"):
         said.append(f"a window ending every {data['start_stride']} frames over the first {data.get('start_span_s', 1.0):g} s of every joined and "
@@ -255,7 +259,7 @@ def _extra_windows_text(metrics: dict) -> str:
 
 def _weight_average_text(metrics: dict) -> str:
     """The exported weights: an average over the training's last batches, when the run's config asked for it."""
-    train = (metrics.get("config") or {}).get("train") or {}
+    train = _run_config(metrics, "train")
     decay = train.get("weight_average")
     if not decay:
         return ""
