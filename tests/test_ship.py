@@ -111,8 +111,8 @@ def test_the_card_says_whether_walks_were_made_to_start_and_stop_from_the_runs_c
     assert "started from standing" not in card(_runs(tmp_path / "b", GAIT), None, "streaming", None, None)
 
 
-def test_the_card_says_which_extra_training_windows_and_weight_average_the_runs_config_asked_for(tmp_path):
-    from gaitrt_train.card import _extra_windows_text, _weight_average_text
+def test_the_card_says_which_extra_training_windows_weight_average_and_balance_the_runs_config_asked_for(tmp_path):
+    from gaitrt_train.card import _balance_text, _extra_windows_text, _weight_average_text
 
     config = {"data": {"stride": 50, "start_stride": 10, "start_span_s": 1.0, "switch_stride": 0}, "export": {"answer_from": 12}, "train": {"weight_average": 0.995}}
     assert "a window ending every 10 frames over the first 1 s of every joined and augmented take, from its first answer (frame 12)" in _extra_windows_text({"config": config})
@@ -123,6 +123,8 @@ def test_the_card_says_which_extra_training_windows_and_weight_average_the_runs_
     assert "decay 0.995 per batch, about 200 batches" in _weight_average_text({"config": config}) and "best validation" in _weight_average_text({"config": config})
     assert "those of the last epoch" in _weight_average_text({"config": {"train": {"weight_average": 0.99, "schedule": "cosine"}}})
     assert _weight_average_text({"config": {"train": {"weight_average": None}}}) == _weight_average_text({}) == ""
+    assert "every source's windows together were drawn as often as another's" in _balance_text({"config": {"train": {"balance": "source"}}})
+    assert _balance_text({"config": {"train": {"balance": None}}}) == _balance_text({}) == ""
     text = card(_runs(tmp_path / "a", GAIT, config=config), None, "streaming", None, None)
     assert "from its first answer (frame 12)" in text and "exponential moving average" in text
     assert "from its first answer" not in card(_runs(tmp_path / "b", GAIT), None, "streaming", None, None)

@@ -185,6 +185,62 @@ def test_the_cosine_schedule_anneals_every_batch_trains_every_epoch_and_keeps_th
     assert all(torch.equal(v, last[k]) for k, v in m.state_dict().items())
 
 
+def test_the_balanced_draw_gives_each_source_an_equal_share_of_a_class_and_keeps_the_class_shares():
+    from gaitrt_train.train import balanced_draw
+
+    # class 0: 6 windows of source A, 2 of B; class 1: 2 of A only
+    y = np.array([0, 0, 0, 0, 0, 0, 0, 0, 1, 1])
+    source = np.array(["A"] * 6 + ["B"] * 2 + ["A"] * 2)
+    p = balanced_draw(y, source)
+    assert p.sum() == pytest.approx(1.0)
+    assert p[y == 0].sum() == pytest.approx(0.8) and p[y == 1].sum() == pytest.approx(0.2)  # the classes' shares as before
+    assert p[(y == 0) & (source == "A")].sum() == pytest.approx(p[(y == 0) & (source == "B")].sum())  # A's six weigh B's two
+    assert len(set(p[(y == 0) & (source == "B")])) == 1  # uniform within a source and class
+    with pytest.raises(ValueError, match="one domain per window"):
+        balanced_draw(y, source[:-1])
+
+
+def test_batches_drawn_by_probability_follow_it_and_without_one_are_a_permutation():
+    from gaitrt_train.train import _batches
+
+    rng = np.random.default_rng(0)
+    assert sorted(np.concatenate(list(_batches(10, 3, rng))).tolist()) == list(range(10))
+    draw = np.array([0.5, 0.3, 0.2, 0.0])
+    rows = np.concatenate(list(_batches(4, 64, rng, draw, 20_000)))
+    assert len(rows) == 20_000
+    assert np.bincount(rows, minlength=4) / 20_000 == pytest.approx(draw, abs=0.015)
+
+
+def test_a_balanced_training_draws_by_its_windows_sources(tmp_path, monkeypatch):
+    from gaitrt_train import train as train_module
+    from gaitrt_train.train import TrainSettings, balanced_draw, build_model, fit
+    from gaitrt_train.windows import Windows
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(40, 34, 60)).astype(np.float32)
+    y = rng.integers(0, 2, 40)
+    w = Windows(x, y, np.arange(40), np.full(40, 60), np.full(40, 60))
+    source = np.where(np.arange(40) < 30, "big", "small")
+    seen = []
+    real_batches = train_module._batches
+
+    def spy(n, size, rng, draw=None, count=None):
+        if rng is not None:  # training's draw (validation goes in order)
+            seen.append(draw)
+        return real_batches(n, size, rng, draw, count)
+
+    monkeypatch.setattr(train_module, "_batches", spy)
+
+    def model():
+        return build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), x.min((0, 2)), x.max((0, 2)))
+
+    fit(model(), w, w, 2, TrainSettings(epochs=1, batch=8, threads=1), tmp_path / "uniform")
+    fit(model(), w, w, 2, TrainSettings(epochs=1, batch=8, threads=1, balance="source"), tmp_path / "balanced", domains=source)
+    assert seen[0] is None and seen[1] == pytest.approx(balanced_draw(y, source))
+    with pytest.raises(ValueError, match="needs each training window's domain"):
+        fit(model(), w, w, 2, TrainSettings(epochs=1, batch=8, threads=1, balance="source"), tmp_path / "none")
+
+
 def test_validation_builds_no_autograd_graph():
     # evaluate_loss once ran with gradients on: a graph per validation batch, and a warning.
     import warnings

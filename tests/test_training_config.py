@@ -109,6 +109,18 @@ def test_weight_average_zero_switches_off_a_parents_average(tmp_path):
         load_experiment_config(tmp_path / "bool.toml")
 
 
+def test_balance_by_source_is_read_checked_and_switched_off_by_none(tmp_path):
+    from gaitrt_train.config import load_experiment_config
+
+    (tmp_path / "base.toml").write_text('[train]\nbalance = "source"\n')
+    (tmp_path / "off.toml").write_text('extends = "base.toml"\n[train]\nbalance = "none"\n')
+    assert load_experiment_config(tmp_path / "base.toml").train.balance == "source"
+    assert load_experiment_config(tmp_path / "off.toml").train.balance is None
+    (tmp_path / "bad.toml").write_text('[train]\nbalance = "person"\n')
+    with pytest.raises(gaitrt.ConfigError, match=r"bad.toml: \[train\] balance must be 'source' or 'none', got 'person'"):
+        load_experiment_config(tmp_path / "bad.toml")
+
+
 def test_every_shipped_experiment_config_loads():
     from gaitrt_train.config import load_experiment_config
 

@@ -268,6 +268,14 @@ def _weight_average_text(metrics: dict) -> str:
             f"{1.0 / (1.0 - decay):.0f} batches; batch-norm statistics averaged alike), {kept}.")
 
 
+def _balance_text(metrics: dict) -> str:
+    """How the training drew its windows, when the run's config balanced them by source."""
+    if _run_config(metrics, "train").get("balance") != "source":
+        return ""
+    return (" Each epoch's windows were drawn so that within a class every source's windows together were drawn as often as another's "
+            "(each class as often as its share; with replacement): the source with the most recordings does not set what a class looks like.")
+
+
 def _mixed_trials_text(metrics: dict) -> str:
     """How the shipped run's data took CMU's mixed trials (its own config says)."""
     from .experiment import trained_with_mixed_trials
@@ -346,7 +354,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "and speed, so speed alone does not make a jog; standing and quasi-static takes 0.5 to 1.2: people squat and bend slower than HDM05's actors), "
         "a quarter of the copies played backwards (backward walks), half of them mirrored (the feet swapped: no class has a side, the sources' "
         "turns and side steps do), input rate 30 to 240 Hz, "
-        "noise up to 2 mm, short occlusion gaps)." + _weight_average_text(window), "",
+        "noise up to 2 mm, short occlusion gaps)." + _weight_average_text(window) + _balance_text(window), "",
         f"Extractor settings: {_settings_line()}", "",
         "## Window-level tables", "",
         "| model | split | train loss | val loss | accuracy | precision | recall | F1 | MCC |", "|---|---|---|---|---|---|---|---|---|",

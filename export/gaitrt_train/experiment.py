@@ -215,7 +215,8 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
             teachers = [(cfg.base / folder).resolve() for folder in settings.teachers]
             soft = teacher_probabilities(teachers, run_dir.relative_to(out), train_w, list(classes)) if teachers else None
             t0 = time.perf_counter()
-            history = fit(model, train_w, val_w, len(classes), settings, run_dir, stream, resume=resume, soft=soft)
+            domains = np.array([clips[k].source for k in train_w.clip]) if settings.balance else None
+            history = fit(model, train_w, val_w, len(classes), settings, run_dir, stream, resume=resume, soft=soft, domains=domains)
             if not distributed.world().main:
                 continue  # under torchrun the first process scores, exports and writes
             test_stream = StreamingBatches(test_w, clips, classes, length, settings.warmup) if stream else None

@@ -90,6 +90,16 @@ class TrainSettings:
     # frame macro-F1 0.687 against its teachers' average 0.696 and the same recipe's 0.700.
     teachers: list[str] = field(default_factory=list)
     distil_weight: float = 0.5
+    # How an epoch's windows are drawn: None (the reference: uniformly, so the source with
+    # the most recordings sets what each class looks like: Bandai holds three quarters of the
+    # frames) or "source" (within each class every source's windows together drawn as often
+    # as another's, each class as often as before, so the class weights still hold; drawn with
+    # replacement). Equal shares per training domain is the usual baseline of domain
+    # generalisation (DomainBed's ERM: one batch share per domain, Gulrajani and Lopez-Paz 2021).
+    # Measured on the six leave-one-group-out folds of today's recipe, two seeds: mean frame
+    # macro-F1 0.807 / 0.808 against 0.786 / 0.792 (CMU fold 1 0.868 / 0.825 against 0.726 /
+    # 0.764): "source" in people.toml. "none" switches a parent config's off.
+    balance: str | None = None
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -106,10 +116,15 @@ class TrainSettings:
             raise ConfigError(f"[train] schedule must be 'plateau' or 'cosine', got {self.schedule!r}")
         if not 0.0 <= self.distil_weight <= 1.0:
             raise ConfigError(f"[train] distil_weight must be between 0 and 1, got {self.distil_weight}")
+        if self.balance == "none":
+            self.balance = None  # off, also where a parent config turned it on
+        if self.balance not in BALANCES:
+            raise ConfigError(f"[train] balance must be 'source' or 'none', got {self.balance!r}")
 
 
 MONITORS = ("loss", "macro_f1")
 SCHEDULES = ("plateau", "cosine")
+BALANCES = (None, "source")
 COSINE_FLOOR = 0.01  # the cosine schedule's last rate, a share of `lr`
 NORMALISATIONS = ("minmax", "robust")
 
@@ -174,10 +189,29 @@ class StreamingBatches:
         return x, torch.from_numpy(np.stack(ys).astype(np.int64)), torch.from_numpy(np.stack(masks))[:, None]
 
 
-def _batches(n: int, size: int, rng: np.random.Generator | None):
-    order = rng.permutation(n) if rng is not None else np.arange(n)
-    for i in range(0, n, size):
+def _batches(n: int, size: int, rng: np.random.Generator | None, draw: np.ndarray | None = None, count: int | None = None):
+    """Row indices in batches of `size`: a permutation of all `n` rows, or, with `draw` (each
+    row's probability), `count` rows drawn with replacement."""
+    if draw is not None:
+        order = rng.choice(n, size=count or n, replace=True, p=draw)
+    else:
+        order = rng.permutation(n) if rng is not None else np.arange(n)
+    for i in range(0, len(order), size):
         yield order[i : i + size]
+
+
+def balanced_draw(y: np.ndarray, domain: np.ndarray) -> np.ndarray:
+    """Each window's probability of being drawn so that within a class every domain's windows
+    together weigh the same and each class keeps its share of the windows (`TrainSettings.balance`)."""
+    y, domain = np.asarray(y), np.asarray(domain)
+    if y.shape != domain.shape:
+        raise ValueError(f"one domain per window: {len(domain)} domains for {len(y)} windows")
+    p = np.zeros(len(y))
+    for c in np.unique(y):
+        in_class = y == c
+        names, index, counts = np.unique(domain[in_class], return_inverse=True, return_counts=True)
+        p[in_class] = in_class.sum() / (len(names) * counts[index])
+    return p / p.sum()
 
 
 def fit(
@@ -190,11 +224,15 @@ def fit(
     stream_data: tuple[StreamingBatches, StreamingBatches] | None = None,
     resume: bool = False,
     soft: np.ndarray | None = None,
+    domains: np.ndarray | None = None,
 ) -> dict:
     """Train `model` (a `Normalised` GaitTCN) and keep the best weights by validation loss.
     Writes `run_dir/checkpoint.pt` every epoch and returns the history. Under torchrun, the
     processes share each batch (`distributed`). `soft`: the teachers' probabilities of every
-    training window (window models; `settings.distil_weight` of the loss)."""
+    training window (window models; `settings.distil_weight` of the loss). `domains`: each
+    training window's source, needed by `settings.balance`."""
+    if settings.balance is not None and domains is None:
+        raise ValueError(f"[train] balance = {settings.balance!r} needs each training window's domain")
     if soft is not None and (stream_data is not None or soft.shape[0] != len(train)):
         raise ValueError("teachers' probabilities are for a window model's training windows, one row each")
     seed_everything(settings.seed, settings.threads)
@@ -232,11 +270,12 @@ def fit(
     if average is not None and resume and checkpoint.exists() and saved.get("average") is not None:
         average.load_state_dict(saved["average"])
     kept = average.module if average is not None else model  # what is validated, kept and exported
+    draw = balanced_draw(train.y, domains) if settings.balance is not None else None
     for epoch in range(start_epoch, settings.epochs):
         t0 = time.perf_counter()
         model.train()
         total_loss, count = 0.0, 0
-        batches = list(_batches(len(train), settings.batch, rng))[: settings.max_batches]
+        batches = list(_batches(len(train), settings.batch, rng, draw, per_epoch * settings.batch))[: settings.max_batches]
         for rows in tqdm(batches, desc=f"epoch {epoch + 1}/{settings.epochs}", unit="batch", leave=False, disable=not w.main):
             if len(rows) < 2 * w.size:
                 continue  # batch norm needs two samples in every process's share
