@@ -91,8 +91,8 @@ class TrainSettings:
     teachers: list[str] = field(default_factory=list)
     distil_weight: float = 0.5
     # How an epoch's windows are drawn: None (the reference: uniformly, so the source with
-    # the most recordings sets what each class looks like: Bandai holds three quarters of the
-    # frames) or "source" (within each class every source's windows together drawn as often
+    # the most recordings sets what each class looks like: Bandai holds 86% of the labelled
+    # real frames, 85 to 96% of the walking, jogging and standing) or "source" (within each class every source's windows together drawn as often
     # as another's, each class as often as before, so the class weights still hold; drawn with
     # replacement). Equal shares per training domain is the usual baseline of domain
     # generalisation (DomainBed's ERM: one batch share per domain, Gulrajani and Lopez-Paz 2021).
