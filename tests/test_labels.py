@@ -171,6 +171,46 @@ def test_a_trial_in_place_is_quasi_static_work_and_standing_with_only_its_real_j
     assert "jump" not in set(lab[500:]) and set(lab[520:680]) == {""}  # the hop and around it
 
 
+@pytest.mark.parametrize("label", ["quasi-static", "stand"])
+def test_a_real_jump_in_a_standing_or_quasi_static_clip_is_a_jump(label):
+    """A performer asked to throw a basketball (HDM05) or wave (Bandai) may jump doing it:
+    in the air after a fast take-off is a jump, whatever the clip was asked for."""
+    from gaitrt import FEATURE_NAMES
+
+    t = np.arange(600) / 100.0
+    f = _features_with_speed(np.zeros(600))
+    rise, support = FEATURE_NAMES.index("base_vel_z"), FEATURE_NAMES.index("support_phase")
+    for side in ("left_rel_z", "right_rel_z"):
+        f[:, FEATURE_NAMES.index(side)] = -0.9
+    f[(t > 2.8) & (t < 3.0), rise] = 1.8  # a jump shot's take-off
+    f[(t >= 3.0) & (t < 3.4), support] = 2.0  # 0.4 s in the air
+    lab = label_frames(label, t, f, np.ones(600, bool))
+    assert set(lab[281:370]) == {"jump"}  # take-off (0.2 s ahead) to landing + 0.3 s
+    assert set(lab[200:280]) == {""} and set(lab[371:390]) == {""}  # the crouch and the recovery
+    assert set(lab[:150]) == {"stand"} and set(lab[450:]) == {"stand"}
+
+
+def test_the_jump_shots_of_hdm05_are_labelled_jumps():
+    from conftest import DATA, data_path
+
+    import gaitrt
+    from gaitrt.frames import resample_recording
+    from gaitrt.labelling import entries_by_name, read_entry
+
+    def labelled(name):
+        data_path(name)
+        entry = entries_by_name(DATA)[name]
+        rec, _ = resample_recording(read_entry(entry), 120.0)
+        f, v = gaitrt.recording_features(rec)
+        assert entry.label == "quasi-static"
+        return label_frames(entry.label, rec.t, f, v), (f[:, gaitrt.FEATURE_NAMES.index("support_phase")] == 2.0) & v
+
+    lab, in_air = labelled("hdm05_subset/HDM_bd_throwBasketball_003_120.amc")  # a jump shot
+    assert in_air.sum() > 50 and set(lab[in_air]) == {"jump"}  # 0.6 s in the air
+    lab, in_air = labelled("hdm05_subset/HDM_bd_throwBasketball_001_120.amc")  # a throw from the ground
+    assert "jump" not in set(lab) and "quasi-static" in set(lab)
+
+
 def test_cmu_mixed_trials_get_the_rule_of_what_they_hold_or_none():
     from gaitrt.labelling import IN_PLACE, ManifestEntry
 

@@ -28,7 +28,7 @@ from tqdm import tqdm
 import gaitrt
 from gaitrt.features import INPUT_AXES, model_feature_config
 from gaitrt.frames import resample_recording
-from gaitrt.labelling import ManifestEntry, label_frames, read_entry, read_manifest
+from gaitrt.labelling import RULES_VERSION, ManifestEntry, label_frames, read_entry, read_manifest
 from gaitrt.labels import UNLABELLED, read_labels
 from gaitrt.paths import cache_dir
 
@@ -122,7 +122,7 @@ def clip_of_take(take: Take, units: str = MODEL_UNITS, synthetic: bool = False, 
 
 
 def _cache(key: str, build):
-    path = cache_dir() / f"{key}-{CACHE_LAYOUT}.pkl"
+    path = cache_dir() / f"{key}-{CACHE_LAYOUT}-r{RULES_VERSION}.pkl"  # every cached clip carries the labeller's labels
     if path.exists():
         with open(path, "rb") as f:
             return pickle.load(f)

@@ -26,17 +26,20 @@ with the performer standing, so per frame:
    feet cannot tell from Bandai's standing gestures (labelled stand). Shorter ones inside
    the clip are undecided (the turn of a movement), and so are the margins.
 5. Standing and quasi-static clips: frames where the pelvis moves faster than `MOVING_BASE`
-   m/s (a step away) are undecided.
+   m/s (a step away) are undecided. Over that, their real jumps are `jump`: flights whose
+   take-off lifts the pelvis faster than `JUMP_RISE` m/s (real jumps 1.4 to 2.5 m/s; the
+   feet's flicker of a walking step and a rise onto the toes 0 to 0.3, which stay as the
+   rules above say; a small hop, from `HOP_RISE`, undecided). The crouch before a jump or
+   hop and the recovery after it (`JUMP_CONTEXT_S`) are undecided, as in a jump clip. A
+   performer asked to throw a basketball, squat or wave may jump doing it (HDM05's jump
+   shots: flights of 0.3 to 0.6 s after take-offs at 1.2 to 2.2 m/s): in the air is a jump,
+   whatever the clip was asked for.
 6. CMU's mixed trials get the rule of what they hold (`MIXED_RULES`, by the activities in
    the manifest's notes): navigation (forward, backward, sideways) is a walk; the trials
    done in one place (jumps up to grab, reaching, tiptoeing, balancing; forward jumps and
-   turning around) are `IN_PLACE`: the quasi-static rule (standing where still and upright,
-   the work elsewhere, a step away undecided), and over it the jumps, but only flights whose
-   take-off lifts the pelvis faster than `JUMP_RISE` m/s (real jumps 1.4 to 2.5 m/s; the
-   feet's flicker of a walking step and a rise onto the toes 0 to 0.3, which stay as the
-   quasi-static rule says; a small hop, from `HOP_RISE`, undecided). The crouch before a
-   jump or hop and the recovery after it (`JUMP_CONTEXT_S`) are undecided, as in a jump
-   clip. Walks on uneven terrain get no class (they climb).
+   turning around) are `IN_PLACE`: the quasi-static rule, its jumps included (standing
+   where still and upright, the work elsewhere, a step away undecided, the real jumps
+   `jump`). Walks on uneven terrain get no class (they climb).
 7. Frames whose features are not valid (start-up, gaps) are undecided.
 
 Undecided is the empty label: it never enters training or scoring.
@@ -68,6 +71,7 @@ CLASS_OF_PROPOSAL = {
     "quasi-static": "quasi-static",
     "other_hop": "jump",
 }
+RULES_VERSION = 2  # bump when a rule changes any frame's label: training caches are keyed by it (2: jumps in standing and quasi-static clips)
 IN_PLACE = "in-place"  # a mixed trial's rule, not a class: standing, quasi-static work and jumps
 # The activities of CMU's mixed trials (the manifest's "mixed:..." notes) -> their rule.
 MIXED_RULES = {
@@ -184,7 +188,7 @@ def _around_flights(t: np.ndarray, features: np.ndarray, valid: np.ndarray) -> n
 
 
 def _jumps_in_place(t: np.ndarray, features: np.ndarray, valid: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """`out` (the quasi-static rule's labels) with the real jumps over it: flights whose
+    """`out` (a standing or quasi-static clip's labels) with the real jumps over it: flights whose
     take-off (`TAKEOFF_S` before them, the flight itself) lifts the pelvis faster than
     `JUMP_RISE`; around them and around smaller hops (from `HOP_RISE`), the crouch and the
     recovery undecided."""
@@ -201,7 +205,7 @@ def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndar
     """Per-frame labels of a clip whose whole-clip class is `label`, or of a mixed trial
     whose rule is `IN_PLACE` (rules in the module doc)."""
     if label == IN_PLACE:
-        return _jumps_in_place(t, features, valid, label_frames("quasi-static", t, features, valid))
+        label = "quasi-static"
     n = len(t)
     out = np.full(n, label, dtype=object)
     base_speed = np.hypot(*features[:, _BASE_VEL].T)
@@ -227,6 +231,8 @@ def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndar
     if label in ("stand", "quasi-static"):
         out[base_speed > MOVING_BASE] = UNLABELLED
     out[~valid] = UNLABELLED
+    if label in ("stand", "quasi-static"):
+        out = _jumps_in_place(t, features, valid, out)
     return out
 
 
