@@ -101,6 +101,14 @@ def test_the_card_says_how_the_shipped_run_took_cmus_mixed_trials():
     assert _mixed_trials_text({"config": {"data": {}}}) == "CMU's `mixed` trials are left out"  # runs from before they had a rule
 
 
+def test_the_card_says_whether_the_runs_labels_had_the_jumps_of_standing_and_quasi_static_clips():
+    from gaitrt.labelling import RULES_VERSION
+    from gaitrt_train.card import _jumps_in_place_text
+
+    assert "is `jump`" in _jumps_in_place_text({"label_rules": RULES_VERSION})
+    assert _jumps_in_place_text({}) == ""  # runs from before the rule: their labels called those jumps standing or quasi-static work
+
+
 def test_the_card_says_whether_walks_were_made_to_start_and_stop_from_the_runs_config(tmp_path):
     from gaitrt_train.card import _starts_text
 

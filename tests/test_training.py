@@ -19,6 +19,7 @@ from gaitrt_train.models import Architecture  # noqa: E402
 from gaitrt_train.onnx_export import export_window_model, parity  # noqa: E402
 
 import gaitrt  # noqa: E402
+from gaitrt.labelling import RULES_VERSION  # noqa: E402
 from conftest import DATA, HDM05_JOG, data_path  # noqa: E402
 from tcn_setup import SMALL  # noqa: E402
 
@@ -85,6 +86,7 @@ def test_the_smoke_experiment_runs_the_whole_path_and_resumes(tmp_path):
         assert metrics["config"]["data"]["classes"] == list(load_experiment_config(config).data.classes)
         # and the software it was trained with (another torch, another model)
         assert metrics["software"]["torch"] == torch.__version__.split("+")[0] and metrics["software"]["python"].count(".") == 2
+        assert metrics["label_rules"] == RULES_VERSION  # and the labeller's rules its labels came from
     assert "| recording | TCN |" in (tmp_path / "runs" / "table.md").read_text()
     # A run read back (as shipping and the offline graph do) is the model its ONNX file holds,
     # input clipping and the head's last-frame encoding included.

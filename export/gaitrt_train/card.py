@@ -276,6 +276,15 @@ def _balance_text(metrics: dict) -> str:
             "(each class as often as its share; with replacement): the source with the most recordings does not set what a class looks like.")
 
 
+def _jumps_in_place_text(metrics: dict) -> str:
+    """The labeller's jumps in standing and quasi-static clips, if the run's labels had them
+    (`label_rules` 2 on: HDM05's jump shots and jump squats, a Bandai wave with jumps)."""
+    if metrics.get("label_rules", 1) >= 2:
+        return ("; a real jump in a standing or quasi-static clip (a jump shot, a jump squat, a wave with jumps: the pelvis lifted faster "
+                "than 1 m/s at take-off) is `jump`, its crouch and recovery left out")
+    return ""
+
+
 def _mixed_trials_text(metrics: dict) -> str:
     """How the shipped run's data took CMU's mixed trials (its own config says)."""
     from .experiment import trained_with_mixed_trials
@@ -346,7 +355,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "in jump trials the figures below count only the jump itself as `jump`, from 0.2 s before take-off to 0.3 s after landing (the "
         "flight: both feet off the ground, found with the extractor's default contact thresholds), the crouch, walk-up and recovery left out; "
         "in quasi-static clips, where the pelvis stands still, upright and level before, after or while reaching or aiming, too: three rigid "
-        "bodies cannot tell that from Bandai's standing gestures).", "",
+        "bodies cannot tell that from Bandai's standing gestures" + _jumps_in_place_text(window) + ").", "",
         "Training material (`export/configs/people.toml`): every labelled real recording; joined takes of one performer's clips (8 per performer: "
         "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); " + _starts_text(window) + _extra_windows_text(window) + "two augmented copies of "
         "every take, real, joined and made (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "

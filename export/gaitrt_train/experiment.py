@@ -44,6 +44,7 @@ import numpy as np
 import gaitrt
 
 from gaitrt.errors import ConfigError
+from gaitrt.labelling import RULES_VERSION
 
 from .config import ExperimentConfig, load_experiment_config
 from .data import Clip, shared_clips, shared_takes, synthetic_clips, user_takes, clip_of_take
@@ -227,7 +228,7 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
                 test_windows=len(test_w), train_loss=history["train_loss"][history["best_epoch"]], val_loss=history["val_loss"][history["best_epoch"]],
                 best_epoch=history["best_epoch"] + 1, epochs_run=len(history["train_loss"]), train_seconds=time.perf_counter() - t0,
                 architecture=asdict(arch), parameters=sum(p.numel() for p in model.parameters()), normalisation={"kind": settings.normalisation, "clip": clip},
-                config=resolved_config(cfg), software=software_versions(),
+                config=resolved_config(cfg), software=software_versions(), label_rules=RULES_VERSION,
             )
             title = f"{MODEL_NAMES[kind]}, split: {split}{' (LEAKY: overlapping windows on both sides)' if split == 'random' else ''}"
             _figures(run_dir, history, metrics, classes, title)
