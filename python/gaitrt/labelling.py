@@ -230,9 +230,8 @@ def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndar
         out[_around_flights(t, features, valid)] = "jump"
     if label in ("stand", "quasi-static"):
         out[base_speed > MOVING_BASE] = UNLABELLED
+        out = _jumps_in_place(t, features, valid, out)  # its jumps are only valid frames
     out[~valid] = UNLABELLED
-    if label in ("stand", "quasi-static"):
-        out = _jumps_in_place(t, features, valid, out)
     return out
 
 
