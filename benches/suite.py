@@ -155,14 +155,22 @@ def joined_real(quick: bool) -> list[tuple[gaitrt.Recording, np.ndarray]]:
             by_label.setdefault(e.label, []).append(e)
     pairs = [("stand", "walk"), ("walk", "jog"), ("jog", "walk"), ("walk", "stand"), ("stand", "jog"), ("jog", "stand")]
     rng = np.random.default_rng(0)
-    out = []
-    for a_label, b_label in pairs * (1 if quick else 5):
-        a_e, b_e = (by_label[x][rng.integers(len(by_label[x]))] for x in (a_label, b_label))
-        a, b = (resample_recording(gaitrt.read_recording(e.path), 120.0)[0] for e in (a_e, b_e))
-        rec, seam = join(a, b)  # the switch is at the seam, where the blend into b starts
-        truth = join_labels(np.full(len(a), a_label, dtype=object), np.full(len(b), b_label, dtype=object), seam, b_label)
-        out.append((rec, truth))
-    return out
+    return [labelled_join(*(by_label[x][rng.integers(len(by_label[x]))] for x in (a_label, b_label))) for a_label, b_label in pairs * (1 if quick else 5)]
+
+
+def labelled_join(a_entry, b_entry, rate_hz: float = 120.0) -> tuple[gaitrt.Recording, np.ndarray]:
+    """Two manifest clips joined (`gaitrt.joins`), the truth the labeller's per frame (as every
+    accuracy figure's), the blend labelled as what follows it (as `bench_switching.py`)."""
+    from gaitrt.labelling import label_frames, read_entry
+
+    def labelled(entry):
+        rec, _ = resample_recording(read_entry(entry), rate_hz)
+        return rec, label_frames(entry.label, rec.t, *gaitrt.recording_features(rec))
+
+    (a, la), (b, lb) = labelled(a_entry), labelled(b_entry)
+    rec, seam = join(a, b)  # the switch is at the seam, where the blend into b starts
+    first = seam.b_start + seam.blend_frames
+    return rec, join_labels(la, lb, seam, lb[first] if first < len(lb) else UNLABELLED)
 
 
 def simulated_switches(quick: bool) -> list[tuple[gaitrt.Recording, np.ndarray]]:

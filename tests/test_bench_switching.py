@@ -53,3 +53,27 @@ def test_a_run_folder_names_its_split():
     assert split_of("group-bd") == "group:bd"
     assert split_of("folds-cmu_subsets-0-2") == "folds:cmu_subsets:0/2"
     assert split_of("source-bandai_namco_motiondataset") == "source:bandai_namco_motiondataset"
+
+
+def test_the_joined_real_clips_truth_is_the_labellers_per_frame():
+    """A Bandai standing gesture with three real jumps (`byebye_active_001`) joined to a walk:
+    its jumps are `jump` and its fast-moving frames undecided in the truth the delays are
+    scored on, as the labeller says, not `stand` throughout (which made a model's right
+    `jump` a false switch)."""
+    import gaitrt
+    from conftest import BANDAI_WALK, DATA, data_path
+    from gaitrt.frames import resample_recording
+    from gaitrt.labelling import entries_by_name, label_frames, read_entry
+    from gaitrt.labels import UNLABELLED
+    from suite import labelled_join
+
+    data_path(BANDAI_WALK)
+    entries = entries_by_name(DATA)
+    wave = entries["bandai_namco_motiondataset/dataset-1/data/dataset-1_byebye_active_001.bvh"]
+    rec, truth = labelled_join(wave, entries[BANDAI_WALK])
+    a, _ = resample_recording(read_entry(wave), 120.0)
+    want = label_frames("stand", a.t, *gaitrt.recording_features(a))
+    assert "jump" in set(want) and UNLABELLED in set(want)
+    head = next((k for k in range(len(a)) if not np.allclose(rec.base[k], a.base[k])), len(a))  # where the blend into the walk starts
+    assert list(truth[:head]) == list(want[:head])
+    assert "walk" in set(truth[head:])
