@@ -68,3 +68,44 @@ def test_every_run_both_folders_hold_gets_one_averaged_model(tmp_path):
     assert [p.relative_to(tmp_path / "out").parts[0] for p in written] == ["group-x"]
     metrics = json.loads((written[0].parent / "metrics.json").read_text())
     assert metrics["onnx"] == written[0].name and metrics["split"] == "group:x" and metrics["model"] == "TCN x2"
+
+
+def _streaming_run(folder, seed: int):
+    """A small streaming TCN exported (step and offline graphs) into a run folder."""
+    torch = pytest.importorskip("torch")
+    from gaitrt_train.onnx_export import export_step_model
+    from tcn_setup import model
+
+    net = model("streaming", context=200)  # seeded alike: each member moved its own way
+    torch.manual_seed(seed)
+    with torch.no_grad():
+        for weights in net.parameters():
+            weights.add_(0.2 * torch.randn_like(weights))
+    folder.mkdir(parents=True)
+    path = export_step_model(net, folder / "gaitrt-streaming.onnx", ["a", "b", "c", "d"], 120.0, 200, 30, {})
+    (folder / "metrics.json").write_text(json.dumps({"onnx": path.name, "model": "Streaming TCN", "split": "recording"}))
+    return path
+
+
+def test_a_streaming_ensemble_steps_its_members_side_by_side_and_its_offline_graph_equals_stepping(tmp_path):
+    """The members' caches are the ensemble's (prefixed), each step's probabilities the members'
+    mean, and the offline graph beside it gives the same answers and belongs to it."""
+    from gaitrt.model import load_model
+
+    members = [_streaming_run(tmp_path / f"s{k}" / "recording" / "streaming", k) for k in range(2)]
+    (written,) = ensemble_runs([tmp_path / "s0", tmp_path / "s1"], tmp_path / "out")
+    together = load_model(written)
+    assert list(together.info.state) == [f"m{k}_{name}" for k in range(2) for name in load_model(members[0]).info.state]
+    rows = np.random.default_rng(0).normal(0, 0.5, (400, 34)).astype(np.float32)
+    steppers = [load_model(m).stepper() for m in members]
+    stepper = together.stepper()
+    got = np.stack([stepper.step(r) for r in rows])
+    each = np.stack([np.stack([s.step(r) for s in steppers]) for r in rows])  # (frames, members, classes)
+    assert np.abs(each[:, 0] - each[:, 1]).max() > 1e-3  # two different members
+    want = each.mean(axis=1)
+    np.testing.assert_allclose(got, want, atol=1e-6)
+    offline = together.offline_pass()  # refused if it did not belong to the step graph
+    assert offline is not None
+    offline.chunk = 150
+    np.testing.assert_allclose(offline.run(rows), got, atol=1e-4)
+    assert together.info.metadata["gaitrt.ensemble"] == "2" and "gaitrt.metrics" not in together.info.metadata
