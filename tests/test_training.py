@@ -202,6 +202,20 @@ def test_the_balanced_draw_gives_each_source_an_equal_share_of_a_class_and_keeps
         balanced_draw(y, source[:-1])
 
 
+def test_a_tempered_draw_weighs_each_source_by_a_power_of_its_count():
+    from gaitrt.errors import ConfigError
+    from gaitrt_train.train import TrainSettings, balanced_draw
+
+    y = np.zeros(20, int)  # one class: 16 windows of source A, 4 of B
+    source = np.array(["A"] * 16 + ["B"] * 4)
+    share = lambda p: p[source == "A"].sum() / p[source == "B"].sum()  # noqa: E731
+    assert share(balanced_draw(y, source, 0.5)) == pytest.approx(2.0)  # sqrt(16) / sqrt(4)
+    assert share(balanced_draw(y, source, 1.0)) == pytest.approx(1.0)  # equal shares, the default
+    np.testing.assert_allclose(balanced_draw(y, source, 0.0), np.full(20, 0.05))  # as without balance
+    with pytest.raises(ConfigError, match="balance_power"):
+        TrainSettings(balance="source", balance_power=1.5)
+
+
 def test_batches_drawn_by_probability_follow_it_and_without_one_are_a_permutation():
     from gaitrt_train.train import _batches
 

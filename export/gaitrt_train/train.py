@@ -100,6 +100,13 @@ class TrainSettings:
     # macro-F1 0.807 / 0.808 against 0.786 / 0.792 (CMU fold 1 0.868 / 0.825 against 0.726 /
     # 0.764): "source" in people.toml. "none" switches a parent config's off.
     balance: str | None = None
+    # With balance = "source": within a class each source's share of the draws proportional to
+    # its window count to the power 1 - balance_power (1: equal shares; 0.5: by the square root
+    # of its count, a tempered draw as in multilingual sampling, Conneau et al. 2020; 0: as
+    # without balance). Why: with equal shares Bandai's standing, 85 to 96% of the standing
+    # windows, is drawn a third of the time, and every draw of that recipe measured reads
+    # Bandai's standing gestures as quasi-static work more often (README, "Where it is behind").
+    balance_power: float = 1.0
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -120,6 +127,8 @@ class TrainSettings:
             self.balance = None  # off, also where a parent config turned it on
         if self.balance not in BALANCES:
             raise ConfigError(f"[train] balance must be 'source' or 'none', got {self.balance!r}")
+        if not 0.0 <= self.balance_power <= 1.0:
+            raise ConfigError(f"[train] balance_power must be between 0 and 1, got {self.balance_power}")
 
 
 MONITORS = ("loss", "macro_f1")
@@ -200,17 +209,19 @@ def _batches(n: int, size: int, rng: np.random.Generator | None, draw: np.ndarra
         yield order[i : i + size]
 
 
-def balanced_draw(y: np.ndarray, domain: np.ndarray) -> np.ndarray:
+def balanced_draw(y: np.ndarray, domain: np.ndarray, power: float = 1.0) -> np.ndarray:
     """Each window's probability of being drawn so that within a class every domain's windows
-    together weigh the same and each class keeps its share of the windows (`TrainSettings.balance`)."""
+    together weigh in proportion to their count to the power `1 - power` (1: the same for
+    every domain) and each class keeps its share of the windows (`TrainSettings.balance`)."""
     y, domain = np.asarray(y), np.asarray(domain)
     if y.shape != domain.shape:
         raise ValueError(f"one domain per window: {len(domain)} domains for {len(y)} windows")
     p = np.zeros(len(y))
     for c in np.unique(y):
         in_class = y == c
-        names, index, counts = np.unique(domain[in_class], return_inverse=True, return_counts=True)
-        p[in_class] = in_class.sum() / (len(names) * counts[index])
+        _, index, counts = np.unique(domain[in_class], return_inverse=True, return_counts=True)
+        share = counts ** (1.0 - power)
+        p[in_class] = in_class.sum() * (share / share.sum())[index] / counts[index]
     return p / p.sum()
 
 
@@ -270,7 +281,7 @@ def fit(
     if average is not None and resume and checkpoint.exists() and saved.get("average") is not None:
         average.load_state_dict(saved["average"])
     kept = average.module if average is not None else model  # what is validated, kept and exported
-    draw = balanced_draw(train.y, domains) if settings.balance is not None else None
+    draw = balanced_draw(train.y, domains, settings.balance_power) if settings.balance is not None else None
     for epoch in range(start_epoch, settings.epochs):
         t0 = time.perf_counter()
         model.train()
