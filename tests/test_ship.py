@@ -133,6 +133,7 @@ def test_the_card_says_which_extra_training_windows_weight_average_and_balance_t
     assert _weight_average_text({"config": {"train": {"weight_average": None}}}) == _weight_average_text({}) == ""
     assert "every source's windows together were drawn as often as another's" in _balance_text({"config": {"train": {"balance": "source"}}})
     assert _balance_text({"config": {"train": {"balance": None}}}) == _balance_text({}) == ""
+    assert "to the power 0.5" in _balance_text({"config": {"train": {"balance": "source", "balance_power": 0.5}}})
     text = card(_runs(tmp_path / "a", GAIT, config=config), None, "streaming", None, None)
     assert "from its first answer (frame 12)" in text and "exponential moving average" in text
     assert "from its first answer" not in card(_runs(tmp_path / "b", GAIT), None, "streaming", None, None)

@@ -272,6 +272,11 @@ def _balance_text(metrics: dict) -> str:
     """How the training drew its windows, when the run's config balanced them by source."""
     if _run_config(metrics, "train").get("balance") != "source":
         return ""
+    power = float(_run_config(metrics, "train").get("balance_power", 1.0))
+    if power != 1.0:
+        return (f" Each epoch's windows were drawn so that within a class each source's windows together were drawn in proportion to their "
+                f"count to the power {1 - power:g} (each class as often as its share; with replacement): a tempered draw, between the "
+                "sources' own shares and equal ones.")
     return (" Each epoch's windows were drawn so that within a class every source's windows together were drawn as often as another's "
             "(each class as often as its share; with replacement): the source with the most recordings does not set what a class looks like.")
 
