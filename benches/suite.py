@@ -40,7 +40,7 @@ import numpy as np
 import gaitrt
 from _common import DATA, RESULTS, machine, write
 from bench_runtime import end_to_end, features_alone, inference_alone
-from gaitrt.frames import recording_frames, resample_recording
+from gaitrt.frames import recording_frames
 from gaitrt.joins import join, join_labels
 from gaitrt.labels import UNLABELLED
 from gaitrt.model import BUNDLED, bundled_model_path, load_model
@@ -161,13 +161,9 @@ def joined_real(quick: bool) -> list[tuple[gaitrt.Recording, np.ndarray]]:
 def labelled_join(a_entry, b_entry, rate_hz: float = 120.0) -> tuple[gaitrt.Recording, np.ndarray]:
     """Two manifest clips joined (`gaitrt.joins`), the truth the labeller's per frame (as every
     accuracy figure's), the blend labelled as what follows it (as `bench_switching.py`)."""
-    from gaitrt.labelling import label_frames, read_entry
+    from gaitrt.labelling import label_entry_on_clock
 
-    def labelled(entry):
-        rec, _ = resample_recording(read_entry(entry), rate_hz)
-        return rec, label_frames(entry.label, rec.t, *gaitrt.recording_features(rec))
-
-    (a, la), (b, lb) = labelled(a_entry), labelled(b_entry)
+    (a, la), (b, lb) = label_entry_on_clock(a_entry, rate_hz), label_entry_on_clock(b_entry, rate_hz)
     rec, seam = join(a, b)  # the switch is at the seam, where the blend into b starts
     first = seam.b_start + seam.blend_frames
     return rec, join_labels(la, lb, seam, lb[first] if first < len(lb) else UNLABELLED)

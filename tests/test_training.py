@@ -217,7 +217,7 @@ def test_a_tempered_draw_weighs_each_source_by_a_power_of_its_count():
 
 
 def test_batches_drawn_by_probability_follow_it_and_without_one_are_a_permutation():
-    from gaitrt_train.train import _batches
+    from gaitrt_train.batches import batch_rows as _batches
 
     rng = np.random.default_rng(0)
     assert sorted(np.concatenate(list(_batches(10, 3, rng))).tolist()) == list(range(10))
@@ -238,14 +238,14 @@ def test_a_balanced_training_draws_by_its_windows_sources(tmp_path, monkeypatch)
     w = Windows(x, y, np.arange(40), np.full(40, 60), np.full(40, 60))
     source = np.where(np.arange(40) < 30, "big", "small")
     seen = []
-    real_batches = train_module._batches
+    real_batches = train_module.batch_rows
 
     def spy(n, size, rng, draw=None, count=None):
         if rng is not None:  # training's draw (validation goes in order)
             seen.append(draw)
         return real_batches(n, size, rng, draw, count)
 
-    monkeypatch.setattr(train_module, "_batches", spy)
+    monkeypatch.setattr(train_module, "batch_rows", spy)
 
     def model():
         return build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), x.min((0, 2)), x.max((0, 2)))

@@ -28,7 +28,7 @@ from tqdm import tqdm
 import gaitrt
 from gaitrt.features import INPUT_AXES, model_feature_config
 from gaitrt.frames import resample_recording
-from gaitrt.labelling import RULES_VERSION, ManifestEntry, label_frames, read_entry, read_manifest
+from gaitrt.labelling import RULES_VERSION, ManifestEntry, label_entry_on_clock, read_entry, read_manifest
 from gaitrt.labels import UNLABELLED, read_labels
 from gaitrt.paths import cache_dir
 
@@ -145,12 +145,9 @@ def _entries(data_dir: Path, limit: int | None, mixed_trials: bool = False) -> l
 
 
 def take_of_entry(entry: ManifestEntry, data_dir: Path, rate_hz: float) -> Take:
-    rec = read_entry(entry)
-    on_clock, _ = resample_recording(rec, rate_hz)
-    si, valid = gaitrt.recording_features(on_clock)
-    labels = label_frames(entry.label or "", on_clock.t, si, valid)
+    on_clock, labels = label_entry_on_clock(entry, rate_hz)
     toes = None
-    if rec.format in ("bvh", "amc"):
+    if on_clock.format in ("bvh", "amc"):
         toe_rec, _ = resample_recording(read_entry(entry, foot="toe"), rate_hz)
         toes = (toe_rec.left, toe_rec.right)
     name = str(entry.path.relative_to(data_dir))

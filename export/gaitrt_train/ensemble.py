@@ -30,9 +30,7 @@ from gaitrt.model import offline_path
 from .onnx_export import props_of
 
 OUTPUT = "probabilities"
-MUST_MATCH = ("gaitrt.classes", "gaitrt.rate_hz", "gaitrt.window", "gaitrt.feature_version", "gaitrt.feature_names", "gaitrt.units", "gaitrt.feature_config")
-
-
+MUST_MATCH = ("gaitrt.kind", "gaitrt.classes", "gaitrt.rate_hz", "gaitrt.window", "gaitrt.feature_version", "gaitrt.feature_names", "gaitrt.units", "gaitrt.feature_config")
 SHARED = ("window", "features", "count")  # inputs every member reads; any other input is a member's own cache
 
 
@@ -42,7 +40,7 @@ def averaged(members: list[onnx.ModelProto]) -> onnx.ModelProto:
     frames and their count in and out beside each member's caches)."""
     first = members[0]
     meta = [props_of(m) for m in members]
-    for key in (*MUST_MATCH, "gaitrt.kind"):
+    for key in MUST_MATCH:
         if len({d.get(key) for d in meta}) > 1:
             raise ValueError(f"the members differ in {key}: they are not one recipe's trainings")
     outputs_of = [[o.name for o in m.graph.output] for m in members]

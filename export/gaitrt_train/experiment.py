@@ -51,7 +51,8 @@ from .data import Clip, shared_clips, shared_takes, synthetic_clips, user_takes,
 from .metrics import scores
 from .models import Architecture
 from .distil import teacher_probabilities
-from .train import StreamingBatches, TrainSettings, build_model, fit, fit_normalisation, predict
+from .batches import StreamingBatches
+from .train import TrainSettings, build_model, fit, fit_normalisation, predict
 from .windows import Windows, make_windows, split_by_recording, split_leave_group_out, split_random_windows
 
 MODEL_NAMES = {"cnn": "CNN", "bitcn": "Bi-TCN", "tcn": "TCN", "streaming": "Streaming TCN"}

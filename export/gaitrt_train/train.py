@@ -22,10 +22,9 @@ from tqdm import tqdm
 from gaitrt.errors import ConfigError
 
 from .losses import Objective, batch_loss, check_class_weight_power, class_weights
-from gaitrt.window import window_ending_at
 
 from . import distributed
-from .data import Clip
+from .batches import StreamingBatches, balanced_draw, batch_rows
 from .models import Architecture, GaitTCN
 from .windows import Windows
 
@@ -168,63 +167,6 @@ def seed_everything(seed: int, threads: int) -> None:
     torch.use_deterministic_algorithms(True)
 
 
-class StreamingBatches:
-    """Sequences for the streaming TCN: each window extended by `warmup` earlier frames of
-    its clip, with per-frame targets (-1 where unlabelled) and a mask of real frames. A
-    clip shorter than the sequence is placed at its end with the front masked out, which
-    the model treats exactly as a stream starting at the clip's first frame."""
-
-    def __init__(self, windows: Windows, clips: list[Clip], classes: list[str], length: int, warmup: int):
-        self.windows, self.clips, self.length, self.warmup = windows, clips, length, warmup
-        index = {c: i for i, c in enumerate(classes)}
-        # Per-frame class indices of every clip, once (-1: unlabelled or not a class).
-        self.targets = {k: np.array([index.get(str(v), -1) for v in clips[k].labels])[:, None] for k in set(windows.clip.tolist())}
-
-    def get(self, rows: np.ndarray) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        total = self.length + self.warmup
-        xs, ys, masks = [], [], []
-        for r in rows:
-            clip = self.clips[self.windows.clip[r]]
-            end = self.windows.end[r]
-            xs.append(window_ending_at(clip.features, end, total).T)
-            labels = window_ending_at(self.targets[self.windows.clip[r]], end, total)[:, 0]
-            pad = total - min(end, total)
-            labels[:pad] = -1  # padding frames are never scored
-            ys.append(labels)
-            mask = np.ones(total, np.float32)
-            mask[:pad] = 0.0
-            masks.append(mask)
-        x = torch.from_numpy(np.stack(xs).astype(np.float32))
-        return x, torch.from_numpy(np.stack(ys).astype(np.int64)), torch.from_numpy(np.stack(masks))[:, None]
-
-
-def _batches(n: int, size: int, rng: np.random.Generator | None, draw: np.ndarray | None = None, count: int | None = None):
-    """Row indices in batches of `size`: a permutation of all `n` rows, or, with `draw` (each
-    row's probability), `count` rows drawn with replacement."""
-    if draw is not None:
-        order = rng.choice(n, size=count or n, replace=True, p=draw)
-    else:
-        order = rng.permutation(n) if rng is not None else np.arange(n)
-    for i in range(0, len(order), size):
-        yield order[i : i + size]
-
-
-def balanced_draw(y: np.ndarray, domain: np.ndarray, power: float = 1.0) -> np.ndarray:
-    """Each window's probability of being drawn so that within a class every domain's windows
-    together weigh in proportion to their count to the power `1 - power` (1: the same for
-    every domain) and each class keeps its share of the windows (`TrainSettings.balance`)."""
-    y, domain = np.asarray(y), np.asarray(domain)
-    if y.shape != domain.shape:
-        raise ValueError(f"one domain per window: {len(domain)} domains for {len(y)} windows")
-    p = np.zeros(len(y))
-    for c in np.unique(y):
-        in_class = y == c
-        _, index, counts = np.unique(domain[in_class], return_inverse=True, return_counts=True)
-        share = counts ** (1.0 - power)
-        p[in_class] = in_class.sum() * (share / share.sum())[index] / counts[index]
-    return p / p.sum()
-
-
 def fit(
     model: torch.nn.Module,
     train: Windows,
@@ -252,7 +194,7 @@ def fit(
     streaming = stream_data is not None
     weights = class_weights(train.y, n_classes, settings.class_weight_power)
     opt = torch.optim.Adam(model.parameters(), lr=settings.lr)
-    per_epoch = min(-(-len(train) // settings.batch), settings.max_batches or len(train))  # the batches `_batches` gives an epoch
+    per_epoch = min(-(-len(train) // settings.batch), settings.max_batches or len(train))  # the batches `batch_rows` gives an epoch
     cosine = settings.schedule == "cosine"
     if cosine:
         sched = torch.optim.lr_scheduler.CosineAnnealingLR(opt, T_max=max(1, settings.epochs * per_epoch), eta_min=settings.lr * COSINE_FLOOR)
@@ -286,7 +228,7 @@ def fit(
         t0 = time.perf_counter()
         model.train()
         total_loss, count = 0.0, 0
-        batches = list(_batches(len(train), settings.batch, rng, draw, per_epoch * settings.batch))[: settings.max_batches]
+        batches = list(batch_rows(len(train), settings.batch, rng, draw, per_epoch * settings.batch))[: settings.max_batches]
         for rows in tqdm(batches, desc=f"epoch {epoch + 1}/{settings.epochs}", unit="batch", leave=False, disable=not w.main):
             if len(rows) < 2 * w.size:
                 continue  # batch norm needs two samples in every process's share
@@ -351,7 +293,7 @@ def evaluate_loss(model, windows: Windows, weights, settings: TrainSettings, str
     model.eval()
     total, n = 0.0, 0
     preds = []
-    for rows in _batches(len(windows), 256, None):
+    for rows in batch_rows(len(windows), 256, None):
         if stream is None:
             x, y, mask = torch.from_numpy(windows.x[rows]), torch.from_numpy(windows.y[rows]), None
             loss, logits = batch_loss(model, x, y, weights, False, None, reduction="sum")
@@ -373,7 +315,7 @@ def predict(model, windows: Windows, stream: StreamingBatches | None = None) -> 
     the warm-up context)."""
     model.eval()
     out = []
-    for rows in _batches(len(windows), 256, None):
+    for rows in batch_rows(len(windows), 256, None):
         if stream is None:
             logits = model(torch.from_numpy(windows.x[rows]))
         else:

@@ -245,6 +245,16 @@ def label_manifest_entry(entry: ManifestEntry) -> tuple[Recording, np.ndarray, n
     return recording, features, valid, labels
 
 
+def label_entry_on_clock(entry: ManifestEntry, rate_hz: float) -> tuple[Recording, np.ndarray]:
+    """One manifest recording resampled to `rate_hz` and its per-frame labels on that clock:
+    what training learns from and the benchmarks score against."""
+    from .features import recording_features
+    from .frames import resample_recording
+
+    on_clock, _ = resample_recording(read_entry(entry), rate_hz)
+    return on_clock, label_frames(entry.label or "", on_clock.t, *recording_features(on_clock))
+
+
 def minutes_per_class(labels: list[np.ndarray], rates: list[float]) -> dict[str, float]:
     totals: dict[str, float] = {}
     for lab, rate in zip(labels, rates):
