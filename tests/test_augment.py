@@ -73,6 +73,17 @@ def test_still_takes_take_their_own_playback_speed():
         assert a.params["speed"] == pytest.approx(speed) and a.recording.duration_s == pytest.approx(rec.duration_s / speed, abs=0.02)
 
 
+def test_walks_take_their_own_playback_speed():
+    """`walk_speed`: a take that only walks and stands (a walk clip's still start and end)
+    draws its pace from its own range; a jog and a squat keep theirs."""
+    aug = Augmentation(**_PLAIN, speed=(1.1, 1.1), still_speed=(0.8, 0.8), walk_speed=(0.5, 0.5))
+    for script, speed in (("stand 1s, walk 3s, stand 1s", 0.5), ("walk 2s, jog 2s", 1.1), ("squat 3s", 0.8)):
+        rec, labels = simulate(script, rate_hz=120.0, heading_deg=0.0)
+        labels = np.array(["quasi-static" if x == "squat" else x for x in labels], dtype=object)
+        a = augment(rec, labels, np.random.default_rng(0), aug)
+        assert a.params["speed"] == pytest.approx(speed), script
+
+
 def test_a_standing_take_may_get_a_staggered_stance_and_a_walk_never():
     aug = Augmentation(scale=(1.0, 1.0), base_up_m=(0.0, 0.0), base_forward_m=(0.0, 0.0), rates_hz=(120.0,), noise_mm=(0.0, 0.0), gaps_per_minute=0.0, stance_m=(0.3, 0.3), stance_probability=1.0)
     for script, moved in (("stand 3s", True), ("walk 3s", False)):

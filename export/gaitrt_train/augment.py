@@ -27,7 +27,11 @@ a stream of that person would give), each augmented copy draws, per recording:
   alone does not tell a brisk walk from a slow jog: the pattern of support has to); takes
   whose labelled frames are all standing or quasi-static draw from `still_speed` instead
   when it is set: HDM05's squats last about 1 s a repetition, and people also squat,
-  bend and reach at half that pace;
+  bend and reach at half that pace; takes that only walk and stand (a walk clip with its
+  still start and end) draw from `walk_speed` when it is set: people walk from a shuffle
+  to a brisk stride, and a walk is a walk at any pace (feet taking turns, never both off
+  the ground), which a range as wide as the sources' makes the model learn rather than
+  their speeds;
 - **time reversal** (with probability `reverse_probability`): the take played backwards, a
   forward walk becoming a backward walk (the sources' only backward walks are Bandai's, and
   held out they were read as quasi-static work); a squat, a stand or a hop reversed is still
@@ -84,6 +88,7 @@ class Augmentation:
     stance_width_m: tuple[float, float] = (0.0, 0.0)  # the moved foot's sideways offset too (0, 0: none, and no draw)
     speed: tuple[float, float] = (1.0, 1.0)
     still_speed: tuple[float, float] | None = None  # playback speed of standing and quasi-static takes (None: `speed`)
+    walk_speed: tuple[float, float] | None = None  # playback speed of takes that only walk and stand (None: `speed`)
     reverse_probability: float = 0.0
     mirror_probability: float = 0.0
     start_s: tuple[float, float] = (0.0, 0.0)  # each copy begins this far into its take (`late_start`); (0, 0): where it began, no draw
@@ -111,6 +116,20 @@ STILL_CLASSES = {"stand", "quasi-static"}
 def _still_take(labels: np.ndarray) -> bool:
     labelled = {str(x) for x in labels if x}
     return bool(labelled) and labelled <= STILL_CLASSES
+
+
+def _walk_take(labels: np.ndarray) -> bool:
+    labelled = {str(x) for x in labels if x}
+    return "walk" in labelled and labelled <= {"walk", "stand"}
+
+
+def _speed_range(labels: np.ndarray, aug: Augmentation) -> tuple[float, float]:
+    """The playback speeds a take draws from: its kind's own range when one is set."""
+    if aug.still_speed is not None and _still_take(labels):
+        return aug.still_speed
+    if aug.walk_speed is not None and _walk_take(labels):
+        return aug.walk_speed
+    return aug.speed
 
 
 def _gaps(valid: np.ndarray, rate_hz: float, rng: np.random.Generator, per_minute: float, length_s: tuple[float, float]) -> np.ndarray:
@@ -179,7 +198,7 @@ def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, 
     mirror = aug.mirror_probability > 0 and rng.uniform() < aug.mirror_probability  # no draw when off, as above
     if mirror:
         recording, toes = mirrored_take(recording, toes)
-    speeds = aug.still_speed if aug.still_speed is not None and _still_take(labels) else aug.speed
+    speeds = _speed_range(labels, aug)
     speed = float(np.exp(rng.uniform(*np.log(speeds)))) if speeds != (1.0, 1.0) else 1.0
     s = float(np.exp(rng.uniform(*np.log(aug.scale))))
     p = {"reversed": float(reverse), "mirrored": float(mirror), "speed": speed, "scale": s, "base_up_m": rng.uniform(*aug.base_up_m), "base_forward_m": rng.uniform(*aug.base_forward_m)}
