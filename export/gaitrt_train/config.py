@@ -83,7 +83,7 @@ class ExportConfig:
     parity_frames: int = 2000
     # The valid frames a stream needs before the model's first answer (the file's min_context);
     # None: [data] min_context, where the training windows start. A model trained on windows
-    # from 30 frames answers as well from 12 (README, "Answering sooner"): the policy is the
+    # from 30 frames answers as well from 12 (docs/experiments.md, "Answering sooner"): the policy is the
     # runtime's, apart from the windows the model learnt from.
     answer_from: int | None = None
 

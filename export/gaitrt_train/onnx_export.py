@@ -74,7 +74,7 @@ def stamp_feature_config(path: Path) -> None:
 def stamp_answer_from(path: Path, frames: int) -> None:
     """Make a model file answer from `frames` valid frames (its `gaitrt.min_context`), its weights
     untouched: when a stream first gets an answer is the runtime's policy, not the training's
-    (`[export] answer_from`, README "Answering sooner")."""
+    (`[export] answer_from`, docs/experiments.md "Answering sooner")."""
     meta = metadata_of(path)
     window = int(meta["gaitrt.window"])
     if not answers_within(frames, window):

@@ -15,12 +15,12 @@ With a `switch_stride`, synthetic clips (joined takes, augmented copies: trainin
 get windows ending every `switch_stride` frames over the `switch_span` frames after each
 switch, the first labelled frame of a class after another class's: at a stride of 50 about
 one window in a switch's first 0.5 s is trained on, which is what the detection delay is
-made of. Measured with the joins' `lead_s` and not adopted (README, "Switches learnt from
+made of. Measured with the joins' `lead_s` and not adopted (docs/experiments.md, "Switches learnt from
 their first 0.1 s"). With a `start_stride`, synthetic clips likewise get windows ending every
 `start_stride` frames from `start_from` (the runtime's first answer) over the `start_span`
 frames of a stream's start (a clip's first frames), where the runtime answers with a short,
 edge-padded window and at a stride of 50 about two windows a clip are trained on; measured
-and adopted (README, "Windows at a stream's start": six folds, two seeds, 0.773 against
+and adopted (docs/experiments.md, "Windows at a stream's start": six folds, two seeds, 0.773 against
 0.738). Both kinds are marked (`Windows.extra`) and never validated or tested on.
 """
 
