@@ -147,8 +147,10 @@ def test_a_new_default_beside_kept_stairs_files_carries_their_rows_and_sections_
                           "## Stairs and steps (made from real walks)", "", "| SIMULATED walker | 0.748 |", "", "## Training data and licences", "", "old sources"])
     text = card(runs, None, "streaming", None, None, kept_stairs=previous)
     assert "| gaitrt-stairs-window.onnx | window, `--label-set stairs` | the stairs TCN | 7 |" in text and "| old | 1 |" not in text
-    assert "unchanged from the previous build" in text and "**0.687** against the default's **0.715**" in text and "| SIMULATED walker | 0.748 |" in text
+    assert "unchanged from an earlier build" in text and "**0.687** against the default's **0.715**" in text and "| SIMULATED walker | 0.748 |" in text
     assert text.count("## Training data and licences") == 1 and "old sources" not in text
+    again = card(runs, None, "streaming", None, None, kept_stairs=text)  # a second ship keeps them once more: one note, the same sections
+    assert again.count("unchanged from an earlier build") == 1 and again == text
     with pytest.raises(ValueError, match="no stairs label set to keep"):
         card(runs, None, "streaming", None, None, kept_stairs="# a card without stairs\n")
 
@@ -180,3 +182,19 @@ def test_the_card_says_which_stairs_material_the_runs_stairs_were_made_with(tmp_
     assert "stairs material 3: 543 takes" in third and "as many as the walk has footfalls for" in third
     before = card(_runs(tmp_path / "b", GAIT + STAIRS, config={"augment": {"stairs": 2}}), None, "streaming", None, tmp_path / "stairs.json")
     assert "stairs material 2: 295 takes" in before and "material 3" not in before  # runs from before the setting
+
+
+def test_the_model_cards_playback_speeds_are_the_runs_own(tmp_path):
+    """The card names the paces the shipped run drew (its config), not a recipe of the past."""
+    aug = {"speed": [0.85, 1.2], "still_speed": [0.25, 1.2], "walk_speed": [0.5, 1.3]}
+    text = card(_runs(tmp_path / "a", GAIT, config={"augment": {"augmentation": aug}}), None, "streaming", None, None)
+    assert "playback speed 0.85 to 1.2 (cadence" in text and "standing and quasi-static takes 0.25 to 1.2" in text and "only walk and stand 0.5 to 1.3" in text
+    text = card(_runs(tmp_path / "b", GAIT, config={"augment": {"augmentation": {"speed": [0.9, 1.1]}}}), None, "streaming", None, None)
+    assert "playback speed 0.9 to 1.1 (cadence" in text and "quasi-static takes" not in text and "only walk and stand" not in text
+
+
+def test_the_model_card_says_its_fold_rows_are_the_recipe_not_the_shipped_files(tmp_path):
+    fold = {"split": "group:bd", "model": "TCN", "recordings": 3, "frames": 100, "macro_f1": 0.8, "per_class_f1": {"stand": 0.8}, "window_macro_f1": 0.8}
+    (tmp_path / "people.json").write_text(json.dumps({"folds": {"group:bd/TCN": fold}}))
+    text = card(_runs(tmp_path / "r", GAIT, config={"train": {"seed": 6}}), None, "streaming", tmp_path / "people.json", None)
+    assert "trained once per fold without its group" in text and "training part (seed 6), so they have seen every group" in text

@@ -52,6 +52,17 @@ def _verdict(folds: dict) -> str:
             "the bows (its only quasi-static frames, few once their still ends are standing) with it.")
 
 
+def _provenance_lines(folds: dict, window: dict) -> list[str]:
+    """Whose models the leave-one-group-out rows are: the shipped files' recipe trained once
+    per fold without its group, not the shipped files (which trained on every group)."""
+    if not _logo(folds):
+        return []
+    seed = _run_config(window, "train").get("seed")
+    drawn = f" (seed {seed})" if seed is not None else ""
+    return [f"The rows are the shipped files' recipe (`people_logo.toml`) trained once per fold without its group; the shipped files are "
+            f"that recipe trained on the recording split's training part{drawn}, so they have seen every group."]
+
+
 def _seeds_lines(folds: dict, others: list[dict]) -> list[str]:
     """The same folds trained again with other seeds (bench_people results of each), beside
     the table's: how much of a fold's figure is the draw of one training."""
@@ -219,7 +230,7 @@ def _beside_lines(folds: dict, stairs_folds: dict, stairs_result: dict, stairs_m
     return lines + [""] + _stairs_lines(stairs_result, stairs_metrics)
 
 
-KEPT_STAIRS_NOTE = ("These two files are unchanged from the previous build (trained before the default took CMU's mixed trials); this "
+KEPT_STAIRS_NOTE = ("These two files are unchanged from an earlier build (the stairs label set was not retrained with the default); this "
                     "section and the next are that build's, and the default they are compared with here is that build's default.")
 
 
@@ -232,7 +243,10 @@ def _kept_stairs(previous_card: str) -> tuple[list[str], list[str]]:
     if not rows or start < 0 or end < start:
         raise ValueError("--keep-stairs: the current model card has no stairs label set to keep")
     heading, *body = previous_card[start:end].rstrip().splitlines()
-    return rows, [heading, "", KEPT_STAIRS_NOTE, *body, ""]
+    body = [line for line in body if not line.startswith("These two files are unchanged from")]  # kept once more: the note once
+    while body and not body[0]:
+        body.pop(0)
+    return rows, [heading, "", KEPT_STAIRS_NOTE, "", *body, ""]
 
 
 def _starts_text(metrics: dict) -> str:
@@ -255,6 +269,23 @@ def _extra_windows_text(metrics: dict) -> str:
     if data.get("switch_stride"):
         said.append(f"a window ending every {data['switch_stride']} frames over the {data.get('switch_span_s', 0.5):g} s after each switch of a joined take")
     return f"training only, beside the windows every {data.get('stride', 50)} frames: {'; '.join(said)}; " if said else ""
+
+
+def _range(values, default) -> str:
+    low, high = values if values else default
+    return f"{low:g} to {high:g}"
+
+
+def _pace_text(metrics: dict) -> str:
+    """The playback speeds the run's augmentation drew (`speed`, and the still and walking
+    takes' own ranges when its config set them; runs from before a setting had none)."""
+    aug = _run_config(metrics, "augment").get("augmentation") or {}
+    text = f"playback speed {_range(aug.get('speed'), (0.85, 1.2))} (cadence and speed, so speed alone does not make a jog"
+    if aug.get("still_speed"):
+        text += f"; standing and quasi-static takes {_range(aug['still_speed'], None)}: people squat and bend slower than HDM05's actors"
+    if aug.get("walk_speed"):
+        text += f"; takes that only walk and stand {_range(aug['walk_speed'], None)}: a walk is a walk at any pace"
+    return text + ")"
 
 
 def _weight_average_text(metrics: dict) -> str:
@@ -351,7 +382,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "(`benches/bench_people.py`: window engine, hop 10, the command line's hysteresis of 12 frames) against the rule-based labels; "
         f"macro-F1 over the classes each test set holds{_absent_text(folds, classes)}.", "",
         *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
-        _verdict(folds), *_seeds_lines(folds, [json.loads(o.read_text()) for o in other_seeds]),
+        _verdict(folds), *_provenance_lines(folds, window), *_seeds_lines(folds, [json.loads(o.read_text()) for o in other_seeds]),
         "Confusion matrices per fold: `docs/figures/` in the repository.", "",
         *(_stairs_lines(stairs_result, window) if climbs else kept_sections or _beside_lines(folds, stairs_folds, stairs_result, stairs_window) if beside else []),
         "## Training data and licences", "", SOURCES, "",
@@ -364,8 +395,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "Training material (`export/configs/people.toml`): every labelled real recording; joined takes of one performer's clips (8 per performer: "
         "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); " + _starts_text(window) + _extra_windows_text(window) + "two augmented copies of "
         "every take, real, joined and made (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "
-        "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, playback speed 0.85 to 1.2 (cadence "
-        "and speed, so speed alone does not make a jog; standing and quasi-static takes 0.5 to 1.2: people squat and bend slower than HDM05's actors), "
+        "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, " + _pace_text(window) + ", "
         "a quarter of the copies played backwards (backward walks), half of them mirrored (the feet swapped: no class has a side, the sources' "
         "turns and side steps do), input rate 30 to 240 Hz, "
         "noise up to 2 mm, short occlusion gaps)." + _weight_average_text(window) + _balance_text(window), "",
