@@ -9,7 +9,8 @@
    89 ms per recognition; features alone and inference alone.
 2. Mode-switch detection delay: joined real clips (below) and the SIMULATED walker's exact
    switches; median and p90 in ms beside the literature's 300 to 650 ms; false switches per
-   minute. `--holds` gives them for each hysteresis hold (a model's probabilities once, the
+   minute, and on the joined clips which source clip and which misread each false switch was
+   (`false_switches_by_clip` in the JSON). `--holds` gives them for each hysteresis hold (a model's probabilities once, the
    runtime's tracker replayed with each hold): how many false switches are flicker that a
    longer hold removes, and what each frame of hold costs in delay.
 3. Accuracy: the tables of `gaitrt train` (runs folder) and of the classical baseline.
@@ -86,17 +87,34 @@ def delays(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[in
                     found = t[j] - t[k]
                     break
         out.append(found)
-    false = 0
-    for j in range(1, len(modes)):
-        if modes[j] != modes[j - 1] and modes[j] not in ("unknown", truth[j]) and truth[j] != UNLABELLED:
-            if not any(0 <= t[j] - t[k] < 1.5 for k in switches):
-                false += 1
-    return out, false
+    return out, len(false_switches(modes, t, truth, switches))
+
+
+def false_switches(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[int]) -> list[int]:
+    """The frames of `delays`' false switches: a reported change to a mode that is not the
+    truth there, where the truth is decided, outside 1.5 s after a true switch."""
+    return [j for j in range(1, len(modes))
+            if modes[j] != modes[j - 1] and modes[j] not in ("unknown", truth[j]) and truth[j] != UNLABELLED
+            and not any(0 <= t[j] - t[k] < 1.5 for k in switches)]
+
+
+def false_switches_by_clip(rec: gaitrt.Recording, modes: list[str], truth: np.ndarray, switches: list[int]) -> dict[str, int]:
+    """A joined recording's false switches by the source clip they fell in (`labelled_join`'s
+    names and seam) and by what was read: "clip: truth -> mode". Which real clips and which
+    misreads make the figure (session 27's look at it found slow walks read as standing)."""
+    clips, seam = rec.metadata.get("clips"), rec.metadata.get("seam_frame")
+    out: dict[str, int] = {}
+    if not clips:
+        return out
+    for j in false_switches(modes, rec.t, truth, switches):
+        key = f"{clips[0] if j < seam else clips[1]}: {truth[j]} -> {modes[j]}"
+        out[key] = out.get(key, 0) + 1
+    return out
 
 
 def scored_delays(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[list[str]], classes: list[str]) -> dict:
     """The delays and false switches of each recording's reported modes, summed up."""
-    all_delays, false, minutes, missed = [], 0, 0.0, 0
+    all_delays, false, minutes, missed, by_clip = [], 0, 0.0, 0, {}
     for (rec, truth), reported in zip(recs, modes):
         switches = true_switches(truth, classes)
         d, f = delays(reported, rec.t, truth, switches)
@@ -104,8 +122,13 @@ def scored_delays(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[l
         missed += sum(x is None for x in d)
         false += f
         minutes += rec.duration_s / 60
+        for key, n in false_switches_by_clip(rec, reported, truth, switches).items():
+            by_clip[key] = by_clip.get(key, 0) + n
     ms = np.array(all_delays) * 1e3
-    return {"switches": len(all_delays) + missed, "detected": len(all_delays), "median_ms": float(np.median(ms)) if len(ms) else None, "p90_ms": float(np.percentile(ms, 90)) if len(ms) else None, "false_switches_per_min": false / max(minutes, 1e-9), "delays_ms": ms.tolist()}
+    out = {"switches": len(all_delays) + missed, "detected": len(all_delays), "median_ms": float(np.median(ms)) if len(ms) else None, "p90_ms": float(np.percentile(ms, 90)) if len(ms) else None, "false_switches_per_min": false / max(minutes, 1e-9), "delays_ms": ms.tolist()}
+    if by_clip:
+        out["false_switches_by_clip"] = dict(sorted(by_clip.items(), key=lambda kv: (-kv[1], kv[0])))
+    return out
 
 
 def run_delays(engine: str, recs: list[tuple[gaitrt.Recording, np.ndarray]], path: Path | None = None) -> dict:
@@ -165,6 +188,7 @@ def labelled_join(a_entry, b_entry, rate_hz: float = 120.0) -> tuple[gaitrt.Reco
 
     (a, la), (b, lb) = label_entry_on_clock(a_entry, rate_hz), label_entry_on_clock(b_entry, rate_hz)
     rec, seam = join(a, b)  # the switch is at the seam, where the blend into b starts
+    rec.metadata.update(clips=[a_entry.path.name, b_entry.path.name], seam_frame=seam.a_end)  # for false_switches_by_clip
     first = seam.b_start + seam.blend_frames
     return rec, join_labels(la, lb, seam, lb[first] if first < len(lb) else UNLABELLED)
 
@@ -227,6 +251,8 @@ def run_all_delays(quick: bool, model: Path | None = None) -> dict:
             r = run_delays(engine, recs, model)
             out[f"{engine}, {source}"] = r
             print(f"delay {engine:9s} {source:20s}: median {_ms(r['median_ms'])} ms, p90 {_ms(r['p90_ms'])} ms, {r['detected']}/{r['switches']} detected, {r['false_switches_per_min']:.2f} false switches/min")
+            if r.get("false_switches_by_clip"):
+                print("      most false switches: " + ", ".join(f"{key} ({n})" for key, n in list(r["false_switches_by_clip"].items())[:4]))
     return out
 
 

@@ -13,7 +13,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
 
 from bench_switching import cusum_modes, held_modes, split_of  # noqa: E402
-from suite import delays, true_switches  # noqa: E402
+from suite import delays, false_switches, false_switches_by_clip, true_switches  # noqa: E402
 
 CLASSES = ["stand", "walk", "jog"]
 
@@ -32,6 +32,25 @@ def test_delays_count_from_the_switch_and_no_false_switch_where_the_truth_is_und
     assert false == 0
     modes[50:55] = ["jog"] * 5  # where the truth says stand: false
     assert delays(modes, t, truth, true_switches(truth, CLASSES))[1] == 1
+
+
+def test_false_switches_are_named_by_the_clip_they_fall_in_and_what_was_read():
+    import gaitrt
+
+    n = 400
+    t = np.arange(n) / 100.0
+    truth = np.array(["stand"] * 150 + ["walk"] * 250, dtype=object)
+    modes = ["stand"] * 150 + ["walk"] * 250
+    modes[40:60] = ["quasi-static"] * 20  # in the first clip, standing read as quasi-static work
+    modes[170:180] = ["jog"] * 10  # within 1.5 s of the true switch: part of telling it, not false
+    modes[320:340] = ["jog"] * 20  # in the second clip, 1.7 s after the switch: walking read as jogging
+    switches = true_switches(truth, CLASSES + ["quasi-static"])
+    assert false_switches(modes, t, truth, switches) == [40, 320]  # the returns to the truth are not false either
+    zeros = np.zeros((n, 3))
+    rec = gaitrt.Recording(t, zeros, zeros, zeros, None, np.ones((n, 3), bool), 100.0, metadata={"clips": ["a.bvh", "b.bvh"], "seam_frame": 150})
+    assert false_switches_by_clip(rec, modes, truth, switches) == {"a.bvh: stand -> quasi-static": 1, "b.bvh: walk -> jog": 1}
+    rec.metadata.clear()  # a recording that is no join: nothing to name
+    assert false_switches_by_clip(rec, modes, truth, switches) == {}
 
 
 def test_the_change_detector_switches_sooner_on_stronger_evidence_and_the_hold_after_its_frames():
