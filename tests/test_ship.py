@@ -95,45 +95,45 @@ def test_the_model_card_gives_the_folds_of_other_seeds_beside_its_own(tmp_path):
 
 
 def test_the_card_says_how_the_shipped_run_took_cmus_mixed_trials():
-    from gaitrt_train.card import _mixed_trials_text
+    from gaitrt_train.card_training import mixed_trials_text
 
-    assert "by their rule" in _mixed_trials_text({"config": {"data": {"mixed_trials": True}}})
-    assert _mixed_trials_text({"config": {"data": {}}}) == "CMU's `mixed` trials are left out"  # runs from before they had a rule
+    assert "by their rule" in mixed_trials_text({"config": {"data": {"mixed_trials": True}}})
+    assert mixed_trials_text({"config": {"data": {}}}) == "CMU's `mixed` trials are left out"  # runs from before they had a rule
 
 
 def test_the_card_says_whether_the_runs_labels_had_the_jumps_of_standing_and_quasi_static_clips():
     from gaitrt.labelling import RULES_VERSION
-    from gaitrt_train.card import _jumps_in_place_text
+    from gaitrt_train.card_training import jumps_in_place_text
 
-    assert "is `jump`" in _jumps_in_place_text({"label_rules": RULES_VERSION})
-    assert _jumps_in_place_text({}) == ""  # runs from before the rule: their labels called those jumps standing or quasi-static work
+    assert "is `jump`" in jumps_in_place_text({"label_rules": RULES_VERSION})
+    assert jumps_in_place_text({}) == ""  # runs from before the rule: their labels called those jumps standing or quasi-static work
 
 
 def test_the_card_says_whether_walks_were_made_to_start_and_stop_from_the_runs_config(tmp_path):
-    from gaitrt_train.card import _starts_text
+    from gaitrt_train.card_training import starts_text
 
-    assert "started from standing and stopped in it" in _starts_text({"config": {"augment": {"starts": 1}}})
-    assert _starts_text({"config": {"augment": {"starts": 0}}}) == _starts_text({"config": {}}) == ""  # runs from before the option
+    assert "started from standing and stopped in it" in starts_text({"config": {"augment": {"starts": 1}}})
+    assert starts_text({"config": {"augment": {"starts": 0}}}) == starts_text({"config": {}}) == ""  # runs from before the option
     with_starts = card(_runs(tmp_path / "a", GAIT, config={"augment": {"starts": 1}}), None, "streaming", None, None)
     assert "1 walk per real walk started from standing" in with_starts
     assert "started from standing" not in card(_runs(tmp_path / "b", GAIT), None, "streaming", None, None)
 
 
 def test_the_card_says_which_extra_training_windows_weight_average_and_balance_the_runs_config_asked_for(tmp_path):
-    from gaitrt_train.card import _balance_text, _extra_windows_text, _weight_average_text
+    from gaitrt_train.card_training import balance_text, extra_windows_text, weight_average_text
 
     config = {"data": {"stride": 50, "start_stride": 10, "start_span_s": 1.0, "switch_stride": 0}, "export": {"answer_from": 12}, "train": {"weight_average": 0.995}}
-    assert "a window ending every 10 frames over the first 1 s of every joined and augmented take, from its first answer (frame 12)" in _extra_windows_text({"config": config})
-    assert "after each switch" not in _extra_windows_text({"config": config})
+    assert "a window ending every 10 frames over the first 1 s of every joined and augmented take, from its first answer (frame 12)" in extra_windows_text({"config": config})
+    assert "after each switch" not in extra_windows_text({"config": config})
     both = {"data": {**config["data"], "switch_stride": 10, "switch_span_s": 0.5}}
-    assert "every 10 frames over the 0.5 s after each switch of a joined take" in _extra_windows_text({"config": both})
-    assert _extra_windows_text({"config": {"data": {"start_stride": 0}}}) == _extra_windows_text({"config": {}}) == ""  # runs from before the options
-    assert "decay 0.995 per batch, about 200 batches" in _weight_average_text({"config": config}) and "best validation" in _weight_average_text({"config": config})
-    assert "those of the last epoch" in _weight_average_text({"config": {"train": {"weight_average": 0.99, "schedule": "cosine"}}})
-    assert _weight_average_text({"config": {"train": {"weight_average": None}}}) == _weight_average_text({}) == ""
-    assert "every source's windows together were drawn as often as another's" in _balance_text({"config": {"train": {"balance": "source"}}})
-    assert _balance_text({"config": {"train": {"balance": None}}}) == _balance_text({}) == ""
-    assert "to the power 0.5" in _balance_text({"config": {"train": {"balance": "source", "balance_power": 0.5}}})
+    assert "every 10 frames over the 0.5 s after each switch of a joined take" in extra_windows_text({"config": both})
+    assert extra_windows_text({"config": {"data": {"start_stride": 0}}}) == extra_windows_text({"config": {}}) == ""  # runs from before the options
+    assert "decay 0.995 per batch, about 200 batches" in weight_average_text({"config": config}) and "best validation" in weight_average_text({"config": config})
+    assert "those of the last epoch" in weight_average_text({"config": {"train": {"weight_average": 0.99, "schedule": "cosine"}}})
+    assert weight_average_text({"config": {"train": {"weight_average": None}}}) == weight_average_text({}) == ""
+    assert "every source's windows together were drawn as often as another's" in balance_text({"config": {"train": {"balance": "source"}}})
+    assert balance_text({"config": {"train": {"balance": None}}}) == balance_text({}) == ""
+    assert "to the power 0.5" in balance_text({"config": {"train": {"balance": "source", "balance_power": 0.5}}})
     text = card(_runs(tmp_path / "a", GAIT, config=config), None, "streaming", None, None)
     assert "from its first answer (frame 12)" in text and "exponential moving average" in text
     assert "from its first answer" not in card(_runs(tmp_path / "b", GAIT), None, "streaming", None, None)
@@ -165,12 +165,12 @@ def test_the_card_says_which_held_out_sets_lack_which_classes_from_the_figures()
 
 
 def test_the_card_says_from_how_much_context_the_model_answers_from_the_runs_config(tmp_path):
-    from gaitrt_train.card import _timing_text
+    from gaitrt_train.card_training import timing_text
 
-    assert _timing_text({"config": {"data": {"rate_hz": 120.0, "window": 200, "min_context": 12}}}) == (
+    assert timing_text({"config": {"data": {"rate_hz": 120.0, "window": 200, "min_context": 12}}}) == (
         "Model rate 120 Hz (any input rate is resampled), window 200 frames (1.67 s), answers from 12 frames (0.10 s) of valid input.")
-    assert "answers from 30 frames (0.25 s)" in _timing_text({})  # runs from before the config was recorded
-    assert "answers from 12 frames" in _timing_text({"config": {"data": {"min_context": 30}, "export": {"answer_from": 12}}})  # the export's policy
+    assert "answers from 30 frames (0.25 s)" in timing_text({})  # runs from before the config was recorded
+    assert "answers from 12 frames" in timing_text({"config": {"data": {"min_context": 30}, "export": {"answer_from": 12}}})  # the export's policy
     text = card(_runs(tmp_path, GAIT, config={"data": {"rate_hz": 120.0, "window": 200, "min_context": 12}}), None, "streaming", None, None)
     assert "answers from 12 frames (0.10 s) of valid input" in text and "30 frames" not in text
 

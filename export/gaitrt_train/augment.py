@@ -113,13 +113,17 @@ class Augmented:
 STILL_CLASSES = {"stand", "quasi-static"}
 
 
+def _labelled(labels: np.ndarray) -> set[str]:
+    return {str(x) for x in labels if x}
+
+
 def _still_take(labels: np.ndarray) -> bool:
-    labelled = {str(x) for x in labels if x}
+    labelled = _labelled(labels)
     return bool(labelled) and labelled <= STILL_CLASSES
 
 
 def _walk_take(labels: np.ndarray) -> bool:
-    labelled = {str(x) for x in labels if x}
+    labelled = _labelled(labels)
     return "walk" in labelled and labelled <= {"walk", "stand"}
 
 

@@ -11,6 +11,9 @@ import gaitrt
 
 from gaitrt.labels import STAIRS_CLASSES as STAIRS
 
+from .card_training import (balance_text, departures, extra_windows_text, head_and_inputs, jumps_in_place_text, mixed_trials_text, pace_text,
+                            run_config, settings_line, starts_text, timing_text, weight_average_text)
+
 SOURCES = """- Bandai-Namco-Research-Motiondataset 1 and 2 (BandaiNamcoResearchInc, GitHub), **CC BY-NC 4.0**:
   the models trained on it are for **non-commercial use only**.
 - HDM05 motion capture database (Müller, Röder, Clausen, Eberhardt, Krüger, Weber; Univ. Bonn,
@@ -57,7 +60,7 @@ def _provenance_lines(folds: dict, window: dict) -> list[str]:
     per fold without its group, not the shipped files (which trained on every group)."""
     if not _logo(folds):
         return []
-    seed = _run_config(window, "train").get("seed")
+    seed = run_config(window, "train").get("seed")
     drawn = f" (seed {seed})" if seed is not None else ""
     return [f"The rows are the shipped files' recipe (`people_logo.toml`) trained once per fold without its group; the shipped files are "
             f"that recipe trained on the recording split's training part{drawn}, so they have seen every group."]
@@ -124,44 +127,6 @@ def _simulator_line(invariance: dict) -> str:
             f"the demo script agrees on {demo:.0%} of answered frames, random builds (seeds 0 to 9) {span(min(builds), max(builds))}.")
 
 
-def _departures(m: dict) -> str:
-    """Why a run departs from the reference design, where it does."""
-    said = []
-    if m["architecture"].get("now"):
-        said.append("the head also sees the last frame's encoding (pooled over the whole window, the reference head cannot tell where in the window a motion was)")
-    if (m.get("normalisation") or {}).get("kind") == "robust":
-        said.append("the inputs are normalised by median and robust spread, clipped (min-max let one outlier set a feature's span)")
-    return f" Departures from the reference, each measured on two leave-one-group-out folds before it was adopted (README): {'; '.join(said)}." if said else ""
-
-
-def _timing_text(m: dict) -> str:
-    """The model's rate, window and the context it answers from, as its run was trained (runs from
-    before the config was recorded: the defaults they were trained with)."""
-    config = m.get("config", {})
-    data = config.get("data", {})
-    rate, window = float(data.get("rate_hz", 120.0)), int(data.get("window", 200))
-    first = int(config.get("export", {}).get("answer_from") or data.get("min_context", 30))
-    return f"Model rate {rate:g} Hz (any input rate is resampled), window {window} frames ({window / rate:.2f} s), answers from {first} frame{'s' if first != 1 else ''} ({first / rate:.2f} s) of valid input."
-
-
-def _head_and_inputs(m: dict) -> str:
-    """What a run's head sees beyond the reference's pooled encodings, and its input normalisation."""
-    now = "; the head also sees the last frame's encoding (not in the reference)" if m["architecture"].get("now") else ""
-    norm = m.get("normalisation") or {"kind": "minmax"}
-    inputs = f"; inputs: median and robust spread, clipped at ±{norm['clip']:g}" if norm["kind"] == "robust" else "; inputs: min-max"
-    return now + inputs
-
-
-def _settings_line() -> str:
-    from .data import TRAINING_FEATURE_SETTINGS
-
-    said = ", ".join(f"`{k}={v}`" for k, v in TRAINING_FEATURE_SETTINGS.items())
-    return (f"{said} (recorded in the file; the runtime computes them unless told otherwise). The defaults (0.5 m/s, 4 cm) "
-            "suit a foot body that stays still in stance; an ankle joint moves faster and rises higher while the foot still bears weight, "
-            "so Bandai's and CMU's walks read as 11 and 16% flight and 3 and 0% double support with them, and 0 and 1% flight and 26 and 17% "
-            "double support with these (jogs: 26 to 80% flight).")
-
-
 _STAIRS_MADE = (
     "No real stairs recording was in training (none public could be obtained). The stairs and steps were made from the real level walks of "
     "the shared recordings (`gaitrt_train/stairs.py`, issue 15): each footfall after a level approach of 0.8 to 2 s lands on the next tread "
@@ -179,15 +144,10 @@ STAIRS_METHODS = {  # by the stairs material a run was trained on (`[augment] st
 }
 
 
-def _run_config(metrics: dict, table: str) -> dict:
-    """One table of the config a run's metrics.json recorded ({} for runs from before a table or key)."""
-    return (metrics.get("config") or {}).get(table) or {}
-
-
 def _stairs_method(metrics: dict) -> str:
     """How the run's stairs were made: its config's stairs material (runs from before the
     setting were trained on material 2)."""
-    return STAIRS_METHODS[_run_config(metrics, "augment").get("stairs_material", 2)]
+    return STAIRS_METHODS[run_config(metrics, "augment").get("stairs_material", 2)]
 
 
 def _stairs_lines(stairs: dict, metrics: dict) -> list[str]:
@@ -249,88 +209,6 @@ def _kept_stairs(previous_card: str) -> tuple[list[str], list[str]]:
     return rows, [heading, "", KEPT_STAIRS_NOTE, "", *body, ""]
 
 
-def _starts_text(metrics: dict) -> str:
-    """The walks started from standing and stopped in it, when the run's config made them."""
-    per_walk = _run_config(metrics, "augment").get("starts", 0)
-    if not per_walk:
-        return ""
-    return (f"{per_walk} walk{'s' if per_walk > 1 else ''} per real walk started from standing and stopped in it (`gaitrt_train/starts.py`: "
-            "the speed ramped up from rest and down to it over 0.8 to 1.6 s, the feet side by side while standing 1 to 3 s; almost no shared "
-            "walk starts or stops: they are cut from longer captures); ")
-
-
-def _extra_windows_text(metrics: dict) -> str:
-    """The training's extra windows at a stream's start and after each switch, when the run's config asked for them."""
-    data, answer_from = _run_config(metrics, "data"), _run_config(metrics, "export").get("answer_from")
-    said = []
-    if data.get("start_stride"):
-        said.append(f"a window ending every {data['start_stride']} frames over the first {data.get('start_span_s', 1.0):g} s of every joined and "
-                    f"augmented take, from its first answer{f' (frame {answer_from})' if answer_from else ''}: a stream's start, where most errors of short clips were")
-    if data.get("switch_stride"):
-        said.append(f"a window ending every {data['switch_stride']} frames over the {data.get('switch_span_s', 0.5):g} s after each switch of a joined take")
-    return f"training only, beside the windows every {data.get('stride', 50)} frames: {'; '.join(said)}; " if said else ""
-
-
-def _range(values, default) -> str:
-    low, high = values if values else default
-    return f"{low:g} to {high:g}"
-
-
-def _pace_text(metrics: dict) -> str:
-    """The playback speeds the run's augmentation drew (`speed`, and the still and walking
-    takes' own ranges when its config set them; runs from before a setting had none)."""
-    aug = _run_config(metrics, "augment").get("augmentation") or {}
-    text = f"playback speed {_range(aug.get('speed'), (0.85, 1.2))} (cadence and speed, so speed alone does not make a jog"
-    if aug.get("still_speed"):
-        text += f"; standing and quasi-static takes {_range(aug['still_speed'], None)}: people squat and bend slower than HDM05's actors"
-    if aug.get("walk_speed"):
-        text += f"; takes that only walk and stand {_range(aug['walk_speed'], None)}: a walk is a walk at any pace"
-    return text + ")"
-
-
-def _weight_average_text(metrics: dict) -> str:
-    """The exported weights: an average over the training's last batches, when the run's config asked for it."""
-    train = _run_config(metrics, "train")
-    decay = train.get("weight_average")
-    if not decay:
-        return ""
-    kept = "those of the last epoch" if train.get("schedule") == "cosine" else "those of the epoch with the best validation figure"
-    return (f" The exported weights are an exponential moving average of the trained ones (decay {decay:g} per batch, about "
-            f"{1.0 / (1.0 - decay):.0f} batches; batch-norm statistics averaged alike), {kept}.")
-
-
-def _balance_text(metrics: dict) -> str:
-    """How the training drew its windows, when the run's config balanced them by source."""
-    if _run_config(metrics, "train").get("balance") != "source":
-        return ""
-    power = float(_run_config(metrics, "train").get("balance_power", 1.0))
-    if power != 1.0:
-        return (f" Each epoch's windows were drawn so that within a class each source's windows together were drawn in proportion to their "
-                f"count to the power {1 - power:g} (each class as often as its share; with replacement): a tempered draw, between the "
-                "sources' own shares and equal ones.")
-    return (" Each epoch's windows were drawn so that within a class every source's windows together were drawn as often as another's "
-            "(each class as often as its share; with replacement): the source with the most recordings does not set what a class looks like.")
-
-
-def _jumps_in_place_text(metrics: dict) -> str:
-    """The labeller's jumps in standing and quasi-static clips, if the run's labels had them
-    (`label_rules` 2 on: HDM05's jump shots and jump squats, a Bandai wave with jumps)."""
-    if metrics.get("label_rules", 1) >= 2:
-        return ("; a real jump in a standing or quasi-static clip (a jump shot, a jump squat, a wave with jumps: the pelvis lifted faster "
-                "than 1 m/s at take-off) is `jump`, its crouch and recovery left out")
-    return ""
-
-
-def _mixed_trials_text(metrics: dict) -> str:
-    """How the shipped run's data took CMU's mixed trials (its own config says)."""
-    from .experiment import trained_with_mixed_trials
-
-    if trained_with_mixed_trials(metrics):
-        return ("CMU's `mixed` trials by their rule: navigation as walking, those in one place as standing and quasi-static work with only "
-                "their real jumps (the pelvis lifted faster than 1 m/s at take-off) as `jump`, walks on uneven terrain left out")
-    return "CMU's `mixed` trials are left out"
-
-
 def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None,
          stairs_runs: Path | None = None, stairs_people: Path | None = None, *, delay: Path | None = None, delay_model: Path | None = None,
          invariance: Path | None = None, other_seeds: tuple[Path, ...] = (), kept_stairs: str | None = None) -> str:
@@ -357,20 +235,20 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
     lines = [
         "# gaitrt bundled models", "",
         "| file | engine | architecture | parameters |", "|---|---|---|---|",
-        f"| gaitrt-streaming.onnx | streaming (default) | causal TCN, channels {stream['architecture']['channels']}, kernel {stream['architecture']['kernel']}, causal SE and pooling over the last {stream['architecture']['context']} frames{_head_and_inputs(stream)} | {stream['parameters']:,} |",
+        f"| gaitrt-streaming.onnx | streaming (default) | causal TCN, channels {stream['architecture']['channels']}, kernel {stream['architecture']['kernel']}, causal SE and pooling over the last {stream['architecture']['context']} frames{head_and_inputs(stream)} | {stream['parameters']:,} |",
         "| gaitrt-streaming.offline.onnx | (the streaming model's offline graph: `Classifier.classify`, `gaitrt classify`) | the same weights over many frames per call, its state carried across calls; tied to the streaming file by the weights' SHA-256 | (the same) |",
-        f"| gaitrt-window.onnx | window | the paper's TCN, channels {window['architecture']['channels']}, kernel {window['architecture']['kernel']}, window {window['architecture']['context']}{_head_and_inputs(window)} | {window['parameters']:,} |",
+        f"| gaitrt-window.onnx | window | the paper's TCN, channels {window['architecture']['channels']}, kernel {window['architecture']['kernel']}, window {window['architecture']['context']}{head_and_inputs(window)} | {window['parameters']:,} |",
     ]
     lines += kept_rows
     if stairs_runs is not None:
         stairs_window = json.loads((stairs_runs / "recording" / "tcn" / "metrics.json").read_text())
         stairs_stream = json.loads((stairs_runs / "recording" / streaming_run / "metrics.json").read_text())
-        lines += [f"| gaitrt-stairs-streaming.onnx (+ .offline.onnx) | streaming, `--label-set stairs` | the streaming TCN, channels {stairs_stream['architecture']['channels']}, with the stairs classes{_head_and_inputs(stairs_stream)} | {stairs_stream['parameters']:,} |",
-                  f"| gaitrt-stairs-window.onnx | window, `--label-set stairs --engine window` | the window TCN, channels {stairs_window['architecture']['channels']}, with the stairs classes{_head_and_inputs(stairs_window)} | {stairs_window['parameters']:,} |"]
+        lines += [f"| gaitrt-stairs-streaming.onnx (+ .offline.onnx) | streaming, `--label-set stairs` | the streaming TCN, channels {stairs_stream['architecture']['channels']}, with the stairs classes{head_and_inputs(stairs_stream)} | {stairs_stream['parameters']:,} |",
+                  f"| gaitrt-stairs-window.onnx | window, `--label-set stairs --engine window` | the window TCN, channels {stairs_window['architecture']['channels']}, with the stairs classes{head_and_inputs(stairs_window)} | {stairs_window['parameters']:,} |"]
     if classical is not None:
         lines.append("| gaitrt-classical.npz | classical | weighted KNN (k=10, 1/d^2) on GA-selected stride parameters | - |")
     lines += [
-        "", label_set + _timing_text(stream) + " "
+        "", label_set + timing_text(stream) + " "
         f"Feature version {gaitrt.FEATURE_VERSION}, in **body units** (`FeatureConfig(units=\"body\")`, recorded in the file and applied by the runtime): "
         "lengths over a leg length that the stream itself gives (the pelvis height over the feet, followed up fast and down only slowly while upright), "
         "speeds over sqrt(g L), rates times sqrt(L / g), accelerations over g, the feet's height below the base as a share of that leg and their "
@@ -387,19 +265,19 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         *(_stairs_lines(stairs_result, window) if climbs else kept_sections or _beside_lines(folds, stairs_folds, stairs_result, stairs_window) if beside else []),
         "## Training data and licences", "", SOURCES, "",
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
-        f"({_mixed_trials_text(window)}; kicks are left out; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`; "
+        f"({mixed_trials_text(window)}; kicks are left out; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`; "
         "in jump trials the figures below count only the jump itself as `jump`, from 0.2 s before take-off to 0.3 s after landing (the "
         "flight: both feet off the ground, found with the extractor's default contact thresholds), the crouch, walk-up and recovery left out; "
         "in quasi-static clips, where the pelvis stands still, upright and level before, after or while reaching or aiming, too: three rigid "
-        "bodies cannot tell that from Bandai's standing gestures" + _jumps_in_place_text(window) + ").", "",
+        "bodies cannot tell that from Bandai's standing gestures" + jumps_in_place_text(window) + ").", "",
         "Training material (`export/configs/people.toml`): every labelled real recording; joined takes of one performer's clips (8 per performer: "
-        "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); " + _starts_text(window) + _extra_windows_text(window) + "two augmented copies of "
+        "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); " + starts_text(window) + extra_windows_text(window) + "two augmented copies of "
         "every take, real, joined and made (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "
-        "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, " + _pace_text(window) + ", "
+        "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, " + pace_text(window) + ", "
         "a quarter of the copies played backwards (backward walks), half of them mirrored (the feet swapped: no class has a side, the sources' "
         "turns and side steps do), input rate 30 to 240 Hz, "
-        "noise up to 2 mm, short occlusion gaps)." + _weight_average_text(window) + _balance_text(window), "",
-        f"Extractor settings: {_settings_line()}", "",
+        "noise up to 2 mm, short occlusion gaps)." + weight_average_text(window) + balance_text(window), "",
+        f"Extractor settings: {settings_line()}", "",
         "## Window-level tables", "",
         "| model | split | train loss | val loss | accuracy | precision | recall | F1 | MCC |", "|---|---|---|---|---|---|---|---|---|",
         *[row(m) for m in honest], *[row(m) for m in leaky], "",
@@ -422,6 +300,6 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "## Why these", "",
         "The streaming TCN is the default engine: it meets the per-frame budget at 240 Hz input with one new column per layer per frame "
         "(see the README's runtime figures). Widths 32/64/128 (not the paper's 128/256/512) keep training on this 2-core machine to minutes per "
-        "model and a frame's inference well under 1 ms." + _departures(stream),
+        "model and a frame's inference well under 1 ms." + departures(stream),
     ]
     return "\n".join(lines) + "\n"

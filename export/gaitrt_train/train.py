@@ -104,7 +104,7 @@ class TrainSettings:
     # of its count, a tempered draw as in multilingual sampling, Conneau et al. 2020; 0: as
     # without balance). Why: with equal shares Bandai's standing, 85 to 96% of the standing
     # windows, is drawn a third of the time, and every draw of that recipe measured reads
-    # Bandai's standing gestures as quasi-static work more often (README, "Where it is behind").
+    # Bandai's standing gestures as quasi-static work more often (docs/experiments.md, "A tempered draw by source").
     balance_power: float = 1.0
     extra: dict = field(default_factory=dict)
 
