@@ -10,7 +10,8 @@
 2. Mode-switch detection delay: joined real clips (below) and the SIMULATED walker's exact
    switches; median and p90 in ms beside the literature's 300 to 650 ms; false switches per
    minute, and on the joined clips which source clip and which misread each false switch was
-   (`false_switches_by_clip` in the JSON). `--holds` gives them for each hysteresis hold (a model's probabilities once, the
+   (`false_switches_by_clip` in the JSON), and what the first 1.5 s after each kind of switch are read as
+   (`first_1_5_s_read_as`: a walk from standing read as jogging is a robot told to jog). `--holds` gives them for each hysteresis hold (a model's probabilities once, the
    runtime's tracker replayed with each hold): how many false switches are flicker that a
    longer hold removes, and what each frame of hold costs in delay.
 3. Accuracy: the tables of `gaitrt train` (runs folder) and of the classical baseline.
@@ -112,11 +113,34 @@ def false_switches_by_clip(rec: gaitrt.Recording, modes: list[str], truth: np.nd
     return out
 
 
+def reads_after_switches(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[int], span_s: float = 1.5) -> dict[str, dict[str, int]]:
+    """What each kind of true switch ("stand -> walk") is read as over its first `span_s`
+    (frames by reported mode). The median delay hides a kind of switch that is told late or
+    wrongly (a walk from standing read as jogging: a robot told to jog); this shows it."""
+    out: dict[str, dict[str, int]] = {}
+    for k in switches:
+        before = next((truth[j] for j in range(k - 1, -1, -1) if truth[j] != UNLABELLED), None)
+        counts = out.setdefault(f"{before} -> {truth[k]}", {})
+        for j in range(k, len(modes)):
+            if t[j] - t[k] >= span_s:
+                break
+            counts[modes[j]] = counts.get(modes[j], 0) + 1
+    return out
+
+
+def _shares(counts: dict[str, dict[str, int]]) -> dict[str, dict[str, float]]:
+    return {kind: {m: n / sum(c.values()) for m, n in sorted(c.items(), key=lambda kv: -kv[1])} for kind, c in sorted(counts.items())}
+
+
 def scored_delays(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[list[str]], classes: list[str]) -> dict:
     """The delays and false switches of each recording's reported modes, summed up."""
-    all_delays, false, minutes, missed, by_clip = [], 0, 0.0, 0, {}
+    all_delays, false, minutes, missed, by_clip, after = [], 0, 0.0, 0, {}, {}
     for (rec, truth), reported in zip(recs, modes):
         switches = true_switches(truth, classes)
+        for kind, counts in reads_after_switches(reported, rec.t, truth, switches).items():
+            total = after.setdefault(kind, {})
+            for mode, n in counts.items():
+                total[mode] = total.get(mode, 0) + n
         d, f = delays(reported, rec.t, truth, switches)
         all_delays += [x for x in d if x is not None]
         missed += sum(x is None for x in d)
@@ -126,6 +150,7 @@ def scored_delays(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[l
             by_clip[key] = by_clip.get(key, 0) + n
     ms = np.array(all_delays) * 1e3
     out = {"switches": len(all_delays) + missed, "detected": len(all_delays), "median_ms": float(np.median(ms)) if len(ms) else None, "p90_ms": float(np.percentile(ms, 90)) if len(ms) else None, "false_switches_per_min": false / max(minutes, 1e-9), "delays_ms": ms.tolist()}
+    out["first_1_5_s_read_as"] = _shares(after)
     if by_clip:
         out["false_switches_by_clip"] = dict(sorted(by_clip.items(), key=lambda kv: (-kv[1], kv[0])))
     return out
@@ -251,6 +276,8 @@ def run_all_delays(quick: bool, model: Path | None = None) -> dict:
             r = run_delays(engine, recs, model)
             out[f"{engine}, {source}"] = r
             print(f"delay {engine:9s} {source:20s}: median {_ms(r['median_ms'])} ms, p90 {_ms(r['p90_ms'])} ms, {r['detected']}/{r['switches']} detected, {r['false_switches_per_min']:.2f} false switches/min")
+            print("      first 1.5 s after each kind of switch read as: " + "; ".join(
+                f"{kind} " + " ".join(f"{m} {v:.0%}" for m, v in list(shares.items())[:3]) for kind, shares in r["first_1_5_s_read_as"].items()))
             if r.get("false_switches_by_clip"):
                 print("      most false switches: " + ", ".join(f"{key} ({n})" for key, n in list(r["false_switches_by_clip"].items())[:4]))
     return out

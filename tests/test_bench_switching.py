@@ -13,7 +13,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
 
 from bench_switching import cusum_modes, held_modes, split_of  # noqa: E402
-from suite import delays, false_switches, false_switches_by_clip, true_switches  # noqa: E402
+from suite import delays, false_switches, false_switches_by_clip, reads_after_switches, scored_delays, true_switches  # noqa: E402
 
 CLASSES = ["stand", "walk", "jog"]
 
@@ -51,6 +51,24 @@ def test_false_switches_are_named_by_the_clip_they_fall_in_and_what_was_read():
     assert false_switches_by_clip(rec, modes, truth, switches) == {"a.bvh: stand -> quasi-static": 1, "b.bvh: walk -> jog": 1}
     rec.metadata.clear()  # a recording that is no join: nothing to name
     assert false_switches_by_clip(rec, modes, truth, switches) == {}
+
+
+def test_each_kind_of_switch_is_read_over_its_first_one_and_a_half_seconds():
+    import gaitrt
+
+    t = np.arange(600) / 100.0
+    truth = np.array(["stand"] * 200 + [""] * 10 + ["walk"] * 190 + ["stand"] * 200, dtype=object)
+    modes = ["stand"] * 200 + ["jog"] * 60 + ["walk"] * 340  # the walk from standing told as jogging at first
+    modes[400:600] = ["walk"] * 50 + ["stand"] * 150  # the stop told 0.5 s late
+    switches = true_switches(truth, CLASSES)
+    assert switches == [210, 400]
+    reads = reads_after_switches(modes, t, truth, switches)
+    assert reads == {"stand -> walk": {"jog": 50, "walk": 100}, "walk -> stand": {"walk": 50, "stand": 100}}  # the undecided frames passed over
+    zeros = np.zeros((600, 3))
+    rec = gaitrt.Recording(t, zeros, zeros, zeros, None, np.ones((600, 3), bool), 100.0)
+    summed = scored_delays([(rec, truth), (rec, truth)], [modes, modes], CLASSES)["first_1_5_s_read_as"]
+    assert summed["stand -> walk"] == {"walk": 2 / 3, "jog": 1 / 3}  # shares over both recordings, most read first
+    assert list(summed["walk -> stand"]) == ["stand", "walk"]
 
 
 def test_the_change_detector_switches_sooner_on_stronger_evidence_and_the_hold_after_its_frames():

@@ -76,6 +76,12 @@ def test_the_model_cards_delays_and_simulator_figures_come_from_the_benchmarks_r
     text = card(runs, None, "streaming", None, None, delay=tmp_path / "delay.json", delay_model=tmp_path / "delay-model.json", invariance=tmp_path / "invariance.json")
     assert "fold `source-x` (people never seen) 0.80 / 1.70 s" in text and "0.40 / 0.90 s and 0.50 false switches" in text and "1.20 / 2.50 s (38 of 40 detected)" in text
     assert "stand 100%, squat 10% to 30%" in text and "agrees on 70% of answered frames, random builds (seeds 0 to 9) 60% to 69%" in text
+    assert "read as jogging" not in text  # results from before the suite measured it
+    reads = {"stand -> walk": {"walk": 0.6, "jog": 0.3, "stand": 0.1}}
+    (tmp_path / "delay.json").write_text(json.dumps({"delay": {"streaming, joined real clips": {**switch(400, 900), "first_1_5_s_read_as": reads},
+                                                                "streaming, SIMULATED switches": {**switch(1200, 2500), "first_1_5_s_read_as": {"stand -> walk": {"walk": 1.0}}}}}))
+    text = card(runs, None, "streaming", None, None, delay=tmp_path / "delay.json")
+    assert "The first 1.5 s of a walk from standing are read as jogging on 30% of frames (joined real clips) and 0% (SIMULATED)" in text
 
 
 def test_the_model_card_gives_the_folds_of_other_seeds_beside_its_own(tmp_path):

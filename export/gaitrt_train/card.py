@@ -111,7 +111,19 @@ def _delay_line(delay: dict, delay_model: dict) -> str:
                  f"{m['false_switches_per_min']:.1f} false switches per minute; ")
     real, simulated = "streaming, joined real clips", "streaming, SIMULATED switches"
     return line + (f"the shipped streaming model, which trained on most of those recordings, {s(real)} and {d[real]['false_switches_per_min']:.2f} "
-                   f"false switches per minute; on SIMULATED switches {s(simulated)} ({d[simulated]['detected']} of {d[simulated]['switches']} detected).")
+                   f"false switches per minute; on SIMULATED switches {s(simulated)} ({d[simulated]['detected']} of {d[simulated]['switches']} detected)."
+                   + _onset_text(d[real], d[simulated]))
+
+
+def _onset_text(real: dict, simulated: dict) -> str:
+    """How much of a walk's first 1.5 s from standing the streaming model reads as jogging
+    (the suite's `first_1_5_s_read_as`; results from before it lack it): the median delay hides it."""
+    kind = "stand -> walk"
+    shares = [r.get("first_1_5_s_read_as", {}).get(kind) for r in (real, simulated)]
+    if not all(shares):
+        return ""
+    return (" The first 1.5 s of a walk from standing are read as jogging on {:.0%} of frames (joined real clips) and {:.0%} (SIMULATED): "
+            "a robot told to jog for a moment as its operator sets off.").format(*(sh.get("jog", 0.0) for sh in shares))
 
 
 def _simulator_line(invariance: dict) -> str:
