@@ -25,6 +25,24 @@ def machine() -> dict:
     return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()}
 
 
+def result_name(base: str, quick: bool, runs_matching: str = "*/*") -> str:
+    """A results name for a benchmark over a runs folder: `base`, `-quick`, and the runs
+    pattern when it is not every run (one pattern's results never overwrite another's)."""
+    pattern = "" if runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in runs_matching)
+    return base + ("-quick" if quick else "") + pattern
+
+
+def held_out_takes(metrics: dict) -> list:
+    """The shared takes of the people a run's split held out (its test recordings), over the
+    clips the run's split was made over. Needs the training extra (./export)."""
+    from gaitrt_train.data import shared_clips, shared_takes
+    from gaitrt_train.experiment import real_split, trained_with_mixed_trials
+
+    mixed = trained_with_mixed_trials(metrics)
+    clips, takes = shared_clips(DATA, 120.0, mixed_trials=mixed), {t.name: t for t in shared_takes(DATA, 120.0, mixed_trials=mixed)}
+    return [takes[clips[k].name] for k in real_split(metrics["split"], clips, 0)[2]]
+
+
 def write(name: str, result: dict) -> Path:
     RESULTS.mkdir(parents=True, exist_ok=True)
     path = RESULTS / f"{name}.json"

@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import DATA, RESULTS, write
+from _common import DATA, RESULTS, result_name, write
 from gaitrt.frames import recording_frames, resample_recording
 from gaitrt.labelling import entries_by_name, read_entry
 from gaitrt.labels import STAIRS_CLASSES as STAIRS, UNLABELLED
@@ -198,7 +198,7 @@ def main() -> None:
         named = m["split"].startswith(("group:", "groups:", "actor:", "source:"))
         return shared_clips(DATA, 120.0, mixed_trials=trained_with_mixed_trials(m) or (args.with_mixed_trials and named))
 
-    name = args.name or ("people-quick" if args.quick else "people") + ("" if args.runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in args.runs_matching))
+    name = args.name or result_name("people", args.quick, args.runs_matching)
     out = RESULTS / name  # the figures beside their results: one bench never overwrites another's
     out.mkdir(parents=True, exist_ok=True)
     results = {}

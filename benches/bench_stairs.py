@@ -33,7 +33,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import DATA, write
+from _common import held_out_takes, result_name, write
 from bench_people import recording_modes, score
 from gaitrt.labels import STAIRS_CLASSES as STAIRS, UNLABELLED
 from gaitrt.model import bundled_model_for, load_model
@@ -113,8 +113,7 @@ def _scores(takes: list[tuple], take_modes: list[np.ndarray], classes: list[str]
 
 
 def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool, places: tuple[str, ...] = ("walk",), material: int | None = None) -> dict:
-    from gaitrt_train.data import shared_clips, shared_takes, stair_takes
-    from gaitrt_train.experiment import real_split, trained_with_mixed_trials
+    from gaitrt_train.data import stair_takes
     from gaitrt_train.stairs import DEFAULT_MATERIAL
 
     material = DEFAULT_MATERIAL if material is None else material
@@ -127,10 +126,7 @@ def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool, places: tu
         model = load_model(metrics_path.parent / Path(m["onnx"]).name)
         if not set(STAIRS) <= set(model.info.classes):
             continue
-        mixed = trained_with_mixed_trials(m)  # the clips the run's split was made over
-        clips, takes = shared_clips(DATA, 120.0, mixed_trials=mixed), {t.name: t for t in shared_takes(DATA, 120.0, mixed_trials=mixed)}
-        held = [takes[clips[k].name] for k in real_split(m["split"], clips, 0)[2]]
-        made = stair_takes(held, 2, 1, np.random.default_rng(SEED), places, material)
+        made = stair_takes(held_out_takes(m), 2, 1, np.random.default_rng(SEED), places, material)
         if quick:
             made = made[::5]
         if not made:
@@ -194,7 +190,7 @@ def main() -> None:
         report(f"SIMULATED, {path.name}", result["simulated"])
     else:
         print(f"{path}: no stairs classes ({', '.join(model.info.classes)}): no simulated stairs scored")
-    name = args.name or "stairs" + ("-quick" if args.quick else "") + ("" if args.runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in args.runs_matching))
+    name = args.name or result_name("stairs", args.quick, args.runs_matching)
     print(f"wrote {write(name, result)}")
 
 

@@ -8,7 +8,7 @@ pelvis runs ahead of its first steps. So for every run of a `gaitrt train` folde
 walks of the people its fold held out are made to start from standing and stop in it
 (`gaitrt_train.starts`: speed ramps of 0.8 to 1.6 s, the first steps short, the feet side by
 side standing; this benchmark's own seed, so other starts than any the training made) and
-scored as `suite.py` scores switches: delay to the walk and back to standing (median, p90),
+scored as the suite scores switches (`switch_scores.py`): delay to the walk and back to standing (median, p90),
 false switches per minute, and what the first 1.5 s after each switch are read as.
 
 The maker is the one that `[augment] starts` trains with (on other people): a model trained
@@ -28,29 +28,25 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import DATA, write
+from _common import held_out_takes, result_name, write
 from bench_people import recording_modes
 from gaitrt.model import load_model
 from gaitrt.runtime.engines import DEFAULT_HOP
-from suite import scored_delays
+from switch_scores import reads_text, scored_delays
 
 SEED = 2027  # not the training's (its starts draw from [seed, 1]): other starts than any trained on
 
 
 def held_out_starts(metrics: dict) -> list:
     """The starts and stops made from the walks of the people `metrics`' run held out."""
-    from gaitrt_train.data import shared_clips, shared_takes, start_stop_takes
-    from gaitrt_train.experiment import real_split, trained_with_mixed_trials
+    from gaitrt_train.data import start_stop_takes
 
-    mixed = trained_with_mixed_trials(metrics)  # the clips the run's split was made over
-    clips, takes = shared_clips(DATA, 120.0, mixed_trials=mixed), {t.name: t for t in shared_takes(DATA, 120.0, mixed_trials=mixed)}
-    held = [takes[clips[k].name] for k in real_split(metrics["split"], clips, 0)[2]]
-    return start_stop_takes(held, 1, np.random.default_rng(SEED))
+    return start_stop_takes(held_out_takes(metrics), 1, np.random.default_rng(SEED))
 
 
 def scored_starts(made: list, model) -> dict:
     """Made starts and stops (`gaitrt_train.data.Take`s) read through the runtime, scored as
-    `suite.py` scores switches."""
+    the suite scores switches."""
     recs = [(t.recording, np.asarray(t.labels, dtype=object)) for t in made]
     return scored_delays(recs, [recording_modes(rec, model, DEFAULT_HOP) for rec, _ in recs], model.info.classes)
 
@@ -68,9 +64,8 @@ def run(runs: Path, pattern: str, quick: bool) -> dict:
         r = scored_starts(made, load_model(metrics_path.parent / Path(m["onnx"]).name))
         r.update(model=m["model"], split=m["split"], takes=len(made), walkers=sorted({t.group for t in made}))
         out[f"{m['split']}/{m['model']}"] = r
-        reads = "; ".join(f"{kind}: " + " ".join(f"{k} {v:.0%}" for k, v in list(shares.items())[:3]) for kind, shares in r["first_1_5_s_read_as"].items())
         print(f"{m['split']:40s} {m['model']:24s} {len(made)} takes  median {r['median_ms']:.0f} ms  p90 {r['p90_ms']:.0f} ms  "
-              f"{r['detected']}/{r['switches']} detected  {r['false_switches_per_min']:.2f} false switches/min\n{'':65s} first 1.5 s read as: {reads}")
+              f"{r['detected']}/{r['switches']} detected  {r['false_switches_per_min']:.2f} false switches/min\n{'':65s} first 1.5 s read as: {reads_text(r)}")
     return out
 
 
@@ -82,7 +77,7 @@ def main() -> None:
     ap.add_argument("--name", help="results/NAME.json (default: starts, with the pattern when one is given)")
     args = ap.parse_args()
     result = {"seed": SEED, "runs": str(args.runs), "held_out_walkers": run(args.runs, args.runs_matching, args.quick)}
-    name = args.name or "starts" + ("-quick" if args.quick else "") + ("" if args.runs_matching == "*/*" else "-" + "".join(c if c.isalnum() else "_" for c in args.runs_matching))
+    name = args.name or result_name("starts", args.quick, args.runs_matching)
     print(f"wrote {write(name, result)}")
 
 

@@ -13,7 +13,7 @@ Those probabilities are then read by each decision rule:
 - CUSUM (Page 1954): per class the running sum of its log-probability over the current
   mode's, each frame's term clipped at +-c and the sum floored at 0; a switch when a sum
   reaches h, every sum reset then.
-Scored as `suite.py` scores the delays (median and p90 from each true switch, false switches
+Scored as `suite.py` scores the delays (`switch_scores.py`) (median and p90 from each true switch, false switches
 per minute). Writes results/NAME.json (NAME: switching).
 """
 
@@ -32,7 +32,7 @@ from gaitrt.labels import UNLABELLED
 from gaitrt.model import load_model
 from gaitrt.runtime import Classifier
 from gaitrt.runtime.events import UNKNOWN, ModeTracker
-from suite import scored_delays
+from switch_scores import scored_delays
 
 DEV_FOLDS = ("group-bd", "group-bk", "group-dg", "folds-cmu_subsets-0-2", "folds-cmu_subsets-1-2")
 HOLDS = (1, 6, 12, 18, 24)
@@ -119,7 +119,7 @@ def cusum_modes(probs: np.ndarray, answered: np.ndarray, classes: list[str], cli
 
 
 def scored(traces: list[tuple], modes_of, classes: list[str]) -> dict:
-    """`suite.scored_delays` of one decision rule over every trace."""
+    """`switch_scores.scored_delays` of one decision rule over every trace."""
     return scored_delays([(rec, truth) for rec, truth, *_ in traces], [modes_of(p, a, rec.t) for rec, _, p, a in traces], classes)
 
 

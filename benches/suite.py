@@ -49,112 +49,13 @@ from gaitrt.model import BUNDLED, bundled_model_path, load_model
 from gaitrt.runtime import Classifier
 from gaitrt.runtime.events import DEFAULT_HOLD, ModeTracker
 from gaitrt.simulate import Realism, simulate
+from switch_scores import reads_text, scored_delays
 
 PUBLISHED = {"classical_recognition_ms": 89.0, "literature_delay_ms": [300.0, 650.0]}
 ENGINES = BUNDLED
 
 
-# --- detection delay ---------------------------------------------------------------------
-
-def true_switches(truth: np.ndarray, classes: list[str]) -> list[int]:
-    """Frames where the truth becomes a class other than the last decided one (undecided
-    frames, the empty label, between them are passed over)."""
-    out, last = [], None
-    for k, label in enumerate(truth):
-        if label == UNLABELLED:
-            continue
-        if last is not None and label != last and label in classes:
-            out.append(k)
-        last = label
-    return out
-
-
-def delays(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[int], keep_s: float = 0.5) -> tuple[list[float], int]:
-    """Delay (s) from each true switch to the first frame reporting the new mode and keeping
-    it for `keep_s` (or to the segment's end: the truth's next other decided class); None
-    when never. Also false switches: reported changes to a mode that is not the truth there,
-    where the truth is decided, outside 1.5 s after a true switch."""
-    out = []
-    for k in switches:
-        new = truth[k]
-        end = next((j for j in range(k + 1, len(truth)) if truth[j] not in (new, UNLABELLED)), len(truth))
-        found = None
-        for j in range(k, end):
-            if modes[j] == new:
-                stay = j
-                while stay < end and modes[stay] == new and t[stay] - t[j] < keep_s:
-                    stay += 1
-                if stay == end or t[stay] - t[j] >= keep_s:
-                    found = t[j] - t[k]
-                    break
-        out.append(found)
-    return out, len(false_switches(modes, t, truth, switches))
-
-
-def false_switches(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[int]) -> list[int]:
-    """The frames of `delays`' false switches: a reported change to a mode that is not the
-    truth there, where the truth is decided, outside 1.5 s after a true switch."""
-    return [j for j in range(1, len(modes))
-            if modes[j] != modes[j - 1] and modes[j] not in ("unknown", truth[j]) and truth[j] != UNLABELLED
-            and not any(0 <= t[j] - t[k] < 1.5 for k in switches)]
-
-
-def false_switches_by_clip(rec: gaitrt.Recording, modes: list[str], truth: np.ndarray, switches: list[int]) -> dict[str, int]:
-    """A joined recording's false switches by the source clip they fell in (`labelled_join`'s
-    names and seam) and by what was read: "clip: truth -> mode". Which real clips and which
-    misreads make the figure (session 27's look at it found slow walks read as standing)."""
-    clips, seam = rec.metadata.get("clips"), rec.metadata.get("seam_frame")
-    out: dict[str, int] = {}
-    if not clips:
-        return out
-    for j in false_switches(modes, rec.t, truth, switches):
-        key = f"{clips[0] if j < seam else clips[1]}: {truth[j]} -> {modes[j]}"
-        out[key] = out.get(key, 0) + 1
-    return out
-
-
-def reads_after_switches(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[int], span_s: float = 1.5) -> dict[str, dict[str, int]]:
-    """What each kind of true switch ("stand -> walk") is read as over its first `span_s`
-    (frames by reported mode). The median delay hides a kind of switch that is told late or
-    wrongly (a walk from standing read as jogging: a robot told to jog); this shows it."""
-    out: dict[str, dict[str, int]] = {}
-    for k in switches:
-        before = next((truth[j] for j in range(k - 1, -1, -1) if truth[j] != UNLABELLED), None)
-        counts = out.setdefault(f"{before} -> {truth[k]}", {})
-        for j in range(k, len(modes)):
-            if t[j] - t[k] >= span_s:
-                break
-            counts[modes[j]] = counts.get(modes[j], 0) + 1
-    return out
-
-
-def _shares(counts: dict[str, dict[str, int]]) -> dict[str, dict[str, float]]:
-    return {kind: {m: n / sum(c.values()) for m, n in sorted(c.items(), key=lambda kv: -kv[1])} for kind, c in sorted(counts.items())}
-
-
-def scored_delays(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[list[str]], classes: list[str]) -> dict:
-    """The delays and false switches of each recording's reported modes, summed up."""
-    all_delays, false, minutes, missed, by_clip, after = [], 0, 0.0, 0, {}, {}
-    for (rec, truth), reported in zip(recs, modes):
-        switches = true_switches(truth, classes)
-        for kind, counts in reads_after_switches(reported, rec.t, truth, switches).items():
-            total = after.setdefault(kind, {})
-            for mode, n in counts.items():
-                total[mode] = total.get(mode, 0) + n
-        d, f = delays(reported, rec.t, truth, switches)
-        all_delays += [x for x in d if x is not None]
-        missed += sum(x is None for x in d)
-        false += f
-        minutes += rec.duration_s / 60
-        for key, n in false_switches_by_clip(rec, reported, truth, switches).items():
-            by_clip[key] = by_clip.get(key, 0) + n
-    ms = np.array(all_delays) * 1e3
-    out = {"switches": len(all_delays) + missed, "detected": len(all_delays), "median_ms": float(np.median(ms)) if len(ms) else None, "p90_ms": float(np.percentile(ms, 90)) if len(ms) else None, "false_switches_per_min": false / max(minutes, 1e-9), "delays_ms": ms.tolist()}
-    out["first_1_5_s_read_as"] = _shares(after)
-    if by_clip:
-        out["false_switches_by_clip"] = dict(sorted(by_clip.items(), key=lambda kv: (-kv[1], kv[0])))
-    return out
-
+# --- detection delay (the measures: switch_scores.py) --------------------------------
 
 def run_delays(engine: str, recs: list[tuple[gaitrt.Recording, np.ndarray]], path: Path | None = None) -> dict:
     model = load_model(path or bundled_model_path(ENGINES[engine]))
@@ -276,8 +177,7 @@ def run_all_delays(quick: bool, model: Path | None = None) -> dict:
             r = run_delays(engine, recs, model)
             out[f"{engine}, {source}"] = r
             print(f"delay {engine:9s} {source:20s}: median {_ms(r['median_ms'])} ms, p90 {_ms(r['p90_ms'])} ms, {r['detected']}/{r['switches']} detected, {r['false_switches_per_min']:.2f} false switches/min")
-            print("      first 1.5 s after each kind of switch read as: " + "; ".join(
-                f"{kind} " + " ".join(f"{m} {v:.0%}" for m, v in list(shares.items())[:3]) for kind, shares in r["first_1_5_s_read_as"].items()))
+            print("      first 1.5 s after each kind of switch read as: " + reads_text(r))
             if r.get("false_switches_by_clip"):
                 print("      most false switches: " + ", ".join(f"{key} ({n})" for key, n in list(r["false_switches_by_clip"].items())[:4]))
     return out

@@ -1,4 +1,4 @@
-"""The delay benchmarks' own measures (benches/suite.py, benches/bench_switching.py): a true
+"""The delay benchmarks' own measures (benches/switch_scores.py, benches/bench_switching.py): a true
 switch passes over undecided frames, a reported change where the truth is undecided is not
 a false switch, and the change detector studied beside the hold switches sooner the stronger
 the evidence."""
@@ -13,7 +13,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
 
 from bench_switching import cusum_modes, held_modes, split_of  # noqa: E402
-from suite import delays, false_switches, false_switches_by_clip, reads_after_switches, scored_delays, true_switches  # noqa: E402
+from switch_scores import delays, false_switches, false_switches_by_clip, reads_after_switches, scored_delays, true_switches  # noqa: E402
 
 CLASSES = ["stand", "walk", "jog"]
 
