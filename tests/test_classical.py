@@ -133,3 +133,39 @@ def test_the_bundled_classical_model_runs_from_the_api_and_the_command_line(tmp_
     with open(out) as f:
         rows = list(csv.DictReader(f))
     assert rows[-1]["mode"] in c.classes and "latency_ms" in rows[0]
+
+
+def test_the_classical_baseline_is_scored_on_groups_it_never_saw():
+    pytest.importorskip("sklearn")  # the training extra's classical models
+    from types import SimpleNamespace
+
+    from gaitrt_train.classical_experiment import held_out_markdown, leave_group_out
+
+    rng = np.random.default_rng(3)
+    clips = [SimpleNamespace(group=g, source="hdm05_subset") for g in ("bd", "bk", "dg") for _ in range(4)]
+    clip_of = np.repeat(np.arange(len(clips)), 20)
+    y = np.tile(np.repeat([0, 1], 10), len(clips))  # every clip walks and jogs
+    x = rng.normal(size=(len(y), 5))
+    x[:, 1] += 6.0 * y  # one parameter tells jogging from walking
+    x[clip_of >= 8, 4] += 50.0  # and actor dg's strides sit elsewhere on a useless one
+    folds = leave_group_out(x, y, clip_of, clips, ["jog", "walk"], folds=("group:bd", "group:dg", "group:nobody"), population=10, generations=3)
+    assert list(folds) == ["group:bd", "group:dg"]  # a fold with no strides is left out
+    assert folds["group:dg"]["test_strides"] == 80 and folds["group:dg"]["train_strides"] == 160
+    assert len(folds["group:bd"]["models"]) == 13  # the 12 models and the GA-selected weighted KNN, fitted on the other actors
+    assert folds["group:dg"]["ga_selected"]  # chosen on the other actors' strides
+    assert folds["group:bd"]["models"]["linear SVM"]["macro_f1"] > 0.95
+    table = "\n".join(held_out_markdown(folds))
+    assert "| linear SVM |" in table and "group:dg (80 strides)" in table
+
+
+def test_the_coarse_knn_fits_a_fold_with_fewer_strides_than_its_neighbours():
+    pytest.importorskip("sklearn")  # the training extra's classical models
+    from gaitrt_train.classical import model_zoo
+    from gaitrt_train.classical_experiment import _table1_row
+
+    # `classical_cli --quick` failed here: the coarse KNN's 100 neighbours in a 60-stride training set
+    rng = np.random.default_rng(4)
+    y = np.repeat([0, 1], 30)
+    x = rng.normal(size=(60, 3)) + y[:, None] * 2.0
+    row = _table1_row(model_zoo(3)["coarse KNN"], x, y, x[::6], y[::6], ["jog", "walk"])
+    assert 0.0 <= row["test"]["accuracy"] <= 1.0

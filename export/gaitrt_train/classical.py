@@ -48,14 +48,25 @@ def model_zoo(n_features: int) -> dict:
     }
 
 
-def cv_error(model, x: np.ndarray, y: np.ndarray, folds: int = 10, seed: int = 0) -> float:
-    counts = np.bincount(y)
-    folds = max(2, min(folds, int(counts[counts > 0].min())))
+def sized(model, n_fit: int):
+    """A fresh copy of `model` that can fit `n_fit` strides: a KNN asks for at most
+    n_fit - 1 neighbours (the coarse KNN's 100 exceed a small fold's strides)."""
     model = clone(model)
     if isinstance(model, KNeighborsClassifier):
-        model.set_params(n_neighbors=min(model.n_neighbors, max(1, int(len(y) * (folds - 1) / folds) - 1)))
+        model.set_params(n_neighbors=min(model.n_neighbors, max(1, n_fit - 1)))
+    return model
+
+
+def cv_folds(y: np.ndarray, folds: int = 10) -> int:
+    """`folds`, or fewer when the rarest class has fewer strides than that."""
+    counts = np.bincount(y)
+    return max(2, min(folds, int(counts[counts > 0].min())))
+
+
+def cv_error(model, x: np.ndarray, y: np.ndarray, folds: int = 10, seed: int = 0) -> float:
+    folds = cv_folds(y, folds)
     cv = StratifiedKFold(folds, shuffle=True, random_state=seed)
-    return 1.0 - float(np.mean(cross_val_score(model, x, y, cv=cv)))
+    return 1.0 - float(np.mean(cross_val_score(sized(model, int(len(y) * (folds - 1) / folds)), x, y, cv=cv)))
 
 
 @dataclass

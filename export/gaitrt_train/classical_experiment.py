@@ -1,6 +1,9 @@
-"""The classical baseline's tables: the second reference's Table 1 (12 models: accuracy,
+"""The classical baseline's tables: first, on people it never saw, the 12 models and the
+GA-selected weighted KNN with one group held out at a time (the TCN's folds: each HDM05
+actor, all of Bandai, each half of the CMU subjects; z-scoring and the GA on the other
+groups' strides only); then the second reference's Table 1 (12 models: accuracy,
 specificity, sensitivity, AUC, MCC, by 10-fold cross-validation on the training strides and
-on the honest recording-wise test split, with all parameters, PCA, and GA selection) and its
+on the recording-wise test split, with all parameters, PCA, and GA selection) and its
 Table 2 (the hierarchical recognizer: walking direction, then speed class). Exports the
 weighted KNN on its GA-selected parameters for the runtime (`gaitrt-classical.npz`).
 
@@ -14,6 +17,7 @@ from __future__ import annotations
 
 import json
 import time
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -23,13 +27,16 @@ from sklearn.model_selection import StratifiedKFold, cross_val_predict
 from gaitrt.classical import STRIDE_FEATURES, StrideKNN, segment_strides, stride_table
 from gaitrt.labels import UNLABELLED
 
-from .classical import genetic_selection, model_zoo, pca_transform
+from .classical import cv_folds, genetic_selection, model_zoo, pca_transform, sized
 from .data import Clip, shared_clips
+from .experiment import real_split
 from .metrics import scores
 from .windows import split_by_recording
 
 DIRECTIONS = {"forward": "forward", "backward": "backward", "turn_left": "turn_left", "turn_right": "turn_right"}
 SPEED_LIMITS = (1.0, 1.5)
+# The folds of export/configs/people_logo.toml, so the classical figures sit beside the TCN's.
+HELD_OUT_FOLDS = ("group:bd", "group:bk", "group:dg", "source:bandai_namco_motiondataset", "folds:cmu_subsets:0/2", "folds:cmu_subsets:1/2")
 
 
 def stride_dataset(clips: list[Clip], rate_hz: float) -> dict:
@@ -59,17 +66,50 @@ def _one_hot(pred: np.ndarray, n: int) -> np.ndarray:
 
 
 def _table1_row(model, x_tr, y_tr, x_te, y_te, classes, folds=10, seed=0) -> dict:
-    counts = np.bincount(y_tr)
-    folds = max(2, min(folds, int(counts[counts > 0].min())))
-    cv_pred = cross_val_predict(clone(model), x_tr, y_tr, cv=StratifiedKFold(folds, shuffle=True, random_state=seed))
+    folds = cv_folds(y_tr, folds)
+    cv_pred = cross_val_predict(sized(model, int(len(y_tr) * (folds - 1) / folds)), x_tr, y_tr, cv=StratifiedKFold(folds, shuffle=True, random_state=seed))
     t0 = time.perf_counter()
-    fitted = clone(model).fit(x_tr, y_tr)
+    fitted = sized(model, len(y_tr)).fit(x_tr, y_tr)
     test_pred = fitted.predict(x_te)
     per_stride_ms = (time.perf_counter() - t0) / max(len(x_te), 1) * 1e3
     keep = ("accuracy", "specificity", "sensitivity", "auc", "mcc", "f1")
     cv = scores(y_tr, _one_hot(cv_pred, len(classes)), classes)
     te = scores(y_te, _one_hot(test_pred, len(classes)), classes)
     return {"cv": {k: cv[k] for k in keep}, "test": {k: te[k] for k in keep}, "fit_and_predict_ms_per_test_stride": per_stride_ms}
+
+
+def leave_group_out(x: np.ndarray, y: np.ndarray, clip_of: np.ndarray, clips: list[Clip], classes: list[str], folds=HELD_OUT_FOLDS, population: int = 100, generations: int = 100, seed: int = 0) -> dict:
+    """Per fold: every model's test accuracy, macro-F1 (over the classes the held-out
+    strides have) and MCC on the held-out group's strides, each model fitted on the other
+    groups' strides, z-scored by their mean and spread; and the weighted KNN on the
+    parameters a GA picks from those strides alone. A fold without strides is left out."""
+    out = {}
+    for kind in folds:
+        train, val, test = real_split(kind, clips, seed)
+        tr, te = np.isin(clip_of, train + val), np.isin(clip_of, test)
+        if not te.any() or len(np.unique(y[tr])) < len(classes):
+            continue
+        mean, std = x[tr].mean(0), x[tr].std(0)
+        std[std < 1e-9] = 1.0
+        z = (x - mean) / std
+        zoo = model_zoo(z.shape[1])
+        fold = {"train_strides": int(tr.sum()), "test_strides": int(te.sum()), "test_support": {c: int((y[te] == i).sum()) for i, c in enumerate(classes)}, "models": {}}
+        for name, model in zoo.items():
+            fold["models"][name] = _test_scores(sized(model, int(tr.sum())).fit(z[tr], y[tr]).predict(z[te]), y[te], classes)
+        ga = genetic_selection(zoo["weighted KNN"], z[tr], y[tr], population=population, generations=generations, seed=seed)
+        cols = np.flatnonzero(ga.mask)
+        fold["ga_selected"] = [STRIDE_FEATURES[i] for i in cols]
+        fold["models"]["weighted KNN, GA"] = _test_scores(sized(zoo["weighted KNN"], int(tr.sum())).fit(z[tr][:, cols], y[tr]).predict(z[te][:, cols]), y[te], classes)
+        out[kind] = fold
+        print(f"held out {kind:36s} {fold['test_strides']:4d} strides  " + "  ".join(f"{n} {m['macro_f1']:.3f}" for n, m in fold["models"].items() if n in ("linear SVM", "weighted KNN", "weighted KNN, GA")))
+    return out
+
+
+def _test_scores(pred: np.ndarray, truth: np.ndarray, classes: list[str]) -> dict:
+    with warnings.catch_warnings():  # a held-out group that only walks: its MCC is 0, scikit-learn warns of the one label
+        warnings.simplefilter("ignore", UserWarning)
+        s = scores(truth, _one_hot(pred, len(classes)), classes)
+    return {"accuracy": s["accuracy"], "macro_f1": s["f1"], "mcc": s["mcc"]}
 
 
 def run_classical(data_dir: Path, out: Path, rate_hz: float = 120.0, quick: bool = False, seed: int = 0) -> dict:
@@ -88,6 +128,8 @@ def run_classical(data_dir: Path, out: Path, rate_hz: float = 120.0, quick: bool
     z = (x - mean) / std
     zoo = model_zoo(z.shape[1])
     results: dict = {"classes": classes, "strides": counts, "train_strides": int(tr.sum()), "test_strides": int(te.sum()), "parameters": STRIDE_FEATURES}
+    population, generations = (20, 5) if quick else (100, 100)
+    results["leave_group_out"] = leave_group_out(x, y, clip_of, clips, classes, population=population, generations=generations, seed=seed)
     table1 = {}
     for name, model in zoo.items():
         table1[name] = _table1_row(model, z[tr], y[tr], z[te], y[te], classes)
@@ -96,7 +138,6 @@ def run_classical(data_dir: Path, out: Path, rate_hz: float = 120.0, quick: bool
     pca = pca_transform(z[tr])
     results["pca_components"] = int(pca.n_components_)
     results["table1_pca"] = {name: _table1_row(model, pca.transform(z[tr]), y[tr], pca.transform(z[te]), y[te], classes) for name, model in zoo.items() if "KNN" in name}
-    population, generations = (20, 5) if quick else (100, 100)
     t0 = time.perf_counter()
     ga = genetic_selection(zoo["weighted KNN"], z[tr], y[tr], population=population, generations=generations, seed=seed)
     results["ga"] = {"selected": [STRIDE_FEATURES[i] for i in np.flatnonzero(ga.mask)], "cv_error": ga.error, "history": ga.history, "seconds": time.perf_counter() - t0, "population": population, "generations": generations}
@@ -137,8 +178,22 @@ def hierarchical(data: dict, clips: list[Clip], train_clips: list[int], test_cli
     return out
 
 
+def held_out_markdown(folds: dict) -> list[str]:
+    """The leave-one-group-out table: a model per row, a fold per column (macro-F1)."""
+    if not folds:
+        return []
+    names = list(next(iter(folds.values()))["models"])
+    lines = ["On people never seen (one group held out at a time; z-scoring and the GA on the other groups' strides), test macro-F1:", "",
+             "| model | " + " | ".join(f"{k} ({f['test_strides']} strides)" for k, f in folds.items()) + " | mean |", "|---|" + "---|" * (len(folds) + 1)]
+    for name in names:
+        f1 = [f["models"][name]["macro_f1"] for f in folds.values()]
+        lines.append(f"| {name} | " + " | ".join(f"{v:.3f}" for v in f1) + f" | {np.mean(f1):.3f} |")
+    lines += ["", "GA selections: " + "; ".join(f"{k}: {', '.join(f['ga_selected'])}" for k, f in folds.items()), ""]
+    return lines
+
+
 def markdown(r: dict) -> str:
-    lines = [f"Classes {', '.join(r['classes'])}; {r['train_strides']} training strides, {r['test_strides']} test strides (recording-wise split).", "",
+    lines = held_out_markdown(r.get("leave_group_out", {})) + [f"Classes {', '.join(r['classes'])}; {r['train_strides']} training strides, {r['test_strides']} test strides (recording-wise split).", "",
              "| model | CV accuracy | CV specificity | CV sensitivity | CV AUC | CV MCC | test accuracy | test specificity | test sensitivity | test AUC | test MCC |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     rows = list(r["table1_all_parameters"].items()) + [(f"weighted KNN, GA: {', '.join(r['ga']['selected'])}", r["table1_ga_weighted_knn"])]
     for name, m in rows:
