@@ -156,6 +156,9 @@ def test_the_classical_baseline_is_scored_on_groups_it_never_saw():
     assert folds["group:bd"]["models"]["linear SVM"]["macro_f1"] > 0.95
     table = "\n".join(held_out_markdown(folds))
     assert "| linear SVM |" in table and "group:dg (80 strides)" in table
+    folds["group:bd"]["test_strides"] = 3  # an HDM05 actor's few strides are named, not scored
+    table = "\n".join(held_out_markdown(folds))
+    assert "group:bd (3 strides)" not in table and "Too few held-out strides to score (fewer than 20): group:bd (3)" in table
 
 
 def test_the_coarse_knn_fits_a_fold_with_fewer_strides_than_its_neighbours():
@@ -169,3 +172,25 @@ def test_the_coarse_knn_fits_a_fold_with_fewer_strides_than_its_neighbours():
     x = rng.normal(size=(60, 3)) + y[:, None] * 2.0
     row = _table1_row(model_zoo(3)["coarse KNN"], x, y, x[::6], y[::6], ["jog", "walk"])
     assert 0.0 <= row["test"]["accuracy"] <= 1.0
+
+
+def test_the_classical_command_passes_the_genetic_algorithm_size(monkeypatch, tmp_path):
+    pytest.importorskip("sklearn")  # the training extra's classical models
+    import sys
+
+    from gaitrt_train import classical_cli
+
+    seen = {}
+
+    def fake_run(data, out, quick, ga):
+        seen.update(data=data, quick=quick, ga=ga)
+        (out / "classical.md").parent.mkdir(parents=True, exist_ok=True)
+        (out / "classical.md").write_text("table\n")
+
+    monkeypatch.setattr(classical_cli, "run_classical", fake_run)
+    monkeypatch.setattr(sys, "argv", ["classical_cli", "--data", str(tmp_path), "-o", str(tmp_path / "out"), "--ga", "50", "20"])
+    classical_cli.main()
+    assert seen == {"data": tmp_path.resolve(), "quick": False, "ga": (50, 20)}
+    monkeypatch.setattr(sys, "argv", ["classical_cli", "--data", str(tmp_path), "-o", str(tmp_path / "out"), "--quick"])
+    classical_cli.main()
+    assert seen["ga"] is None and seen["quick"]  # the default sizes: 100 x 100, or 20 x 5 with --quick

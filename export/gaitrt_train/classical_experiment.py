@@ -36,6 +36,7 @@ from .windows import split_by_recording
 DIRECTIONS = {"forward": "forward", "backward": "backward", "turn_left": "turn_left", "turn_right": "turn_right"}
 SPEED_LIMITS = (1.0, 1.5)
 # The folds of export/configs/people_logo.toml, so the classical figures sit beside the TCN's.
+MIN_TEST_STRIDES = 20
 HELD_OUT_FOLDS = ("group:bd", "group:bk", "group:dg", "source:bandai_namco_motiondataset", "folds:cmu_subsets:0/2", "folds:cmu_subsets:1/2")
 
 
@@ -112,7 +113,7 @@ def _test_scores(pred: np.ndarray, truth: np.ndarray, classes: list[str]) -> dic
     return {"accuracy": s["accuracy"], "macro_f1": s["f1"], "mcc": s["mcc"]}
 
 
-def run_classical(data_dir: Path, out: Path, rate_hz: float = 120.0, quick: bool = False, seed: int = 0) -> dict:
+def run_classical(data_dir: Path, out: Path, rate_hz: float = 120.0, quick: bool = False, seed: int = 0, ga: tuple[int, int] | None = None) -> dict:
     clips = shared_clips(data_dir, rate_hz, limit=60 if quick else None, units="si")  # strides in metres and seconds
     data = stride_dataset(clips, rate_hz)
     counts = {c: int((data["label"] == c).sum()) for c in np.unique(data["label"])}
@@ -128,7 +129,7 @@ def run_classical(data_dir: Path, out: Path, rate_hz: float = 120.0, quick: bool
     z = (x - mean) / std
     zoo = model_zoo(z.shape[1])
     results: dict = {"classes": classes, "strides": counts, "train_strides": int(tr.sum()), "test_strides": int(te.sum()), "parameters": STRIDE_FEATURES}
-    population, generations = (20, 5) if quick else (100, 100)
+    population, generations = ga or ((20, 5) if quick else (100, 100))
     results["leave_group_out"] = leave_group_out(x, y, clip_of, clips, classes, population=population, generations=generations, seed=seed)
     table1 = {}
     for name, model in zoo.items():
@@ -178,8 +179,12 @@ def hierarchical(data: dict, clips: list[Clip], train_clips: list[int], test_cli
     return out
 
 
-def held_out_markdown(folds: dict) -> list[str]:
-    """The leave-one-group-out table: a model per row, a fold per column (macro-F1)."""
+def held_out_markdown(all_folds: dict) -> list[str]:
+    """The leave-one-group-out table: a model per row, a fold per column (macro-F1); folds
+    with fewer than MIN_TEST_STRIDES held-out strides only named (HDM05's clips of 1 to 3 s
+    hold a stride or two each)."""
+    folds = {k: f for k, f in all_folds.items() if f["test_strides"] >= MIN_TEST_STRIDES}
+    few = [f"{k} ({f['test_strides']})" for k, f in all_folds.items() if f["test_strides"] < MIN_TEST_STRIDES]
     if not folds:
         return []
     names = list(next(iter(folds.values()))["models"])
@@ -189,6 +194,8 @@ def held_out_markdown(folds: dict) -> list[str]:
         f1 = [f["models"][name]["macro_f1"] for f in folds.values()]
         lines.append(f"| {name} | " + " | ".join(f"{v:.3f}" for v in f1) + f" | {np.mean(f1):.3f} |")
     lines += ["", "GA selections: " + "; ".join(f"{k}: {', '.join(f['ga_selected'])}" for k, f in folds.items()), ""]
+    if few:
+        lines += [f"Too few held-out strides to score (fewer than {MIN_TEST_STRIDES}): {', '.join(few)}.", ""]
     return lines
 
 
