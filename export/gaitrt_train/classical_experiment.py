@@ -36,8 +36,8 @@ from .windows import split_by_recording
 DIRECTIONS = {"forward": "forward", "backward": "backward", "turn_left": "turn_left", "turn_right": "turn_right"}
 SPEED_LIMITS = (1.0, 1.5)
 # The folds of export/configs/people_logo.toml, so the classical figures sit beside the TCN's.
-MIN_TEST_STRIDES = 20
 HELD_OUT_FOLDS = ("group:bd", "group:bk", "group:dg", "source:bandai_namco_motiondataset", "folds:cmu_subsets:0/2", "folds:cmu_subsets:1/2")
+MIN_TEST_STRIDES = 20  # a fold's table column needs this many held-out strides (HDM05's actors give 2 to 5)
 
 
 def stride_dataset(clips: list[Clip], rate_hz: float) -> dict:
