@@ -57,16 +57,17 @@ def sized(model, n_fit: int):
     return model
 
 
-def cv_folds(y: np.ndarray, folds: int = 10) -> int:
-    """`folds`, or fewer when the rarest class has fewer strides than that."""
+def for_cv(model, y: np.ndarray, folds: int = 10, seed: int = 0):
+    """`model` sized for a stratified `folds`-fold CV of labels `y`, and that CV (fewer folds
+    when the rarest class has fewer strides than that)."""
     counts = np.bincount(y)
-    return max(2, min(folds, int(counts[counts > 0].min())))
+    folds = max(2, min(folds, int(counts[counts > 0].min())))
+    return sized(model, int(len(y) * (folds - 1) / folds)), StratifiedKFold(folds, shuffle=True, random_state=seed)
 
 
 def cv_error(model, x: np.ndarray, y: np.ndarray, folds: int = 10, seed: int = 0) -> float:
-    folds = cv_folds(y, folds)
-    cv = StratifiedKFold(folds, shuffle=True, random_state=seed)
-    return 1.0 - float(np.mean(cross_val_score(sized(model, int(len(y) * (folds - 1) / folds)), x, y, cv=cv)))
+    model, cv = for_cv(model, y, folds, seed)
+    return 1.0 - float(np.mean(cross_val_score(model, x, y, cv=cv)))
 
 
 @dataclass

@@ -21,13 +21,12 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-from sklearn.base import clone
-from sklearn.model_selection import StratifiedKFold, cross_val_predict
+from sklearn.model_selection import cross_val_predict
 
 from gaitrt.classical import STRIDE_FEATURES, StrideKNN, segment_strides, stride_table
 from gaitrt.labels import UNLABELLED
 
-from .classical import cv_folds, genetic_selection, model_zoo, pca_transform, sized
+from .classical import for_cv, genetic_selection, model_zoo, pca_transform, sized
 from .data import Clip, shared_clips
 from .experiment import real_split
 from .metrics import scores
@@ -60,6 +59,14 @@ def stride_dataset(clips: list[Clip], rate_hz: float) -> dict:
     return {"x": np.array(rows), "label": np.array(labels), "clip": np.array(owner), "bounds": bounds}
 
 
+def zscored(x: np.ndarray, fit: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """`x` z-scored by the mean and spread of its `fit` rows (a constant parameter keeps
+    spread 1), and that mean and spread."""
+    mean, std = x[fit].mean(0), x[fit].std(0)
+    std[std < 1e-9] = 1.0
+    return (x - mean) / std, mean, std
+
+
 def _one_hot(pred: np.ndarray, n: int) -> np.ndarray:
     out = np.zeros((len(pred), n))
     out[np.arange(len(pred)), pred] = 1.0
@@ -67,8 +74,8 @@ def _one_hot(pred: np.ndarray, n: int) -> np.ndarray:
 
 
 def _table1_row(model, x_tr, y_tr, x_te, y_te, classes, folds=10, seed=0) -> dict:
-    folds = cv_folds(y_tr, folds)
-    cv_pred = cross_val_predict(sized(model, int(len(y_tr) * (folds - 1) / folds)), x_tr, y_tr, cv=StratifiedKFold(folds, shuffle=True, random_state=seed))
+    cv_model, cv = for_cv(model, y_tr, folds, seed)
+    cv_pred = cross_val_predict(cv_model, x_tr, y_tr, cv=cv)
     t0 = time.perf_counter()
     fitted = sized(model, len(y_tr)).fit(x_tr, y_tr)
     test_pred = fitted.predict(x_te)
@@ -83,16 +90,15 @@ def leave_group_out(x: np.ndarray, y: np.ndarray, clip_of: np.ndarray, clips: li
     """Per fold: every model's test accuracy, macro-F1 (over the classes the held-out
     strides have) and MCC on the held-out group's strides, each model fitted on the other
     groups' strides, z-scored by their mean and spread; and the weighted KNN on the
-    parameters a GA picks from those strides alone. A fold without strides is left out."""
+    parameters a GA picks from those strides alone. A fold is left out when it holds no
+    strides or its training strides lack a class."""
     out = {}
     for kind in folds:
         train, val, test = real_split(kind, clips, seed)
         tr, te = np.isin(clip_of, train + val), np.isin(clip_of, test)
         if not te.any() or len(np.unique(y[tr])) < len(classes):
             continue
-        mean, std = x[tr].mean(0), x[tr].std(0)
-        std[std < 1e-9] = 1.0
-        z = (x - mean) / std
+        z = zscored(x, tr)[0]
         zoo = model_zoo(z.shape[1])
         fold = {"train_strides": int(tr.sum()), "test_strides": int(te.sum()), "test_support": {c: int((y[te] == i).sum()) for i, c in enumerate(classes)}, "models": {}}
         for name, model in zoo.items():
@@ -124,9 +130,7 @@ def run_classical(data_dir: Path, out: Path, rate_hz: float = 120.0, quick: bool
     train_clips, val_clips, test_clips = split_by_recording(clips, seed=seed)
     tr = np.isin(clip_of, train_clips + val_clips)
     te = np.isin(clip_of, test_clips)
-    mean, std = x[tr].mean(0), x[tr].std(0)
-    std[std < 1e-9] = 1.0
-    z = (x - mean) / std
+    z, mean, std = zscored(x, tr)
     zoo = model_zoo(z.shape[1])
     results: dict = {"classes": classes, "strides": counts, "train_strides": int(tr.sum()), "test_strides": int(te.sum()), "parameters": STRIDE_FEATURES}
     population, generations = ga or ((20, 5) if quick else (100, 100))
@@ -173,7 +177,7 @@ def hierarchical(data: dict, clips: list[Clip], train_clips: list[int], test_cli
         a, b = mask & full_tr, mask & full_te
         if len(names) < 2 or not a.any() or not b.any():
             continue
-        pred = clone(model).fit(z[a], y[a]).predict(z[b])
+        pred = sized(model, int(a.sum())).fit(z[a], y[a]).predict(z[b])
         s = scores(y[b], _one_hot(pred, len(names)), names)
         out[level] = {"classes": names, "train_strides": int(a.sum()), "test_strides": int(b.sum()), **{k: s[k] for k in ("accuracy", "specificity", "sensitivity", "auc", "mcc", "f1", "per_class_f1")}}
     return out
