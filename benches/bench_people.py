@@ -19,7 +19,7 @@ stairs themselves: bench_stairs.py). Each run's kept epoch (of those it trained)
 its figures. Writes results/NAME.json, results/NAME.md and the
 confusion figures in results/NAME/ (NAME: people, or --name).
 
-    python benches/bench_people.py RUNS [--quick] [--hop 10] [--hold 12] [--runs-matching 'group-*/*'] [--name NAME]
+    python benches/bench_people.py RUNS [--quick] [--hop 10] [--hold 12] [--runs-matching 'group-*/*'] [--with-mixed-trials | --without-mixed-trials] [--name NAME]
 
 RUNS is e.g. export/runs-people after `gaitrt train --config configs/people.toml` and
 `configs/people_logo.toml`. Needs gaitrt-train (the splits are its own).
@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -144,6 +145,37 @@ def right_but_late(labels: np.ndarray, rate_hz: float, late_s: float, first_answ
     return out
 
 
+def misreads_by_activity(activities: list[str], truths: list[np.ndarray], preds: list[np.ndarray]) -> dict:
+    """Per activity (one per recording, in order): its scored frames, the answered ones that
+    are wrong, and those misreads as "truth -> answer" counts, most first; activities with the
+    most wrong frames first. Unanswered frames are no misread (the stream's start)."""
+    frames: Counter = Counter()
+    misreads: dict[str, Counter] = {}
+    for activity, truth, pred in zip(activities, truths, preds):
+        activity = activity or "?"
+        frames[activity] += len(truth)
+        wrong = (pred != truth) & (pred != "unknown")
+        misreads.setdefault(activity, Counter()).update(f"{t} -> {p}" for t, p in zip(truth[wrong], pred[wrong]))
+    out = {a: {"frames": frames[a], "wrong": sum(m.values()), "misreads": dict(m.most_common())} for a, m in misreads.items()}
+    return dict(sorted(out.items(), key=lambda kv: -kv[1]["wrong"]))
+
+
+TOP_ACTIVITIES = 5  # the activities per fold with the most misreads, in the markdown table
+
+
+NAMED_SPLITS = ("group:", "groups:", "actor:", "source:")  # splits by name: the mixed trials change no other clip's side
+
+
+def scored_with_mixed_trials(split: str, trained_with: bool, asked_with: bool, asked_without: bool) -> bool:
+    """Whether a run is scored over the clips with CMU's mixed trials: those its split was made
+    over, unless asked otherwise for a split by name (where the mixed trials change no other
+    clip's side, so the held-out people stay the same): with them (a run that never saw them,
+    scored on them too) or without them (a run that did, scored on what one without them holds out)."""
+    if split.startswith(NAMED_SPLITS) and (asked_with or asked_without):
+        return asked_with
+    return trained_with
+
+
 def kept_epoch(run_dir: Path) -> dict | None:
     """Which epoch's weights the run kept (1-based) of how many it trained, from its history.json;
     None for a run without one. A run kept at its first epochs stopped early on a validation set
@@ -188,15 +220,15 @@ def main() -> None:
     ap.add_argument("--hop", type=int, default=DEFAULT_HOP, help="window engine: frames between window runs")
     ap.add_argument("--hold", type=int, default=HOLD, help="the runtime's hysteresis in model frames (the command line's --hold)")
     ap.add_argument("--runs-matching", default="*/*", help="which runs under RUNS (a glob of SPLIT/MODEL folders, e.g. 'recording/streaming*')")
-    ap.add_argument("--with-mixed-trials", action="store_true", help="score runs of group, groups and source splits trained without CMU's mixed trials on them too (they never saw them); other splits are made over the run's own clips")
+    mixed = ap.add_mutually_exclusive_group()
+    mixed.add_argument("--with-mixed-trials", action="store_true", help="score runs of group, groups and source splits trained without CMU's mixed trials on them too (they never saw them); other splits are made over the run's own clips")
+    mixed.add_argument("--without-mixed-trials", action="store_true", help="score runs of group, groups and source splits trained with CMU's mixed trials without them: the held-out recordings of a run trained without them, for the two to compare on the same recordings")
     ap.add_argument("--name", help="results/NAME.json and .md (default: people, with the pattern when one is given)")
     args = ap.parse_args()
     entries = entries_by_name(DATA)
 
     def clips_of(m: dict) -> list:
-        """The clips the run's split was made over (or, asked for, with the mixed trials where that changes no split)."""
-        named = m["split"].startswith(("group:", "groups:", "actor:", "source:"))
-        return shared_clips(DATA, 120.0, mixed_trials=trained_with_mixed_trials(m) or (args.with_mixed_trials and named))
+        return shared_clips(DATA, 120.0, mixed_trials=scored_with_mixed_trials(m["split"], trained_with_mixed_trials(m), args.with_mixed_trials, args.without_mixed_trials))
 
     name = args.name or result_name("people", args.quick, args.runs_matching)
     out = RESULTS / name  # the figures beside their results: one bench never overwrites another's
@@ -213,6 +245,7 @@ def main() -> None:
         if args.quick:
             test = test[::5]
         truth, pred, warm, since, since_start = [], [], [], [], []
+        activities = [entries[clips[k].name].activity for k in test]
         late = {d: [] for d in LATE_BY_S}
         for k in test:
             clip = clips[k]
@@ -223,8 +256,10 @@ def main() -> None:
             since_start.append(seconds_since_decided(clip.labels, model.info.rate_hz)[keep])
             for d in LATE_BY_S:
                 late[d].append(right_but_late(clip.labels, model.info.rate_hz, d, model.info.min_context)[keep])
+        by_activity = misreads_by_activity(activities, truth, pred)
         truth, pred, warm, since, since_start = (np.concatenate(a) for a in (truth, pred, warm, since, since_start))
         r = score(truth, pred, classes)
+        r["misreads_by_activity"] = by_activity
         r["errors_since_change"] = errors_since_change(truth, pred, since, since_start)
         r["macro_f1_if_right_but_late"] = {f"{d:g} s": score(truth, np.concatenate(late[d]), classes)["macro_f1"] for d in LATE_BY_S}
         r["with_a_full_window"] = {k: v for k, v in score(truth[warm], pred[warm], classes).items() if k != "confusion"}
@@ -241,6 +276,7 @@ def main() -> None:
         print(f"{'':40s} wrong of answered frames, by time since the truth changed: {bins_text}")
         bound = "  ".join(f"{k} {v:.3f}" for k, v in r["macro_f1_if_right_but_late"].items())
         print(f"{'':40s} frame macro-F1 of a reader always right but late by: {bound}")
+        print(f"{'':40s} most misread activities: " + "  ".join(f"{k} {a['wrong']}/{a['frames']}" for k, a in list(by_activity.items())[:TOP_ACTIVITIES]))
     lines = ["| held out | model | recordings | frames | frame macro-F1 | " + " | ".join(f"F1 {c}" for c in classes) + " | macro-F1 with a full window (frames) | reachable (every answer right) | kept epoch (of trained) |", "|---|---|---|---|---|" + "---|" * len(classes) + "---|---|---|"]
     for r in results.values():
         w = r["with_a_full_window"]
@@ -254,6 +290,10 @@ def main() -> None:
     lines += ["", "Frame macro-F1 of a reader always right but late (the truth of that long ago; the same first answer):", "", "| held out | model | " + " | ".join(f"late by {d:g} s" for d in LATE_BY_S) + " |", "|---|---|" + "---|" * len(LATE_BY_S)]
     for r in results.values():
         lines.append(f"| {r['split']} | {r['model']} | " + " | ".join(f"{v:.3f}" for v in r["macro_f1_if_right_but_late"].values()) + " |")
+    lines += ["", f"Where the misreads are: the {TOP_ACTIVITIES} activities of each fold (what the clip was asked for) with the most wrong answered frames, and their commonest misreads:", "", "| held out | model | activity | frames | wrong | commonest misreads |", "|---|---|---|---|---|---|"]
+    for r in results.values():
+        for activity, a in list(r["misreads_by_activity"].items())[:TOP_ACTIVITIES]:
+            lines.append(f"| {r['split']} | {r['model']} | {activity} | {a['frames']} | {a['wrong']} | " + ", ".join(f"{k} {n}" for k, n in list(a["misreads"].items())[:3]) + " |")
     (RESULTS / f"{name}.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     print(f"wrote {write(name, {'runs': str(args.runs), 'hold': args.hold, 'hop': args.hop, 'folds': results})}")

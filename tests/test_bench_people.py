@@ -60,3 +60,24 @@ def test_the_kept_epoch_is_read_from_the_runs_history_one_based(tmp_path):
     (tmp_path / "history.json").write_text(json.dumps({"train_loss": [1, 0.9, 0.8, 0.7], "val_loss": [1, 0.9, 1.1, 1.2], "best_epoch": 0}))
     assert kept_epoch(tmp_path) == {"kept": 1, "trained": 4}
     assert kept_epoch(tmp_path / "elsewhere") is None  # a run without a history (an ensemble, a re-stamped file)
+
+
+def test_misreads_are_counted_by_activity_most_wrong_first():
+    from bench_people import misreads_by_activity
+
+    truths = [np.array(["stand"] * 4, dtype=object), np.array(["walk"] * 3, dtype=object), np.array(["stand"] * 2, dtype=object)]
+    preds = [np.array(["unknown", "stand", "quasi-static", "quasi-static"], dtype=object), np.array(["walk", "jog", "stand"], dtype=object), np.array(["jump", "stand"], dtype=object)]
+    out = misreads_by_activity(["bow", "walk", "bow"], truths, preds)
+    assert list(out) == ["bow", "walk"]  # the same activity's recordings are summed
+    assert out["bow"] == {"frames": 6, "wrong": 3, "misreads": {"stand -> quasi-static": 2, "stand -> jump": 1}}  # unanswered is no misread
+    assert out["walk"] == {"frames": 3, "wrong": 2, "misreads": {"walk -> jog": 1, "walk -> stand": 1}}
+    assert misreads_by_activity([""], [np.array(["walk"], dtype=object)], [np.array(["jog"], dtype=object)])["?"]["wrong"] == 1
+
+
+def test_runs_are_scored_over_the_mixed_trials_their_split_was_made_over_unless_asked_for_a_named_split():
+    from bench_people import scored_with_mixed_trials
+
+    assert scored_with_mixed_trials("group:bd", True, False, False) and not scored_with_mixed_trials("group:bd", False, False, False)
+    assert scored_with_mixed_trials("source:bandai", False, True, False)  # never saw them: scored on them too
+    assert not scored_with_mixed_trials("groups:cmu01,cmu02", True, False, True)  # saw them: scored on what a run without them holds out
+    assert scored_with_mixed_trials("folds:cmu_subsets:0/2", True, False, True) and not scored_with_mixed_trials("recording", False, True, False)  # other splits: their own clips

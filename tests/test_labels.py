@@ -238,3 +238,13 @@ def test_the_manifest_reads(tmp_path):
     entries = read_manifest(DATA)
     assert len(entries) > 700 and all(e.path.exists() for e in entries)
     assert {e.label for e in entries} == {"stand", "walk", "jog", "quasi-static", "jump", "in-place", None}  # "in-place": CMU mixed trials
+
+
+def test_a_manifest_row_names_its_activity_without_the_style():
+    from conftest import DATA, data_path
+
+    data_path("MANIFEST.csv")
+    by_name = {e.path.name: e for e in read_manifest(DATA)}
+    assert by_name["dataset-2_raise-up-both-hands_active_001.bvh"].activity == "raise-up-both-hands"  # Bandai: "activity/style"
+    assert by_name["HDM_bd_depositFloorR_001_120.amc"].activity == "depositFloorR"
+    assert by_name["02_01.bvh"].activity == "walk"  # CMU's own manifest

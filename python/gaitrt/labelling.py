@@ -118,6 +118,7 @@ class ManifestEntry:
     proposal: str
     direction: str
     notes: str = ""
+    activity: str = ""  # what the source asked the performer for (its original label, style dropped: "bow", "depositFloorR")
 
     @property
     def label(self) -> str | None:
@@ -142,7 +143,7 @@ def read_manifest(data_dir: str | Path) -> list[ManifestEntry]:
             continue
         with open(data_dir / name, encoding="utf-8") as f:
             entries += [
-                ManifestEntry(data_dir / row["file"], row["source"], float(row["rate_hz"] or 0), row["subject"], row["label"], row["direction"], row.get("notes") or "")
+                ManifestEntry(data_dir / row["file"], row["source"], float(row["rate_hz"] or 0), row["subject"], row["label"], row["direction"], row.get("notes") or "", (row.get("original_label") or "").split("/")[0])
                 for row in csv.DictReader(f)
             ]
     return entries
