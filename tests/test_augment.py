@@ -215,3 +215,53 @@ def test_a_late_start_range_is_checked():
         Augmentation(start_s=(2.0, 1.0))
     with pytest.raises(ConfigError, match="start_s"):
         Augmentation(start_s=(-1.0, 1.0))
+
+
+def test_contact_thresholds_are_drawn_in_their_ranges_and_not_at_all_when_off():
+    from gaitrt_train.augment import contact_settings
+
+    rng = np.random.default_rng(0)
+    assert contact_settings(Augmentation(), rng) == {}
+    assert rng.uniform() == np.random.default_rng(0).uniform()  # no draw when off: older material draws as before
+    aug = Augmentation(contact_speed=(1.0, 2.0), contact_height=(0.05, 0.11))
+    drawn = [contact_settings(aug, rng) for _ in range(200)]
+    speeds, heights = np.array([d["contact_speed"] for d in drawn]), np.array([d["contact_height"] for d in drawn])
+    assert speeds.min() >= 1.0 and speeds.max() <= 2.0 and heights.min() >= 0.05 and heights.max() <= 0.11
+    assert abs(np.median(speeds) - np.sqrt(2.0)) < 0.1  # log-uniform: the median at the geometric mean
+
+
+def test_drawn_contact_thresholds_change_only_a_copys_contact_features():
+    from dataclasses import replace
+
+    from gaitrt.features import FEATURE_NAMES
+    from gaitrt_train.data import TRAINING_FEATURE_SETTINGS, Take, synthetic_clips
+
+    rec, labels = simulate("stand 2s, walk 4s, jog 3s", rate_hz=120.0)
+    take = Take("walker", "sim", "a", rec, labels)
+    aug = Augmentation(**_PLAIN, copies=2)
+    plain = synthetic_clips([take], aug, 0, 0, 120.0, use_cache=False)
+    speed, height = TRAINING_FEATURE_SETTINGS["contact_speed"], TRAINING_FEATURE_SETTINGS["contact_height"]
+    same = synthetic_clips([take], replace(aug, contact_speed=(speed, speed), contact_height=(height, height)), 0, 0, 120.0, use_cache=False)
+    drawn = synthetic_clips([take], replace(aug, contact_speed=(0.8, 0.8), contact_height=(0.05, 0.05)), 0, 0, 120.0, use_cache=False)
+    base = [FEATURE_NAMES.index(n) for n in ("base_vel_x", "base_vel_y", "base_vel_z", "base_acc_z")]
+    contact = [FEATURE_NAMES.index(n) for n in ("left_contact", "right_contact")]
+    for p, s, d in zip(plain, same, drawn):
+        np.testing.assert_array_equal(s.features, p.features)  # the training's own thresholds drawn: the very same copy
+        assert list(d.labels) == list(p.labels)
+        np.testing.assert_array_equal(d.features[:, base], p.features[:, base])  # the same draws of everything else
+        assert not np.array_equal(d.features[:, contact], p.features[:, contact])
+
+
+def test_a_contact_threshold_range_is_checked_and_later_settings_keep_the_cache_names():
+    from gaitrt.errors import ConfigError
+    from gaitrt_train.augment import described
+
+    with pytest.raises(ConfigError, match="contact_speed"):
+        Augmentation(contact_speed=(2.0, 1.0))
+    with pytest.raises(ConfigError, match="contact_height"):
+        Augmentation(contact_height=(0.0, 0.1))
+    assert Augmentation(contact_speed=[1, 2]).contact_speed == (1.0, 2.0)
+    # material cached before these settings existed is found under the name it had
+    aug = Augmentation(copies=3)
+    assert described(aug) == repr(aug).replace(", start_s=(0.0, 0.0), contact_speed=None, contact_height=None", "")
+    assert "contact_speed=(1.0, 2.0)" in described(Augmentation(contact_speed=(1.0, 2.0)))

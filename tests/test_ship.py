@@ -107,6 +107,14 @@ def test_the_card_says_how_the_shipped_run_took_cmus_mixed_trials():
     assert mixed_trials_text({"config": {"data": {}}}) == "CMU's `mixed` trials are left out"  # runs from before they had a rule
 
 
+def test_the_card_says_whether_the_copies_drew_their_contact_thresholds():
+    from gaitrt_train.card_training import contact_text
+
+    drawn = {"config": {"augment": {"augmentation": {"contact_speed": [1.0, 2.0], "contact_height": [0.05, 0.11]}}}}
+    assert "thresholds drawn from 1 to 2 m/s and 5 to 11 cm" in contact_text(drawn)
+    assert contact_text({"config": {"augment": {"augmentation": {"contact_speed": None}}}}) == contact_text({}) == ""  # runs from before the option
+
+
 def test_the_card_says_whether_the_runs_labels_had_the_jumps_of_standing_and_quasi_static_clips():
     from gaitrt.labelling import RULES_VERSION
     from gaitrt_train.card_training import jumps_in_place_text

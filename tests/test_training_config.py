@@ -94,6 +94,12 @@ def test_the_experiment_config_rejects_an_unknown_key_by_name(tmp_path):
     (tmp_path / "bad_late.toml").write_text('[augment]\nstart_s = [2, 1]\n')
     with pytest.raises(gaitrt.ConfigError, match=r"bad_late.toml: \[augment\] start_s must be \[low, high\] seconds"):
         load_experiment_config(tmp_path / "bad_late.toml")
+    (tmp_path / "contact.toml").write_text('[augment]\ncontact_speed = [1, 2]\ncontact_height = [0.05, 0.11]\n')
+    drawn = load_experiment_config(tmp_path / "contact.toml").augment.augmentation
+    assert (drawn.contact_speed, drawn.contact_height) == ((1.0, 2.0), (0.05, 0.11))
+    (tmp_path / "bad_contact.toml").write_text('[augment]\ncontact_height = [0.1, 0.05]\n')
+    with pytest.raises(gaitrt.ConfigError, match=r"bad_contact.toml: \[augment\] contact_height must be \[low, high\] with 0 < low <= high"):
+        load_experiment_config(tmp_path / "bad_contact.toml")
 
 
 def test_weight_average_zero_switches_off_a_parents_average(tmp_path):

@@ -52,6 +52,15 @@ a stream of that person would give), each augmented copy draws, per recording:
   start cold there, as a stream started by someone already walking, jogging or squatting.
   A recording always starts where its capture was cut, so without it every cold start the
   model learns is at that one point of each take; a copy started elsewhere is another one.
+- **the contact detector's thresholds** (`contact_speed` m/s and `contact_height` m, each
+  log-uniform; applied by `synthetic_clips` when it computes a copy's features, from its own
+  generator: `contact_settings`): how much of a walk the extractor sees as double support
+  depends on the lab's skeleton and where its foot bodies sit, not on the gait. At the
+  training's 1.5 m/s and 8 cm, Bandai's walks at 0.4 to 0.75 body speeds show 38% double
+  support, CMU's 16% (and 3% flight), HDM05's slow jogs 13%; held out, CMU's walks were read
+  as jogging. Drawn from 1 to 2 m/s and 5 to 11 cm, Bandai's walks span 15 to 59% and CMU's
+  3 to 29%, while jogs keep their flight (Bandai 31 to 61%): what tells a jog is then the
+  flight, not a lab's share of double support. The runtime keeps the training's thresholds.
 
 The drawn values of each copy are kept with it (`Augmented.params`) for the record.
 """
@@ -59,7 +68,7 @@ The drawn values of each copy are kept with it (`Augmented.params`) for the reco
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
@@ -92,8 +101,17 @@ class Augmentation:
     reverse_probability: float = 0.0
     mirror_probability: float = 0.0
     start_s: tuple[float, float] = (0.0, 0.0)  # each copy begins this far into its take (`late_start`); (0, 0): where it began, no draw
+    contact_speed: tuple[float, float] | None = None  # each copy's contact speed threshold (m/s, `contact_settings`); None: the training's, no draw
+    contact_height: tuple[float, float] | None = None  # each copy's contact height threshold (m); None: the training's, no draw
 
     def __post_init__(self) -> None:
+        for name in ("contact_speed", "contact_height"):
+            span = getattr(self, name)
+            if span is None:
+                continue
+            if len(span) != 2 or not 0.0 < span[0] <= span[1]:
+                raise ConfigError(f"[augment] {name} must be [low, high] with 0 < low <= high, got {list(span)}")
+            object.__setattr__(self, name, (float(span[0]), float(span[1])))
         if len(self.start_s) != 2 or not 0.0 <= self.start_s[0] <= self.start_s[1]:
             raise ConfigError(f"[augment] start_s must be [low, high] seconds with 0 <= low <= high, got {list(self.start_s)}")
         object.__setattr__(self, "start_s", (float(self.start_s[0]), float(self.start_s[1])))  # TOML's [0, 2] is the same setting as [0.0, 2.0]
@@ -134,6 +152,28 @@ def _speed_range(labels: np.ndarray, aug: Augmentation) -> tuple[float, float]:
     if aug.walk_speed is not None and _walk_take(labels):
         return aug.walk_speed
     return aug.speed
+
+
+# Settings added after material was cached: at these values a copy is what it was before
+# they existed, and `described` leaves them out so that its cache keeps its name.
+LATER_DEFAULTS = {"start_s": (0.0, 0.0), "contact_speed": None, "contact_height": None}
+
+
+def described(aug: Augmentation) -> str:
+    """The augmentation's repr without the later settings left at their defaults: the name
+    of its material in the cache."""
+    shown = (f for f in fields(aug) if not (f.name in LATER_DEFAULTS and getattr(aug, f.name) == LATER_DEFAULTS[f.name]))
+    return f"{type(aug).__name__}(" + ", ".join(f"{f.name}={getattr(aug, f.name)!r}" for f in shown) + ")"
+
+
+def contact_settings(aug: Augmentation, rng: np.random.Generator) -> dict[str, float]:
+    """The contact thresholds one copy's features are computed with, each drawn
+    log-uniform from its range; {} (and no draw) when neither range is set."""
+    drawn = {}
+    for name in ("contact_speed", "contact_height"):
+        if (span := getattr(aug, name)) is not None:
+            drawn[name] = float(np.exp(rng.uniform(*np.log(span))))
+    return drawn
 
 
 def _gaps(valid: np.ndarray, rate_hz: float, rng: np.random.Generator, per_minute: float, length_s: tuple[float, float]) -> np.ndarray:

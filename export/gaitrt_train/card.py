@@ -11,7 +11,7 @@ import gaitrt
 
 from gaitrt.labels import STAIRS_CLASSES as STAIRS
 
-from .card_training import (balance_text, departures, extra_windows_text, head_and_inputs, jumps_in_place_text, mixed_trials_text, pace_text,
+from .card_training import (balance_text, contact_text, departures, extra_windows_text, head_and_inputs, jumps_in_place_text, mixed_trials_text, pace_text,
                             run_config, settings_line, starts_text, timing_text, weight_average_text)
 
 SOURCES = """- Bandai-Namco-Research-Motiondataset 1 and 2 (BandaiNamcoResearchInc, GitHub), **CC BY-NC 4.0**:
@@ -288,7 +288,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, " + pace_text(window) + ", "
         "a quarter of the copies played backwards (backward walks), half of them mirrored (the feet swapped: no class has a side, the sources' "
         "turns and side steps do), input rate 30 to 240 Hz, "
-        "noise up to 2 mm, short occlusion gaps)." + weight_average_text(window) + balance_text(window), "",
+        "noise up to 2 mm, short occlusion gaps" + contact_text(window) + ")." + weight_average_text(window) + balance_text(window), "",
         f"Extractor settings: {settings_line()}", "",
         "## Window-level tables", "",
         "| model | split | train loss | val loss | accuracy | precision | recall | F1 | MCC |", "|---|---|---|---|---|---|---|---|---|",

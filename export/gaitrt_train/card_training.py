@@ -88,6 +88,20 @@ def pace_text(metrics: dict) -> str:
     return text + ")"
 
 
+def contact_text(metrics: dict) -> str:
+    """The contact thresholds the run's augmented copies drew, when its config set them."""
+    aug = run_config(metrics, "augment").get("augmentation") or {}
+    if not aug.get("contact_speed") and not aug.get("contact_height"):
+        return ""
+    from .data import TRAINING_FEATURE_SETTINGS
+
+    speed = _range(aug.get("contact_speed"), (TRAINING_FEATURE_SETTINGS["contact_speed"],) * 2)
+    height = [h * 100 for h in aug.get("contact_height") or (TRAINING_FEATURE_SETTINGS["contact_height"],) * 2]
+    return (f", each copy's features computed with the contact detector's thresholds drawn from {speed} m/s and {height[0]:g} to "
+            f"{height[1]:g} cm (how much of a walk is seen as double support depends on a lab's skeleton and foot bodies, not on the gait; "
+            "the runtime keeps the recorded ones)")
+
+
 def weight_average_text(metrics: dict) -> str:
     """The exported weights: an average over the training's last batches, when the run's config asked for it."""
     train = run_config(metrics, "train")

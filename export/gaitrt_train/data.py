@@ -32,7 +32,7 @@ from gaitrt.labelling import RULES_VERSION, ManifestEntry, label_entry_on_clock,
 from gaitrt.labels import UNLABELLED, read_labels
 from gaitrt.paths import cache_dir
 
-from .augment import Augmentation, augment, late_start
+from .augment import Augmentation, augment, contact_settings, described, late_start
 from .stairs import DEFAULT_MATERIAL
 
 CACHE_LAYOUT = 8  # bump when what a cached take or clip holds changes (or the features do, before a version ships)
@@ -230,7 +230,8 @@ def synthetic_clips(
     walk (`stair_takes`, the steps at `step_places`), `starts` walks started from standing and stopped in it from every
     walk (`start_stop_takes`), then `aug.copies` augmented copies of every take, real,
     joined, climbed and started (`gaitrt_train.augment`), each back on the model clock in
-    body units (and begun `aug.start_s` into its take when that is set: `late_start`). Only the climbed ones are tested on (`Clip.stairs`)."""
+    body units (begun `aug.start_s` into its take when that is set: `late_start`; its
+    features with drawn contact thresholds when those are set: `contact_settings`). Only the climbed ones are tested on (`Clip.stairs`)."""
     from .joins import joined_takes
 
     def build() -> list[Clip]:
@@ -243,6 +244,7 @@ def synthetic_clips(
         for clip in out[len(joined) - len(climbed) :]:
             clip.stairs = True
         late = np.random.default_rng([seed, 2])  # its own generator: every other draw is what it was without it
+        contacts = np.random.default_rng([seed, 3])  # and so has this one
         for take in tqdm(takes + joined, desc="augmenting", unit="take", leave=False):
             for k in range(aug.copies):
                 a = augment(take.recording, take.labels, rng, aug, take.toes)
@@ -250,15 +252,15 @@ def synthetic_clips(
                 if aug.starts_late:
                     on_clock, labels = late_start(on_clock, labels, late, aug.start_s)
                 copy = Take(f"{take.name}#aug{k}", take.source, take.group, on_clock, labels, None, take.parts)
-                out.append(clip_of_take(copy, synthetic=True))
+                thresholds = contact_settings(aug, contacts)
+                out.append(clip_of_take(copy, synthetic=True, settings={**TRAINING_FEATURE_SETTINGS, **thresholds} if thresholds else None))
         return out
 
     if not use_cache:
         return build()
     from .starts import STARTS_VERSION
 
-    described = repr(aug) if aug.starts_late else repr(aug).replace(", start_s=(0.0, 0.0)", "")  # older material keeps its name
-    keys = [sorted(t.name for t in takes), described, joins, seed] + ([stairs, steps, stairs_material] if stairs or steps else []) + ([list(step_places)] if steps and tuple(step_places) != ("walk",) else []) + ([f"starts{starts}", STARTS_VERSION] if starts else []) + ([f"lead{join_lead_s:g}"] if join_lead_s is not None else [])  # older material keeps its name
+    keys = [sorted(t.name for t in takes), described(aug), joins, seed] + ([stairs, steps, stairs_material] if stairs or steps else []) + ([list(step_places)] if steps and tuple(step_places) != ("walk",) else []) + ([f"starts{starts}", STARTS_VERSION] if starts else []) + ([f"lead{join_lead_s:g}"] if join_lead_s is not None else [])  # older material keeps its name
     digest = hashlib.sha1(json.dumps(keys).encode()).hexdigest()[:12]
     return _cache(f"synthetic-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{digest}{_settings_tag(feature_settings(MODEL_UNITS))}", build)
 
