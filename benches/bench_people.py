@@ -210,6 +210,17 @@ def figure(name: str, result: dict, classes: list[str], out: Path) -> Path:
     return path
 
 
+def finished_runs(runs: Path, pattern: str) -> list[Path]:
+    """The metrics.json of every run under `runs` (SPLIT/MODEL folders matching `pattern`) that
+    exported a model and is not the leaky split: what can be streamed over its held-out people."""
+    out = []
+    for path in sorted(runs.glob(f"{pattern}/metrics.json")):
+        m = json.loads(path.read_text())
+        if not m.get("leaky") and "onnx" in m:
+            out.append(path)
+    return out
+
+
 def main() -> None:
     from gaitrt_train.data import shared_clips
     from gaitrt_train.experiment import real_split, trained_with_mixed_trials
@@ -225,6 +236,9 @@ def main() -> None:
     mixed.add_argument("--without-mixed-trials", action="store_true", help="score runs of group, groups and source splits trained with CMU's mixed trials without them: the held-out recordings of a run trained without them, for the two to compare on the same recordings")
     ap.add_argument("--name", help="results/NAME.json and .md (default: people, with the pattern when one is given)")
     args = ap.parse_args()
+    runs = finished_runs(args.runs, args.runs_matching)
+    if not runs:
+        ap.error(f"no finished runs under {args.runs} matching {args.runs_matching!r} (a SPLIT/MODEL folder with metrics.json and its ONNX file)")
     entries = entries_by_name(DATA)
 
     def clips_of(m: dict) -> list:
@@ -234,10 +248,8 @@ def main() -> None:
     out = RESULTS / name  # the figures beside their results: one bench never overwrites another's
     out.mkdir(parents=True, exist_ok=True)
     results = {}
-    for metrics_path in sorted(args.runs.glob(f"{args.runs_matching}/metrics.json")):
+    for metrics_path in runs:
         m = json.loads(metrics_path.read_text())
-        if m.get("leaky") or "onnx" not in m:
-            continue
         model = load_model(metrics_path.parent / Path(m["onnx"]).name)  # beside its metrics: a moved runs folder still works
         classes = model.info.classes
         clips = clips_of(m)

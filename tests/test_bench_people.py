@@ -12,7 +12,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
 
-from bench_people import errors_since_change, kept_epoch, seconds_since_change, seconds_since_decided  # noqa: E402
+from bench_people import errors_since_change, finished_runs, kept_epoch, seconds_since_change, seconds_since_decided  # noqa: E402
 
 
 def test_seconds_since_change_counts_undecided_as_a_truth_and_inf_before_any_change():
@@ -81,3 +81,17 @@ def test_runs_are_scored_over_the_mixed_trials_their_split_was_made_over_unless_
     assert scored_with_mixed_trials("source:bandai", False, True, False)  # never saw them: scored on them too
     assert not scored_with_mixed_trials("groups:cmu01,cmu02", True, False, True)  # saw them: scored on what a run without them holds out
     assert scored_with_mixed_trials("folds:cmu_subsets:0/2", True, False, True) and not scored_with_mixed_trials("recording", False, True, False)  # other splits: their own clips
+
+
+def test_only_finished_honest_runs_are_scored_and_none_is_an_error_not_a_traceback(tmp_path):
+    import json
+    import subprocess
+
+    for run, m in {"recording/tcn": {"onnx": "gaitrt-tcn.onnx"}, "random/tcn": {"onnx": "x.onnx", "leaky": True}, "group-bd/tcn": {}}.items():
+        (tmp_path / run).mkdir(parents=True)
+        (tmp_path / run / "metrics.json").write_text(json.dumps(m))
+    assert finished_runs(tmp_path, "*/*") == [tmp_path / "recording/tcn/metrics.json"]  # the leaky split and a run still training are left out
+    empty = tmp_path / "empty"
+    empty.mkdir()
+    done = subprocess.run([sys.executable, str(Path(__file__).resolve().parents[1] / "benches" / "bench_people.py"), str(empty)], capture_output=True, text=True)
+    assert done.returncode == 2 and "error: no finished runs under" in done.stderr and "Traceback" not in done.stderr

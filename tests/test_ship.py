@@ -153,6 +153,15 @@ def test_the_card_says_which_extra_training_windows_weight_average_and_balance_t
     assert "from its first answer" not in card(_runs(tmp_path / "b", GAIT), None, "streaming", None, None)
 
 
+def test_the_card_says_how_the_loss_weighs_the_classes(tmp_path):
+    from gaitrt_train.card_training import class_weight_text
+
+    assert "to the power 0.5" in class_weight_text({"config": {"train": {"class_weight_power": 0.5}}})
+    assert "the reference design's class weights" in class_weight_text({"config": {"train": {"class_weight_power": 1.0}}})
+    assert class_weight_text({}) == class_weight_text({"config": {"train": {"class_weight_power": 1.0}}})  # runs from before the option
+    assert "to the power 0.5" in card(_runs(tmp_path, GAIT, config={"train": {"class_weight_power": 0.5}}), None, "streaming", None, None)
+
+
 def test_a_new_default_beside_kept_stairs_files_carries_their_rows_and_sections_over(tmp_path):
     runs = _runs(tmp_path, GAIT)
     previous = "\n".join(["# gaitrt bundled models", "", "| file | engine | architecture | parameters |", "|---|---|---|---|",
@@ -168,6 +177,16 @@ def test_a_new_default_beside_kept_stairs_files_carries_their_rows_and_sections_
     with pytest.raises(ValueError, match="no stairs label set to keep"):
         card(runs, None, "streaming", None, None, kept_stairs="# a card without stairs\n")
 
+
+def test_the_model_card_gives_whole_sources_held_out_beside_the_folds(tmp_path):
+    runs = _runs(tmp_path / "runs", GAIT)
+    fold = lambda split, f1, classes=GAIT: {"split": split, "model": "TCN", "recordings": 3, "frames": 300, "macro_f1": f1, "window_macro_f1": f1, "per_class_f1": dict.fromkeys(classes, f1)}  # noqa: E731
+    cmu = GAIT[:-1]  # a source without the last class
+    (tmp_path / "loso.json").write_text(json.dumps({"folds": {"source:cmu_subsets/TCN": fold("source:cmu_subsets", 0.69, cmu), "source:hdm05_subset/TCN": fold("source:hdm05_subset", 0.45)}}))
+    text = card(runs, None, "streaming", None, None, sources=tmp_path / "loso.json")
+    assert "### Whole sources held out" in text and "| source:cmu_subsets | TCN | 3 | 300 | **0.690** |" in text and "| source:hdm05_subset | TCN | 3 | 300 | **0.450** |" in text
+    assert f"source:cmu_subsets no {GAIT[-1]}" in text and "only quasi-static work is Bandai's bows" in text
+    assert "Whole sources held out" not in card(runs, None, "streaming", None, None)  # not measured: no table
 
 def test_the_card_says_which_held_out_sets_lack_which_classes_from_the_figures():
     from gaitrt_train.card import _absent_text

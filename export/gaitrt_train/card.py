@@ -11,7 +11,7 @@ import gaitrt
 
 from gaitrt.labels import STAIRS_CLASSES as STAIRS
 
-from .card_training import (balance_text, contact_text, departures, extra_windows_text, head_and_inputs, jumps_in_place_text, mixed_trials_text, pace_text,
+from .card_training import (balance_text, class_weight_text, contact_text, departures, extra_windows_text, head_and_inputs, jumps_in_place_text, mixed_trials_text, pace_text,
                             run_config, settings_line, starts_text, timing_text, weight_average_text)
 
 SOURCES = """- Bandai-Namco-Research-Motiondataset 1 and 2 (BandaiNamcoResearchInc, GitHub), **CC BY-NC 4.0**:
@@ -82,6 +82,22 @@ def _seeds_lines(folds: dict, others: list[dict]) -> list[str]:
             f"every fold retrained) scores a mean of {' and '.join(f'{m:.3f}' for m in means)} against this table's "
             f"{sum(mine.values()) / len(mine):.3f}; one fold moves by up to {moves:.3f} between trainings, so a change of a few hundredths "
             "in one training's figures is not a finding."]
+
+
+def _sources_lines(sources: dict, classes: list[str]) -> list[str]:
+    """Whole sources held out (`people_loso.toml`, bench_people's results): the nearest the shared
+    recordings come to another lab's people, beside the fold table (the recipe's, not the shipped files')."""
+    held = [r for r in sources.values() if str(r.get("split", "")).startswith("source:")]
+    if not held:
+        return []
+    lines = ["### Whole sources held out", "",
+             "Each source held out as a whole (`people_loso.toml`: the shipped files' recipe trained once per source without it), the nearest "
+             f"the shared recordings come to another lab's people{_absent_text({str(i): r for i, r in enumerate(held)}, classes)}:", "",
+             *_people_table({str(i): r for i, r in enumerate(held)}, classes), ""]
+    if any(r["split"] == "source:hdm05_subset" for r in held):
+        lines += ["With HDM05 held out the training's only quasi-static work is Bandai's bows, so that row's quasi-static F1 says how far one "
+                  "source's bows carry, not what a model of quasi-static work would do.", ""]
+    return lines
 
 
 def _range_line(folds: dict) -> str:
@@ -223,7 +239,7 @@ def _kept_stairs(previous_card: str) -> tuple[list[str], list[str]]:
 
 def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None,
          stairs_runs: Path | None = None, stairs_people: Path | None = None, *, delay: Path | None = None, delay_model: Path | None = None,
-         invariance: Path | None = None, other_seeds: tuple[Path, ...] = (), kept_stairs: str | None = None) -> str:
+         invariance: Path | None = None, other_seeds: tuple[Path, ...] = (), kept_stairs: str | None = None, sources: Path | None = None) -> str:
     table = json.loads((runs / "table.json").read_text())
     honest = [m for m in table.values() if not m["leaky"]]
     leaky = [m for m in table.values() if m["leaky"]]
@@ -274,6 +290,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
         _verdict(folds), *_provenance_lines(folds, window), *_seeds_lines(folds, [json.loads(o.read_text()) for o in other_seeds]),
         "Confusion matrices per fold: `docs/figures/` in the repository.", "",
+        *_sources_lines(_read(sources).get("folds", {}), classes),
         *(_stairs_lines(stairs_result, window) if climbs else kept_sections or _beside_lines(folds, stairs_folds, stairs_result, stairs_window) if beside else []),
         "## Training data and licences", "", SOURCES, "",
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
@@ -288,7 +305,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, " + pace_text(window) + ", "
         "a quarter of the copies played backwards (backward walks), half of them mirrored (the feet swapped: no class has a side, the sources' "
         "turns and side steps do), input rate 30 to 240 Hz, "
-        "noise up to 2 mm, short occlusion gaps" + contact_text(window) + ")." + weight_average_text(window) + balance_text(window), "",
+        "noise up to 2 mm, short occlusion gaps" + contact_text(window) + ")." + weight_average_text(window) + balance_text(window) + class_weight_text(window), "",
         f"Extractor settings: {settings_line()}", "",
         "## Window-level tables", "",
         "| model | split | train loss | val loss | accuracy | precision | recall | F1 | MCC |", "|---|---|---|---|---|---|---|---|---|",

@@ -113,6 +113,15 @@ def weight_average_text(metrics: dict) -> str:
             f"{1.0 / (1.0 - decay):.0f} batches; batch-norm statistics averaged alike), {kept}.")
 
 
+def class_weight_text(metrics: dict) -> str:
+    """The loss's class weights (`losses.class_weights`): inverse frequency, or tempered to a power."""
+    power = float(run_config(metrics, "train").get("class_weight_power", 1.0))
+    if power == 1.0:
+        return " The loss weighs each window by its class's inverse frequency in the training windows (the reference design's class weights)."
+    return (f" The loss weighs each window by its class's inverse frequency in the training windows to the power {power:g} (tempered: "
+            "the rare classes' windows weigh less against walking's than the reference design's full inverse).")
+
+
 def balance_text(metrics: dict) -> str:
     """How the training drew its windows, when the run's config balanced them by source."""
     if run_config(metrics, "train").get("balance") != "source":
