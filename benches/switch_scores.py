@@ -65,12 +65,12 @@ def false_switches(modes: list[str], t: np.ndarray, truth: np.ndarray, switches:
 
 def false_switches_by_clip(rec: gaitrt.Recording, modes: list[str], truth: np.ndarray, switches: list[int]) -> dict[str, int]:
     """A joined recording's false switches by the source clip they fell in (`labelled_join`'s
-    names and seam) and by what was read: "clip: truth -> mode". Which real clips and which
-    misreads make the figure (session 27's look at it found slow walks read as standing)."""
+    names and seam) and by what was read: "clip: truth -> mode"; a recording that is no join
+    (the SIMULATED walker) by what was read alone. Which real clips and which misreads make the
+    figure (session 27's look at it found slow walks read as standing)."""
     clips, seam = rec.metadata.get("clips"), rec.metadata.get("seam_frame")
-    if not clips:
-        return {}
-    return dict(Counter(f"{clips[0] if j < seam else clips[1]}: {truth[j]} -> {modes[j]}" for j in false_switches(modes, rec.t, truth, switches)))
+    where = (lambda j: f"{clips[0] if j < seam else clips[1]}: ") if clips else (lambda j: "")
+    return dict(Counter(f"{where(j)}{truth[j]} -> {modes[j]}" for j in false_switches(modes, rec.t, truth, switches)))
 
 
 def reads_after_switches(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[int], span_s: float = 1.5) -> dict[str, dict[str, int]]:

@@ -49,8 +49,8 @@ def test_false_switches_are_named_by_the_clip_they_fall_in_and_what_was_read():
     zeros = np.zeros((n, 3))
     rec = gaitrt.Recording(t, zeros, zeros, zeros, None, np.ones((n, 3), bool), 100.0, metadata={"clips": ["a.bvh", "b.bvh"], "seam_frame": 150})
     assert false_switches_by_clip(rec, modes, truth, switches) == {"a.bvh: stand -> quasi-static": 1, "b.bvh: walk -> jog": 1}
-    rec.metadata.clear()  # a recording that is no join: nothing to name
-    assert false_switches_by_clip(rec, modes, truth, switches) == {}
+    rec.metadata.clear()  # a recording that is no join (the SIMULATED walker): by what was read alone
+    assert false_switches_by_clip(rec, modes, truth, switches) == {"stand -> quasi-static": 1, "walk -> jog": 1}
 
 
 def test_each_kind_of_switch_is_read_over_its_first_one_and_a_half_seconds():
