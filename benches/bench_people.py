@@ -210,15 +210,11 @@ def figure(name: str, result: dict, classes: list[str], out: Path) -> Path:
     return path
 
 
-def finished_runs(runs: Path, pattern: str) -> list[Path]:
-    """The metrics.json of every run under `runs` (SPLIT/MODEL folders matching `pattern`) that
-    exported a model and is not the leaky split: what can be streamed over its held-out people."""
-    out = []
-    for path in sorted(runs.glob(f"{pattern}/metrics.json")):
-        m = json.loads(path.read_text())
-        if not m.get("leaky") and "onnx" in m:
-            out.append(path)
-    return out
+def finished_runs(runs: Path, pattern: str) -> list[tuple[Path, dict]]:
+    """(metrics.json, its metrics) of every run under `runs` (SPLIT/MODEL folders matching `pattern`)
+    that exported a model and is not the leaky split: what can be streamed over its held-out people."""
+    read = ((path, json.loads(path.read_text())) for path in sorted(runs.glob(f"{pattern}/metrics.json")))
+    return [(path, m) for path, m in read if not m.get("leaky") and "onnx" in m]
 
 
 def main() -> None:
@@ -248,8 +244,7 @@ def main() -> None:
     out = RESULTS / name  # the figures beside their results: one bench never overwrites another's
     out.mkdir(parents=True, exist_ok=True)
     results = {}
-    for metrics_path in runs:
-        m = json.loads(metrics_path.read_text())
+    for metrics_path, m in runs:
         model = load_model(metrics_path.parent / Path(m["onnx"]).name)  # beside its metrics: a moved runs folder still works
         classes = model.info.classes
         clips = clips_of(m)

@@ -90,7 +90,7 @@ def test_only_finished_honest_runs_are_scored_and_none_is_an_error_not_a_traceba
     for run, m in {"recording/tcn": {"onnx": "gaitrt-tcn.onnx"}, "random/tcn": {"onnx": "x.onnx", "leaky": True}, "group-bd/tcn": {}}.items():
         (tmp_path / run).mkdir(parents=True)
         (tmp_path / run / "metrics.json").write_text(json.dumps(m))
-    assert finished_runs(tmp_path, "*/*") == [tmp_path / "recording/tcn/metrics.json"]  # the leaky split and a run still training are left out
+    assert finished_runs(tmp_path, "*/*") == [(tmp_path / "recording/tcn/metrics.json", {"onnx": "gaitrt-tcn.onnx"})]  # the leaky split and a run still training are left out
     empty = tmp_path / "empty"
     empty.mkdir()
     done = subprocess.run([sys.executable, str(Path(__file__).resolve().parents[1] / "benches" / "bench_people.py"), str(empty)], capture_output=True, text=True)

@@ -87,14 +87,14 @@ def _seeds_lines(folds: dict, others: list[dict]) -> list[str]:
 def _sources_lines(sources: dict, classes: list[str]) -> list[str]:
     """Whole sources held out (`people_loso.toml`, bench_people's results): the nearest the shared
     recordings come to another lab's people, beside the fold table (the recipe's, not the shipped files')."""
-    held = [r for r in sources.values() if str(r.get("split", "")).startswith("source:")]
+    held = {k: r for k, r in sources.items() if str(r.get("split", "")).startswith("source:")}
     if not held:
         return []
     lines = ["### Whole sources held out", "",
              "Each source held out as a whole (`people_loso.toml`: the shipped files' recipe trained once per source without it), the nearest "
-             f"the shared recordings come to another lab's people{_absent_text({str(i): r for i, r in enumerate(held)}, classes)}:", "",
-             *_people_table({str(i): r for i, r in enumerate(held)}, classes), ""]
-    if any(r["split"] == "source:hdm05_subset" for r in held):
+             f"the shared recordings come to another lab's people{_absent_text(held, classes)}:", "",
+             *_people_table(held, classes), ""]
+    if any(r["split"] == "source:hdm05_subset" for r in held.values()):
         lines += ["With HDM05 held out the training's only quasi-static work is Bandai's bows, so that row's quasi-static F1 says how far one "
                   "source's bows carry, not what a model of quasi-static work would do.", ""]
     return lines
