@@ -17,7 +17,8 @@
    knows them), share of answered frames right.
 3. **Scripts**: the demo script with the demo walker, and with random builds (seeds 0 to 9),
    share of answered frames that agree with the script; and what the first 1.5 s of a walk
-   from standing are read as (the shipped models read much of it as jogging), and how much of
+   from standing are read as, whole and per half second (the shipped models read much of it
+   as jogging), and how much of
    the first 1.5 s of standing after a walk is read as standing.
 
 Modes are the runtime's with the command line's hysteresis (`--hold 12`), as `gaitrt
@@ -158,23 +159,47 @@ def scripts(model, quick: bool) -> dict:
 PARTS = ("placement", "sweep", "scripts")  # the three parts of the module doc
 
 
+ONSET_BINS_S = (0.0, 0.5, 1.0, 1.5)  # the onset's first 1.5 s, and its thirds
+
+
+def answered_counts(modes_: np.ndarray, t: np.ndarray, start: float, end: float) -> dict[str, int]:
+    """How many answered frames in `start <= t < end` each mode has."""
+    names, counts = np.unique(modes_[(t >= start) & (t < end) & (modes_ != "unknown")].astype(str), return_counts=True)
+    return {str(n): int(c) for n, c in zip(names, counts)}
+
+
+def shares(counts: dict[str, int]) -> dict[str, float]:
+    total = sum(counts.values())
+    return {k: v / total for k, v in sorted(counts.items())} if total else {}
+
+
 def walk_onsets(model, quick: bool) -> dict:
     """A walk from standing ("stand 2s, walk 6s", random builds): what its first 1.5 s are
-    read as (answered frames), and the frames of a stop ("walk 4s, stand 4s") in its first
+    read as (answered frames), also per half second (a late answer errs in the first, a
+    misread walk in all three), and the frames of a stop ("walk 4s, stand 4s") in its first
     1.5 s read as standing."""
-    onset, stop = {}, []
+    bins = list(zip(ONSET_BINS_S[:-1], ONSET_BINS_S[1:]))
+    per_bin: list[dict[str, int]] = [{} for _ in bins]
+    stop = []
     for seed in range(2 if quick else 10):
         body = Body.random(seed)
         rec, _ = simulate("stand 2s, walk 6s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
         m = modes(rec, model)
-        names, counts = np.unique(m[(rec.t >= 2.0) & (rec.t < 3.5) & (m != "unknown")].astype(str), return_counts=True)
-        for name, count in zip(names, counts):
-            onset[str(name)] = onset.get(str(name), 0) + int(count)
+        for counts, (lo, hi) in zip(per_bin, bins):
+            for name, n in answered_counts(m, rec.t, 2.0 + lo, 2.0 + hi).items():
+                counts[name] = counts.get(name, 0) + n
         rec, _ = simulate("walk 4s, stand 4s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
         m = modes(rec, model)
         stop += list(m[(rec.t >= 4.0) & (rec.t < 5.5) & (m != "unknown")] == "stand")
-    total = sum(onset.values())
-    return {"walk_onset_read_as": {k: v / total for k, v in sorted(onset.items())}, "stop_read_as_stand": float(np.mean(stop)) if stop else None}
+    onset: dict[str, int] = {}
+    for counts in per_bin:
+        for name, n in counts.items():
+            onset[name] = onset.get(name, 0) + n
+    return {
+        "walk_onset_read_as": shares(onset),
+        "walk_onset_read_as_by_half_second": {f"{lo:g}-{hi:g} s": shares(c) for c, (lo, hi) in zip(per_bin, bins)},
+        "stop_read_as_stand": float(np.mean(stop)) if stop else None,
+    }
 
 
 def main() -> None:
@@ -203,8 +228,10 @@ def main() -> None:
         for name, r in result["scripts"].items():
             print(f"  {name:24s} pelvis {r['pelvis_height_m']:.2f} m  agreement {r['agreement']:.3f}  {r['per_class']}")
         result["walk_onsets"] = walk_onsets(model, args.quick)
-        shares = "  ".join(f"{k} {v:.0%}" for k, v in result["walk_onsets"]["walk_onset_read_as"].items())
-        print(f"  first 1.5 s of a walk from standing read as: {shares}; first 1.5 s of standing after a walk read as standing: {result['walk_onsets']['stop_read_as_stand']:.0%}")
+        onset = "  ".join(f"{k} {v:.0%}" for k, v in result["walk_onsets"]["walk_onset_read_as"].items())
+        print(f"  first 1.5 s of a walk from standing read as: {onset}; first 1.5 s of standing after a walk read as standing: {result['walk_onsets']['stop_read_as_stand']:.0%}")
+        for span, read in result["walk_onsets"]["walk_onset_read_as_by_half_second"].items():
+            print(f"    {span} after the walk's command: " + "  ".join(f"{k} {v:.0%}" for k, v in read.items()))
     print(f"wrote {write(args.name or 'invariance' + ('-quick' if args.quick else ''), result)}")
 
 
