@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import sys
+from collections import Counter
 from pathlib import Path
 
 import numpy as np
@@ -179,25 +180,20 @@ def walk_onsets(model, quick: bool) -> dict:
     misread walk in all three), and the frames of a stop ("walk 4s, stand 4s") in its first
     1.5 s read as standing."""
     bins = list(zip(ONSET_BINS_S[:-1], ONSET_BINS_S[1:]))
-    per_bin: list[dict[str, int]] = [{} for _ in bins]
+    per_bin = [Counter() for _ in bins]
     stop = []
     for seed in range(2 if quick else 10):
         body = Body.random(seed)
         rec, _ = simulate("stand 2s, walk 6s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
         m = modes(rec, model)
         for counts, (lo, hi) in zip(per_bin, bins):
-            for name, n in answered_counts(m, rec.t, 2.0 + lo, 2.0 + hi).items():
-                counts[name] = counts.get(name, 0) + n
+            counts.update(answered_counts(m, rec.t, 2.0 + lo, 2.0 + hi))
         rec, _ = simulate("walk 4s, stand 4s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
         m = modes(rec, model)
         stop += list(m[(rec.t >= 4.0) & (rec.t < 5.5) & (m != "unknown")] == "stand")
-    onset: dict[str, int] = {}
-    for counts in per_bin:
-        for name, n in counts.items():
-            onset[name] = onset.get(name, 0) + n
     return {
-        "walk_onset_read_as": shares(onset),
-        "walk_onset_read_as_by_half_second": {f"{lo:g}-{hi:g} s": shares(c) for c, (lo, hi) in zip(per_bin, bins)},
+        "walk_onset_read_as": shares(dict(sum(per_bin, Counter()))),
+        "walk_onset_read_as_by_half_second": {f"{lo:g}-{hi:g} s": shares(dict(c)) for c, (lo, hi) in zip(per_bin, bins)},
         "stop_read_as_stand": float(np.mean(stop)) if stop else None,
     }
 
