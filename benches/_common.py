@@ -25,6 +25,20 @@ def machine() -> dict:
     return {"cpu": cpu, "cores": os.cpu_count(), "python": platform.python_version(), "platform": platform.platform()}
 
 
+def model_file(value: str) -> Path:
+    """An argparse type: an exported model that loads, else a usage error naming the file (not a traceback)."""
+    import argparse
+
+    from gaitrt.errors import GaitrtError
+    from gaitrt.model import load_model
+
+    try:
+        load_model(value)
+    except GaitrtError as exc:
+        raise argparse.ArgumentTypeError(str(exc)) from None
+    return Path(value)
+
+
 def result_name(base: str, quick: bool, runs_matching: str = "*/*") -> str:
     """A results name for a benchmark over a runs folder: `base`, `-quick`, and the runs
     pattern when it is not every run (one pattern's results never overwrite another's)."""

@@ -34,7 +34,7 @@ from pathlib import Path
 
 import numpy as np
 
-from _common import DATA, write
+from _common import DATA, model_file, write
 import gaitrt
 from gaitrt.frames import recording_frames, resample_recording
 from gaitrt.joins import up_vector
@@ -201,7 +201,7 @@ def walk_onsets(model, quick: bool) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--quick", action="store_true", help="a few recordings and heights (seconds)")
-    ap.add_argument("--model", type=Path, help="an exported model (default: the bundled streaming one)")
+    ap.add_argument("--model", type=model_file, help="an exported model (default: the bundled streaming one)")
     ap.add_argument("--per", type=int, help="real recordings per source and class (default 6; 1 with --quick)")
     ap.add_argument("--only", choices=PARTS, action="append", help="run only this part (repeatable; default: all three)")
     ap.add_argument("--name", help="results/NAME.json (default: invariance, -quick with --quick)")

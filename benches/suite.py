@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 import gaitrt
-from _common import DATA, RESULTS, machine, write
+from _common import DATA, RESULTS, machine, model_file, write
 from bench_runtime import end_to_end, features_alone, inference_alone
 from gaitrt.frames import recording_frames
 from gaitrt.joins import join, join_labels
@@ -190,7 +190,7 @@ def main() -> None:
     ap.add_argument("--classical", type=Path, help="the classical baseline's folder with classical.json")
     ap.add_argument("--paper", type=Path, help="a folder with the paper-size gaitrt-window.onnx and gaitrt-streaming.onnx, timed beside the shipped ones")
     ap.add_argument("--delay-only", action="store_true", help="only the detection delays (results/delay.json)")
-    ap.add_argument("--delay-model", type=Path, help="with --delay-only: this model's delays instead of the bundled ones' (results/delay-model.json)")
+    ap.add_argument("--delay-model", type=model_file, help="with --delay-only: this model's delays instead of the bundled ones' (results/delay-model.json)")
     ap.add_argument("--holds", type=lambda v: [int(x) for x in v.split(",")], help=f"with --delay-model: the delays and false switches with each of these hysteresis holds, e.g. 1,{DEFAULT_HOLD},24,48 (results/delay-holds.json)")
     args = ap.parse_args()
     if args.holds:

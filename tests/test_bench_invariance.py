@@ -1,16 +1,20 @@
 """The invariance benchmark's walk onsets (benches/bench_invariance.py): what the first 1.5 s
-of a SIMULATED walk from standing are read as, whole and per half second."""
+of a SIMULATED walk from standing are read as, whole and per half second; and the benchmarks
+that take a model file name a missing one in a usage error."""
 
 from __future__ import annotations
 
+import subprocess
 import sys
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from gaitrt.model import bundled_model_path, load_model
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
+BENCHES = Path(__file__).resolve().parents[1] / "benches"
+sys.path.insert(0, str(BENCHES))
 
 from bench_invariance import answered_counts, shares, walk_onsets  # noqa: E402
 
@@ -36,3 +40,11 @@ def test_walk_onsets_are_read_whole_and_per_half_second():
     # the whole is the halves' frames pooled: every mode read in a half is read in the whole
     assert set().union(*r["walk_onset_read_as_by_half_second"].values()) == set(r["walk_onset_read_as"])
     assert 0.0 <= r["stop_read_as_stand"] <= 1.0
+
+
+@pytest.mark.parametrize("bench, option", [("bench_invariance.py", "--model"), ("suite.py", "--delay-model")])
+def test_a_model_file_that_is_not_there_is_a_usage_error_naming_it(tmp_path, bench, option):
+    missing = tmp_path / "nope.onnx"
+    done = subprocess.run([sys.executable, str(BENCHES / bench), option, str(missing), "--quick"], capture_output=True, text=True)
+    assert done.returncode == 2, done.stderr
+    assert str(missing) in done.stderr and "Traceback" not in done.stderr
