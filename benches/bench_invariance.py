@@ -44,6 +44,7 @@ from gaitrt.model import load_model, bundled_model_path
 from gaitrt.runtime import Classifier
 from gaitrt.simulate import DEMO_SCRIPT, Body, Realism, simulate
 from gaitrt.runtime.events import DEFAULT_HOLD
+from switch_scores import shares
 
 HOLD = DEFAULT_HOLD  # the command line's hysteresis
 SIM_CLASS = {"squat": "quasi-static"}
@@ -169,31 +170,27 @@ def answered_counts(modes_: np.ndarray, t: np.ndarray, start: float, end: float)
     return {str(n): int(c) for n, c in zip(names, counts)}
 
 
-def shares(counts: dict[str, int]) -> dict[str, float]:
-    total = sum(counts.values())
-    return {k: v / total for k, v in sorted(counts.items())} if total else {}
-
-
 def walk_onsets(model, quick: bool) -> dict:
     """A walk from standing ("stand 2s, walk 6s", random builds): what its first 1.5 s are
     read as (answered frames), also per half second (a late answer errs in the first, a
     misread walk in all three), and the frames of a stop ("walk 4s, stand 4s") in its first
     1.5 s read as standing."""
-    bins = list(zip(ONSET_BINS_S[:-1], ONSET_BINS_S[1:]))
-    per_bin = [Counter() for _ in bins]
+    spans = {(lo, hi): Counter() for lo, hi in zip(ONSET_BINS_S[:-1], ONSET_BINS_S[1:])}
     stop = []
     for seed in range(2 if quick else 10):
         body = Body.random(seed)
         rec, _ = simulate("stand 2s, walk 6s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
         m = modes(rec, model)
-        for counts, (lo, hi) in zip(per_bin, bins):
+        for (lo, hi), counts in spans.items():
             counts.update(answered_counts(m, rec.t, 2.0 + lo, 2.0 + hi))
         rec, _ = simulate("walk 4s, stand 4s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
         m = modes(rec, model)
         stop += list(m[(rec.t >= 4.0) & (rec.t < 5.5) & (m != "unknown")] == "stand")
+    names = {span: f"{span[0]:g}-{span[1]:g} s" for span in spans}
+    read = shares({"whole": sum(spans.values(), Counter()), **{names[span]: c for span, c in spans.items()}})
     return {
-        "walk_onset_read_as": shares(dict(sum(per_bin, Counter()))),
-        "walk_onset_read_as_by_half_second": {f"{lo:g}-{hi:g} s": shares(dict(c)) for c, (lo, hi) in zip(per_bin, bins)},
+        "walk_onset_read_as": read["whole"],
+        "walk_onset_read_as_by_half_second": {name: read[name] for name in names.values()},
         "stop_read_as_stand": float(np.mean(stop)) if stop else None,
     }
 

@@ -16,7 +16,8 @@ from gaitrt.model import bundled_model_path, load_model
 BENCHES = Path(__file__).resolve().parents[1] / "benches"
 sys.path.insert(0, str(BENCHES))
 
-from bench_invariance import answered_counts, shares, walk_onsets  # noqa: E402
+from bench_invariance import answered_counts, walk_onsets  # noqa: E402
+from switch_scores import shares  # noqa: E402
 
 
 def test_answered_counts_take_only_answered_frames_inside_the_span():
@@ -28,8 +29,8 @@ def test_answered_counts_take_only_answered_frames_inside_the_span():
 
 
 def test_shares_sum_to_one_and_an_empty_span_has_none():
-    assert shares({"jog": 3, "walk": 1}) == {"jog": 0.75, "walk": 0.25}
-    assert shares({}) == {}
+    assert shares({"span": {"jog": 3, "walk": 1}}) == {"span": {"jog": 0.75, "walk": 0.25}}
+    assert shares({"span": {}}) == {"span": {}}
 
 
 def test_walk_onsets_are_read_whole_and_per_half_second():
