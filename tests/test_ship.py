@@ -81,7 +81,12 @@ def test_the_model_cards_delays_and_simulator_figures_come_from_the_benchmarks_r
     (tmp_path / "delay.json").write_text(json.dumps({"delay": {"streaming, joined real clips": {**switch(400, 900), "first_1_5_s_read_as": reads},
                                                                 "streaming, SIMULATED switches": {**switch(1200, 2500), "first_1_5_s_read_as": {"stand -> walk": {"walk": 1.0}}}}}))
     text = card(runs, None, "streaming", None, None, delay=tmp_path / "delay.json")
-    assert "The first 1.5 s of a walk from standing are read as jogging on 30% of frames (joined real clips) and 0% (SIMULATED)" in text
+    assert "The first 1.5 s of a walk from standing are read as jogging on 30% of frames (joined real clips) and 0% (SIMULATED): a robot told to jog" in text
+    reads["stand -> walk"] = {"walk": 0.99, "jog": 0.01}  # an onset read as walking: no robot jogs off
+    (tmp_path / "delay.json").write_text(json.dumps({"delay": {"streaming, joined real clips": {**switch(400, 900), "first_1_5_s_read_as": reads},
+                                                                "streaming, SIMULATED switches": {**switch(1200, 2500), "first_1_5_s_read_as": {"stand -> walk": {"walk": 1.0}}}}}))
+    text = card(runs, None, "streaming", None, None, delay=tmp_path / "delay.json")
+    assert "read as jogging on 1% of frames (joined real clips) and 0% (SIMULATED)." in text and "robot told to jog" not in text
 
 
 def test_the_model_card_gives_the_folds_of_other_seeds_beside_its_own(tmp_path):
@@ -187,6 +192,11 @@ def test_the_model_card_gives_whole_sources_held_out_beside_the_folds(tmp_path):
     assert "### Whole sources held out" in text and "| source:cmu_subsets | TCN | 3 | 300 | **0.690** |" in text and "| source:hdm05_subset | TCN | 3 | 300 | **0.450** |" in text
     assert f"source:cmu_subsets no {GAIT[-1]}" in text and "only quasi-static work is Bandai's bows" in text
     assert "Whole sources held out" not in card(runs, None, "streaming", None, None)  # not measured: no table
+    assert "other seeds" not in text
+    (tmp_path / "seed4.json").write_text(json.dumps({"folds": {"source:cmu_subsets/TCN": fold("source:cmu_subsets", 0.60, cmu), "group:bd/TCN": fold("group:bd", 0.1)}}))
+    (tmp_path / "seed5.json").write_text(json.dumps({"folds": {"source:cmu_subsets/TCN": fold("source:cmu_subsets", 0.72, cmu), "source:hdm05_subset/TCN": fold("source:hdm05_subset", 0.42)}}))
+    text = card(runs, None, "streaming", None, None, sources=tmp_path / "loso.json", other_sources=(tmp_path / "seed4.json", tmp_path / "seed5.json"))
+    assert "other seeds: source:cmu_subsets 0.600 and 0.720 (mean of all 3: 0.670); source:hdm05_subset 0.420 (mean of all 2: 0.435)." in text
 
 def test_the_card_says_which_held_out_sets_lack_which_classes_from_the_figures():
     from gaitrt_train.card import _absent_text

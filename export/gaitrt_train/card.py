@@ -84,9 +84,20 @@ def _seeds_lines(folds: dict, others: list[dict]) -> list[str]:
             "in one training's figures is not a finding."]
 
 
-def _sources_lines(sources: dict, classes: list[str]) -> list[str]:
+def _other_seed_figures(held: dict, others: list[dict]) -> list[tuple[str, float, list[float]]]:
+    """Per held-out source: its macro-F1 in the table and in each other seed's results that hold it."""
+    rows = []
+    for r in sorted(held.values(), key=lambda r: r["split"]):
+        values = [o["macro_f1"] for other in others for o in other.get("folds", {}).values() if o.get("split") == r["split"] and o.get("model") == r["model"]]
+        if values:
+            rows.append((r["split"], r["macro_f1"], values))
+    return rows
+
+
+def _sources_lines(sources: dict, classes: list[str], others: list[dict] = ()) -> list[str]:
     """Whole sources held out (`people_loso.toml`, bench_people's results): the nearest the shared
-    recordings come to another lab's people, beside the fold table (the recipe's, not the shipped files')."""
+    recordings come to another lab's people, beside the fold table (the recipe's, not the shipped files'),
+    with the same sources held out by trainings of other seeds where given (one draw moves by a tenth)."""
     held = {k: r for k, r in sources.items() if str(r.get("split", "")).startswith("source:")}
     if not held:
         return []
@@ -94,6 +105,11 @@ def _sources_lines(sources: dict, classes: list[str]) -> list[str]:
              "Each source held out as a whole (`people_loso.toml`: the shipped files' recipe trained once per source without it), the nearest "
              f"the shared recordings come to another lab's people{_absent_text(held, classes)}:", "",
              *_people_table(held, classes), ""]
+    seeds = _other_seed_figures(held, others)
+    if seeds:
+        lines += ["The same sources held out by trainings with other seeds: " + "; ".join(
+            f"{split} {' and '.join(f'{v:.3f}' for v in values)} (mean of all {len(values) + 1}: {(mine + sum(values)) / (len(values) + 1):.3f})"
+            for split, mine, values in seeds) + ".", ""]
     if any(r["split"] == "source:hdm05_subset" for r in held.values()):
         lines += ["With HDM05 held out the training's only quasi-static work is Bandai's bows, so that row's quasi-static F1 says how far one "
                   "source's bows carry, not what a model of quasi-static work would do.", ""]
@@ -138,8 +154,10 @@ def _onset_text(real: dict, simulated: dict) -> str:
     shares = [r.get("first_1_5_s_read_as", {}).get(kind) for r in (real, simulated)]
     if not all(shares):
         return ""
-    return (" The first 1.5 s of a walk from standing are read as jogging on {:.0%} of frames (joined real clips) and {:.0%} (SIMULATED): "
-            "a robot told to jog for a moment as its operator sets off.").format(*(sh.get("jog", 0.0) for sh in shares))
+    jog = [sh.get("jog", 0.0) for sh in shares]
+    text = " The first 1.5 s of a walk from standing are read as jogging on {:.0%} of frames (joined real clips) and {:.0%} (SIMULATED)".format(*jog)
+    # the consequence only where there is one: at a few percent the robot does not jog off
+    return text + (": a robot told to jog for a moment as its operator sets off." if max(jog) >= 0.05 else ".")
 
 
 def _simulator_line(invariance: dict) -> str:
@@ -239,7 +257,8 @@ def _kept_stairs(previous_card: str) -> tuple[list[str], list[str]]:
 
 def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None,
          stairs_runs: Path | None = None, stairs_people: Path | None = None, *, delay: Path | None = None, delay_model: Path | None = None,
-         invariance: Path | None = None, other_seeds: tuple[Path, ...] = (), kept_stairs: str | None = None, sources: Path | None = None) -> str:
+         invariance: Path | None = None, other_seeds: tuple[Path, ...] = (), kept_stairs: str | None = None, sources: Path | None = None,
+         other_sources: tuple[Path, ...] = ()) -> str:
     table = json.loads((runs / "table.json").read_text())
     honest = [m for m in table.values() if not m["leaky"]]
     leaky = [m for m in table.values() if m["leaky"]]
@@ -290,7 +309,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
         _verdict(folds), *_provenance_lines(folds, window), *_seeds_lines(folds, [json.loads(o.read_text()) for o in other_seeds]),
         "Confusion matrices per fold: `docs/figures/` in the repository.", "",
-        *_sources_lines(_read(sources).get("folds", {}), classes),
+        *_sources_lines(_read(sources).get("folds", {}), classes, [_read(o) for o in other_sources]),
         *(_stairs_lines(stairs_result, window) if climbs else kept_sections or _beside_lines(folds, stairs_folds, stairs_result, stairs_window) if beside else []),
         "## Training data and licences", "", SOURCES, "",
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
