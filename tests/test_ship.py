@@ -241,3 +241,18 @@ def test_the_model_card_says_its_fold_rows_are_the_recipe_not_the_shipped_files(
     (tmp_path / "people.json").write_text(json.dumps({"folds": {"group:bd/TCN": fold}}))
     text = card(_runs(tmp_path / "r", GAIT, config={"train": {"seed": 6}}), None, "streaming", tmp_path / "people.json", None)
     assert "trained once per fold without its group" in text and "training part (seed 6), so they have seen every group" in text
+
+
+def test_the_model_card_gives_the_default_engine_beside_the_window_files_folds(tmp_path):
+    runs = _runs(tmp_path / "runs", GAIT)
+    fold = lambda split, f1, model="TCN": {"split": split, "model": model, "recordings": 3, "frames": 300, "macro_f1": f1, "window_macro_f1": f1, "per_class_f1": dict.fromkeys(GAIT, f1)}  # noqa: E731
+    (tmp_path / "people.json").write_text(json.dumps({"folds": {"group:bd/TCN": fold("group:bd", 0.70), "source:x/TCN": fold("source:x", 0.60)}}))
+    assert "### The default engine" not in card(runs, None, "streaming", tmp_path / "people.json", None)  # not measured
+    streaming = lambda **f1: {"folds": {f"{k}/Streaming TCN": fold(k, v, "Streaming TCN") for k, v in f1.items()}}  # noqa: E731
+    (tmp_path / "streaming.json").write_text(json.dumps(streaming(**{"group:bd": 0.75, "source:x": 0.50})))
+    text = card(runs, None, "streaming", tmp_path / "people.json", None, streaming_people=tmp_path / "streaming.json")
+    assert "| group:bd | 0.700 | **0.750** |" in text and "| source:x | 0.600 | **0.500** |" in text and "| **mean** | 0.650 | **0.625** |" in text
+    assert "worse than its window file where source:x is held out" in text
+    (tmp_path / "streaming.json").write_text(json.dumps(streaming(**{"group:bd": 0.75})))  # one fold only: no mean
+    text = card(runs, None, "streaming", tmp_path / "people.json", None, streaming_people=tmp_path / "streaming.json")
+    assert "| group:bd | 0.700 | **0.750** |" in text and "| **mean** |" not in text.split("### The default engine")[1].split("###")[0]

@@ -84,6 +84,27 @@ def _seeds_lines(folds: dict, others: list[dict]) -> list[str]:
             "in one training's figures is not a finding."]
 
 
+def _engine_lines(folds: dict, streaming: dict) -> list[str]:
+    """The default engine on the same people never seen: the streaming stage fine-tuned from each
+    fold's window file and scored by the streaming engine (bench_people's results), beside the
+    table's window files, since the default is what a user gets."""
+    mine = {r["split"]: r for r in _logo(folds)}
+    rows = {r["split"]: r for r in _logo(streaming) if r["split"] in mine}
+    if not rows:
+        return []
+    lines = ["### The default engine on the same people", "",
+             "The table scores the window files; the default engine is the streaming one. The streaming stage fine-tuned from each fold's "
+             "window file (`people_streaming.toml`, the same seed) and scored with the streaming engine, frame macro-F1:", "",
+             "| held out (never trained on) | window file | streaming file (the default engine) |", "|---|---|---|",
+             *[f"| {k} | {mine[k]['macro_f1']:.3f} | **{r['macro_f1']:.3f}** |" for k, r in sorted(rows.items())]]
+    if set(rows) == set(mine):  # a mean says something only over the same folds
+        lines.append(f"| **mean** | {sum(r['macro_f1'] for r in mine.values()) / len(mine):.3f} | **{sum(r['macro_f1'] for r in rows.values()) / len(rows):.3f}** |")
+    worse = [k for k, r in sorted(rows.items()) if r["macro_f1"] < mine[k]["macro_f1"] - 0.01]
+    if worse:
+        lines += ["", f"The streaming file reads people never seen worse than its window file where {', '.join(worse)} is held out."]
+    return lines + [""]
+
+
 def _other_seed_figures(held: dict, others: list[dict]) -> list[tuple[str, float, list[float]]]:
     """Per held-out source: its macro-F1 in the table and in each other seed's results that hold it."""
     rows = []
@@ -258,7 +279,7 @@ def _kept_stairs(previous_card: str) -> tuple[list[str], list[str]]:
 def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None,
          stairs_runs: Path | None = None, stairs_people: Path | None = None, *, delay: Path | None = None, delay_model: Path | None = None,
          invariance: Path | None = None, other_seeds: tuple[Path, ...] = (), kept_stairs: str | None = None, sources: Path | None = None,
-         other_sources: tuple[Path, ...] = ()) -> str:
+         other_sources: tuple[Path, ...] = (), streaming_people: Path | None = None) -> str:
     table = json.loads((runs / "table.json").read_text())
     honest = [m for m in table.values() if not m["leaky"]]
     leaky = [m for m in table.values() if m["leaky"]]
@@ -309,6 +330,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
         _verdict(folds), *_provenance_lines(folds, window), *_seeds_lines(folds, [json.loads(o.read_text()) for o in other_seeds]),
         "Confusion matrices per fold: `docs/figures/` in the repository.", "",
+        *_engine_lines(folds, _read(streaming_people).get("folds", {})),
         *_sources_lines(_read(sources).get("folds", {}), classes, [_read(o) for o in other_sources]),
         *(_stairs_lines(stairs_result, window) if climbs else kept_sections or _beside_lines(folds, stairs_folds, stairs_result, stairs_window) if beside else []),
         "## Training data and licences", "", SOURCES, "",

@@ -7,7 +7,7 @@ RUNS is a `gaitrt train` output folder; the honest recording-wise runs of the TC
 engine) and the streaming TCN are shipped, with the classical KNN from DIR when given. The
 card's figures come from the benchmarks' results named by the options (`--help`), e.g.
 `--other-seeds A.json B.json`: the leave-one-group-out folds trained again with other seeds,
-their means beside the table's; `--sources` the whole sources held out (`people_loso.toml`), `--other-sources` the same with other seeds. `--keep-stairs` ships a new default beside the stairs files
+their means beside the table's; `--sources` the whole sources held out (`people_loso.toml`), `--other-sources` the same with other seeds, `--streaming-people` the default engine's folds. `--keep-stairs` ships a new default beside the stairs files
 already in the package, their card rows and sections carried over from the current card.
 """
 
@@ -41,6 +41,7 @@ def main() -> None:
     ap.add_argument("--other-seeds", type=Path, nargs="*", default=[], help="bench_people results of the same folds trained with other seeds (every fold in each)")
     ap.add_argument("--sources", type=Path, help="bench_people results of a people_loso.toml training: whole sources held out, a table beside the folds'")
     ap.add_argument("--other-sources", type=Path, nargs="*", default=[], help="bench_people results of the same whole sources held out with other seeds (each source they hold)")
+    ap.add_argument("--streaming-people", type=Path, help="bench_people results of the streaming stage of the same folds (--runs-matching '*/streaming*'): the default engine beside the window files")
     ap.add_argument("--invariance", type=Path, help="benches/results/invariance.json (bench_invariance.py: the shipped streaming model)")
     args = ap.parse_args()
     PACKAGE_MODELS.mkdir(parents=True, exist_ok=True)
@@ -54,7 +55,7 @@ def main() -> None:
     (PACKAGE_MODELS / "MODEL_CARD.md").write_text(card(args.runs, args.classical or bundled_knn, args.streaming, args.people, args.stairs, args.stairs_runs, args.stairs_people,
                                                         delay=args.delay, delay_model=args.delay_model, invariance=args.invariance,
                                                         other_seeds=tuple(args.other_seeds), kept_stairs=kept, sources=args.sources,
-                                                        other_sources=tuple(args.other_sources)))
+                                                        other_sources=tuple(args.other_sources), streaming_people=args.streaming_people))
     print(f"shipped to {PACKAGE_MODELS}")
 
 
