@@ -176,7 +176,7 @@ def walk_onsets(model, quick: bool) -> dict:
     misread walk in all three), and the frames of a stop ("walk 4s, stand 4s") in its first
     1.5 s read as standing."""
     spans = {(lo, hi): Counter() for lo, hi in zip(ONSET_BINS_S[:-1], ONSET_BINS_S[1:])}
-    stop = []
+    stop = Counter()
     for seed in range(2 if quick else 10):
         body = Body.random(seed)
         rec, _ = simulate("stand 2s, walk 6s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
@@ -185,13 +185,13 @@ def walk_onsets(model, quick: bool) -> dict:
             counts.update(answered_counts(m, rec.t, 2.0 + lo, 2.0 + hi))
         rec, _ = simulate("walk 4s, stand 4s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=seed), heading_deg=None, body=body)
         m = modes(rec, model)
-        stop += list(m[(rec.t >= 4.0) & (rec.t < 5.5) & (m != "unknown")] == "stand")
+        stop.update(answered_counts(m, rec.t, 4.0, 5.5))
     names = {span: f"{span[0]:g}-{span[1]:g} s" for span in spans}
     read = shares({"whole": sum(spans.values(), Counter()), **{names[span]: c for span, c in spans.items()}})
     return {
         "walk_onset_read_as": read["whole"],
         "walk_onset_read_as_by_half_second": {name: read[name] for name in names.values()},
-        "stop_read_as_stand": float(np.mean(stop)) if stop else None,
+        "stop_read_as_stand": stop["stand"] / stop.total() if stop else None,
     }
 
 
