@@ -256,3 +256,17 @@ def test_the_model_card_gives_the_default_engine_beside_the_window_files_folds(t
     (tmp_path / "streaming.json").write_text(json.dumps(streaming(**{"group:bd": 0.75})))  # one fold only: no mean
     text = card(runs, None, "streaming", tmp_path / "people.json", None, streaming_people=tmp_path / "streaming.json")
     assert "| group:bd | 0.700 | **0.750** |" in text and "| **mean** |" not in text.split("### The default engine")[1].split("###")[0]
+    assert "The streaming stage fine-tuned from each fold's window file" in text and "not trained further" not in text
+
+
+def test_the_model_card_says_when_the_streaming_file_is_the_window_weights_untrained(tmp_path):
+    """`people_streaming.toml`'s `epochs = 0` (Rule R1): the card says the streaming file and the
+    default engine's fold rows are the window files' weights run causally, not a trained stage."""
+    runs = _runs(tmp_path / "runs", GAIT, config={"train": {"epochs": 0}})
+    fold = lambda split, f1, model="TCN": {"split": split, "model": model, "recordings": 3, "frames": 300, "macro_f1": f1, "window_macro_f1": f1, "per_class_f1": dict.fromkeys(GAIT, f1)}  # noqa: E731
+    (tmp_path / "people.json").write_text(json.dumps({"folds": {"group:bd/TCN": fold("group:bd", 0.70)}}))
+    (tmp_path / "streaming.json").write_text(json.dumps({"folds": {"group:bd/Streaming TCN": fold("group:bd", 0.72, "Streaming TCN")}}))
+    text = card(runs, None, "streaming", tmp_path / "people.json", None, streaming_people=tmp_path / "streaming.json")
+    assert "Each fold's window file run as a causal model, its weights not trained further (`people_streaming.toml`: `epochs = 0`" in text
+    assert "fine-tuned" not in text and "| gaitrt-streaming.onnx | streaming (default) |" in text
+    assert "; the window file's weights, not trained further |" in text.split("| gaitrt-streaming.onnx |")[1].split("\n")[0] + " |"

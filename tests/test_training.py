@@ -107,6 +107,36 @@ def test_the_smoke_experiment_runs_the_whole_path_and_resumes(tmp_path):
     shutil.rmtree(tmp_path / "runs")
 
 
+def test_a_streaming_run_of_no_epochs_exports_its_starting_window_weights_untrained(tmp_path):
+    """`[train] epochs = 0` with `[model] init_from`: the window run's weights exported as the
+    streaming file, read back as any run, its losses "untrained" in the table."""
+    from click.testing import CliRunner
+
+    from gaitrt.cli import main
+    from gaitrt_train.runs import load_run
+
+    data_path(HDM05_JOG)
+    text = (EXPORT / "configs" / "smoke.toml").read_text().replace('dir = "../../../shared/data"', f'dir = "{DATA}"')
+    (tmp_path / "smoke.toml").write_text(text.replace('kinds = ["tcn", "streaming"]', 'kinds = ["tcn"]'))
+    (tmp_path / "raw.toml").write_text('extends = "smoke.toml"\n[model]\nkinds = ["streaming"]\ntag = "raw"\ninit_from = "recording/tcn"\n[train]\nepochs = 0\n')
+    for name in ("smoke", "raw"):
+        r = CliRunner().invoke(main, ["train", "--config", str(tmp_path / f"{name}.toml"), "-o", str(tmp_path / "runs")])
+        assert r.exit_code == 0, r.output
+    run = tmp_path / "runs" / "recording" / "streaming-raw"
+    metrics = json.loads((run / "metrics.json").read_text())
+    assert metrics["train_loss"] is None and metrics["val_loss"] is None and metrics["epochs_run"] == 0
+    assert metrics["onnx_parity_max_abs"] <= 1e-4
+    window = torch.load(tmp_path / "runs" / "recording" / "tcn" / "checkpoint.pt", weights_only=False)["best"]["state"]
+    streaming, _ = load_run(run)
+    assert streaming.model.arch.kind == "streaming"
+    assert all(torch.equal(v, window[k]) for k, v in streaming.state_dict().items())
+    row = next(line for line in (tmp_path / "runs" / "table.md").read_text().splitlines() if "Streaming" in line)
+    assert "| untrained | untrained |" in row
+    (tmp_path / "bare.toml").write_text('extends = "smoke.toml"\n[train]\nepochs = 0\n')
+    r = CliRunner().invoke(main, ["train", "--config", str(tmp_path / "bare.toml"), "-o", str(tmp_path / "other")])
+    assert r.exit_code != 0 and "epochs = 0 exports the weights of [model] init_from untrained" in r.output
+
+
 def test_training_is_deterministic(tmp_path):
     from gaitrt_train.train import TrainSettings, build_model, fit
     from gaitrt_train.windows import Windows
@@ -185,6 +215,27 @@ def test_the_cosine_schedule_anneals_every_batch_trains_every_epoch_and_keeps_th
     assert history["lr"] == pytest.approx(expect, rel=1e-6)
     last = torch.load(tmp_path / "checkpoint.pt", weights_only=False)["model"]
     assert all(torch.equal(v, last[k]) for k, v in m.state_dict().items())
+
+
+def test_frozen_parts_keep_their_weights_and_batch_norm_statistics_while_the_rest_trains(tmp_path):
+    from gaitrt_train.train import TrainSettings, build_model, fit
+    from gaitrt_train.windows import Windows
+
+    rng = np.random.default_rng(0)
+    x = rng.normal(size=(40, 34, 60)).astype(np.float32)
+    y = rng.integers(0, 2, 40)
+    w = Windows(x, y, np.zeros(40, int), np.full(40, 60), np.full(40, 60))
+    torch.manual_seed(0)
+    m = build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), x.min((0, 2)), x.max((0, 2)))
+    before = {k: v.clone() for k, v in m.state_dict().items()}
+    fit(m, w, w, 2, TrainSettings(epochs=2, batch=8, threads=1, lr=1e-2, freeze=["input", "blocks"], weight_average=0.9), tmp_path)
+    after = m.state_dict()
+    held = [k for k in before if k.startswith(("model.input.", "model.blocks."))]
+    assert any("running_mean" in k for k in held)  # batch norm statistics are held too, not only weights
+    assert all(torch.equal(before[k], after[k]) for k in held)
+    assert not torch.equal(before["model.head.0.weight"], after["model.head.0.weight"])
+    assert not torch.equal(before["model.head.1.running_mean"], after["model.head.1.running_mean"])
+    assert all(p.requires_grad == (not n.startswith(("model.input.", "model.blocks."))) for n, p in m.named_parameters())
 
 
 def test_the_balanced_draw_gives_each_source_an_equal_share_of_a_class_and_keeps_the_class_shares():

@@ -22,6 +22,9 @@ EXPORT = Path(__file__).resolve().parents[1] / "export"
         ("weight_average = 1.5", r"weight_average must be a decay between 0 and 1, got 1.5"),
         ("class_weight_power = -1", r"class_weight_power must be between 0 and 1, got -1"),
         ('schedule = "step"', r"schedule must be 'plateau' or 'cosine', got 'step'"),
+        ("epochs = -1", r"epochs must be a whole number from 0 \(the starting weights exported untrained\), got -1"),
+        ('freeze = ["neck"]', r"freeze names parts of \['input', 'blocks', 'head'\], not all of them; got \['neck'\]"),
+        ('freeze = ["head", "blocks", "input"]', r"freeze names parts of .*, not all of them"),
     ],
 )
 def test_a_bad_training_setting_fails_as_the_config_is_read_naming_the_file(tmp_path, setting, message):

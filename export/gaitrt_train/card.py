@@ -13,6 +13,7 @@ from gaitrt.labels import STAIRS_CLASSES as STAIRS
 
 from .card_training import (balance_text, class_weight_text, contact_text, departures, extra_windows_text, head_and_inputs, jumps_in_place_text, mixed_trials_text, pace_text,
                             run_config, settings_line, starts_text, timing_text, weight_average_text)
+from .metrics import loss_text
 
 SOURCES = """- Bandai-Namco-Research-Motiondataset 1 and 2 (BandaiNamcoResearchInc, GitHub), **CC BY-NC 4.0**:
   the models trained on it are for **non-commercial use only**.
@@ -84,17 +85,19 @@ def _seeds_lines(folds: dict, others: list[dict]) -> list[str]:
             "in one training's figures is not a finding."]
 
 
-def _engine_lines(folds: dict, streaming: dict) -> list[str]:
-    """The default engine on the same people never seen: the streaming stage fine-tuned from each
-    fold's window file and scored by the streaming engine (bench_people's results), beside the
-    table's window files, since the default is what a user gets."""
+def _engine_lines(folds: dict, streaming: dict, untrained: bool = False) -> list[str]:
+    """The default engine on the same people never seen: each fold's window file made a streaming
+    model as the shipped one was (`untrained`: its weights exported as they are; else the streaming
+    stage fine-tuned from it) and scored by the streaming engine (bench_people's results), beside
+    the table's window files, since the default is what a user gets."""
     mine = {r["split"]: r for r in _logo(folds)}
     rows = {r["split"]: r for r in _logo(streaming) if r["split"] in mine}
     if not rows:
         return []
+    made = ("Each fold's window file run as a causal model, its weights not trained further (`people_streaming.toml`: `epochs = 0`, as the "
+            "shipped streaming file)" if untrained else "The streaming stage fine-tuned from each fold's window file (`people_streaming.toml`, the same seed)")
     lines = ["### The default engine on the same people", "",
-             "The table scores the window files; the default engine is the streaming one. The streaming stage fine-tuned from each fold's "
-             "window file (`people_streaming.toml`, the same seed) and scored with the streaming engine, frame macro-F1:", "",
+             f"The table scores the window files; the default engine is the streaming one. {made} and scored with the streaming engine, frame macro-F1:", "",
              "| held out (never trained on) | window file | streaming file (the default engine) |", "|---|---|---|",
              *[f"| {k} | {mine[k]['macro_f1']:.3f} | **{r['macro_f1']:.3f}** |" for k, r in sorted(rows.items())]]
     if set(rows) == set(mine):  # a mean says something only over the same folds
@@ -285,8 +288,10 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
     leaky = [m for m in table.values() if m["leaky"]]
     window = json.loads((runs / "recording" / "tcn" / "metrics.json").read_text())
     stream = json.loads((runs / "recording" / streaming_run / "metrics.json").read_text())
+    untrained_stream = run_config(stream, "train").get("epochs") == 0  # the window weights as they are (Rule R1)
+    as_trained = "; the window file's weights, not trained further" if untrained_stream else ""
     classes = list(window["per_class_f1"]) if window.get("per_class_f1") else []
-    row = lambda m: f"| {m['model']} | {m['split']}{' (LEAKY)' if m['leaky'] else ''} | {m['train_loss']:.3f} | {m['val_loss']:.3f} | {m['accuracy']:.3f} | {m['precision']:.3f} | {m['recall']:.3f} | {m['f1']:.3f} | {m['mcc']:.3f} |"  # noqa: E731
+    row = lambda m: f"| {m['model']} | {m['split']}{' (LEAKY)' if m['leaky'] else ''} | {loss_text(m['train_loss'])} | {loss_text(m['val_loss'])} | {m['accuracy']:.3f} | {m['precision']:.3f} | {m['recall']:.3f} | {m['f1']:.3f} | {m['mcc']:.3f} |"  # noqa: E731
     folds = json.loads(people.read_text())["folds"] if people is not None and people.exists() else {}
     climbs = set(STAIRS) <= set(classes)
     kept_rows, kept_sections = _kept_stairs(kept_stairs) if kept_stairs is not None and stairs_runs is None else ([], [])
@@ -303,7 +308,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
     lines = [
         "# gaitrt bundled models", "",
         "| file | engine | architecture | parameters |", "|---|---|---|---|",
-        f"| gaitrt-streaming.onnx | streaming (default) | causal TCN, channels {stream['architecture']['channels']}, kernel {stream['architecture']['kernel']}, causal SE and pooling over the last {stream['architecture']['context']} frames{head_and_inputs(stream)} | {stream['parameters']:,} |",
+        f"| gaitrt-streaming.onnx | streaming (default) | causal TCN, channels {stream['architecture']['channels']}, kernel {stream['architecture']['kernel']}, causal SE and pooling over the last {stream['architecture']['context']} frames{head_and_inputs(stream)}{as_trained} | {stream['parameters']:,} |",
         "| gaitrt-streaming.offline.onnx | (the streaming model's offline graph: `Classifier.classify`, `gaitrt classify`) | the same weights over many frames per call, its state carried across calls; tied to the streaming file by the weights' SHA-256 | (the same) |",
         f"| gaitrt-window.onnx | window | the paper's TCN, channels {window['architecture']['channels']}, kernel {window['architecture']['kernel']}, window {window['architecture']['context']}{head_and_inputs(window)} | {window['parameters']:,} |",
     ]
@@ -330,7 +335,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
         _verdict(folds), *_provenance_lines(folds, window), *_seeds_lines(folds, [json.loads(o.read_text()) for o in other_seeds]),
         "Confusion matrices per fold: `docs/figures/` in the repository.", "",
-        *_engine_lines(folds, _read(streaming_people).get("folds", {})),
+        *_engine_lines(folds, _read(streaming_people).get("folds", {}), untrained_stream),
         *_sources_lines(_read(sources).get("folds", {}), classes, [_read(o) for o in other_sources]),
         *(_stairs_lines(stairs_result, window) if climbs else kept_sections or _beside_lines(folds, stairs_folds, stairs_result, stairs_window) if beside else []),
         "## Training data and licences", "", SOURCES, "",

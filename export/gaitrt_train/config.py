@@ -181,6 +181,8 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
     if isinstance(drop, bool) or not isinstance(drop, (int, float)) or not 0.0 <= drop < 1.0:
         raise ConfigError(f"{path}: [model] input_dropout must be a chance from 0 to below 1, got {drop!r}")
     train = _typed(path, "train", TrainSettings, raw.get("train", {}))
+    if train.epochs == 0 and not own.get("init_from"):
+        raise ConfigError(f"{path}: [train] epochs = 0 exports the weights of [model] init_from untrained; set init_from (a run of the same output folder)")
     if train.teachers and "streaming" in own.get("kinds", ()):
         raise ConfigError(f"{path}: [train] teachers are for window models; a streaming model trains on streams the teachers do not score")
     data = _typed(path, "data", DataConfig, raw.get("data", {}))

@@ -48,7 +48,7 @@ from gaitrt.labelling import RULES_VERSION
 
 from .config import ExperimentConfig, load_experiment_config
 from .data import Clip, shared_clips, shared_takes, synthetic_clips, user_takes, clip_of_take
-from .metrics import scores
+from .metrics import loss_text, scores
 from .models import Architecture
 from .distil import teacher_probabilities
 from .batches import StreamingBatches
@@ -125,6 +125,13 @@ def _split(kind: str, clips: list[Clip], windows: Windows, seed: int) -> tuple[n
     te += [k for k, c in enumerate(clips) if c.stairs and set(c.parts) <= names[2]]
     tr_w, va_w, te_w = (np.flatnonzero(np.isin(windows.clip, p)) for p in (tr, va, te))
     return tr_w, va_w[~windows.extra[va_w]], te_w[~windows.extra[te_w]]  # the extra windows (after switches, at starts) train only
+
+
+def kept_value(history: dict, key: str) -> float | None:
+    """The kept epoch's value of a history series; None when no epoch trained (`epochs = 0`:
+    the starting weights exported as they are)."""
+    kept = history["best_epoch"]
+    return history[key][kept] if kept >= 0 else None
 
 
 def _figures(run_dir: Path, history: dict, metrics: dict, classes: list[str], title: str) -> None:
@@ -226,7 +233,7 @@ def run_experiment(config_path: Path, out: Path, resume: bool = False) -> dict:
             metrics = scores(test_w.y, probabilities, classes)
             metrics.update(
                 model=MODEL_NAMES[kind] + (f" ({tag})" if tag else ""), split=split, leaky=split == "random", train_windows=len(train_w), val_windows=len(val_w),
-                test_windows=len(test_w), train_loss=history["train_loss"][history["best_epoch"]], val_loss=history["val_loss"][history["best_epoch"]],
+                test_windows=len(test_w), train_loss=kept_value(history, "train_loss"), val_loss=kept_value(history, "val_loss"),
                 best_epoch=history["best_epoch"] + 1, epochs_run=len(history["train_loss"]), train_seconds=time.perf_counter() - t0,
                 architecture=asdict(arch), parameters=sum(p.numel() for p in model.parameters()), normalisation={"kind": settings.normalisation, "clip": clip},
                 config=resolved_config(cfg), software=software_versions(), label_rules=RULES_VERSION,
@@ -275,7 +282,7 @@ def table_markdown(results: dict, feature_version: int) -> str:
     lines = ["| split | model | train loss | val loss | accuracy | precision | recall | F1 | MCC | AUC | test windows |", "|---|---|---|---|---|---|---|---|---|---|---|"]
     for m in results.values():
         split = f"{m['split']} (LEAKY)" if m["leaky"] else m["split"]
-        lines.append(f"| {split} | {m['model']} | {m['train_loss']:.3f} | {m['val_loss']:.3f} | {m['accuracy']:.3f} | {m['precision']:.3f} | {m['recall']:.3f} | {m['f1']:.3f} | {m['mcc']:.3f} | {m['auc']:.3f} | {m['test_windows']} |")
+        lines.append(f"| {split} | {m['model']} | {loss_text(m['train_loss'])} | {loss_text(m['val_loss'])} | {m['accuracy']:.3f} | {m['precision']:.3f} | {m['recall']:.3f} | {m['f1']:.3f} | {m['mcc']:.3f} | {m['auc']:.3f} | {m['test_windows']} |")
     lines.append("")
     lines.append(f"Features version {feature_version}. 'random' is the reference paper's split of overlapping windows: windows of one recording fall in both train and test, so it overstates accuracy; the honest figures are the other splits.")
     return "\n".join(lines) + "\n"

@@ -44,3 +44,8 @@ def _auc(y_true: np.ndarray, probabilities: np.ndarray, present: np.ndarray) -> 
     if len(present) == 2:
         return float(roc_auc_score(y_true[keep] == present[1], p[keep, 1]))
     return float(roc_auc_score(y_true[keep], p[keep], multi_class="ovr", average="macro", labels=present))
+
+
+def loss_text(value: float | None) -> str:
+    """A run's loss in a table; None: no epoch trained (`[train] epochs = 0`, the starting weights as they are)."""
+    return "untrained" if value is None else f"{value:.3f}"

@@ -31,7 +31,7 @@ from .windows import Windows
 
 @dataclass
 class TrainSettings:
-    epochs: int = 30
+    epochs: int = 30  # 0: no training, the weights of [model] init_from exported as they are
     batch: int = 64
     lr: float = 4e-4
     patience: int = 5  # early stopping, epochs without a better validation loss
@@ -106,10 +106,21 @@ class TrainSettings:
     # windows, is drawn a third of the time, and every draw of that recipe measured reads
     # Bandai's standing gestures as quasi-static work more often (docs/experiments.md, "A tempered draw by source").
     balance_power: float = 1.0
+    # Parts of the network held as they start (weights and batch-norm statistics; the
+    # streaming stage starts from a trained window file): none (the reference: every layer
+    # trains) or some of FREEZABLE. Why: fine-tuning every layer moves the features a model
+    # learned, better on the people it trains on and worse on others (Kumar et al. 2022,
+    # "Fine-tuning can distort pretrained features and underperform out-of-distribution").
+    # Measured on the streaming stage (["input", "blocks"], Rule F1, session 35): three folds
+    # 0.718 against every layer's 0.708, all of Bandai held out 0.547 against 0.525 (three
+    # seeds) but HDM05's bd 0.034 lower: not adopted, off in every shipped config.
+    freeze: list[str] = field(default_factory=list)
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         # Every value checked here, so that a bad config fails as it is read, not after the data has loaded.
+        if isinstance(self.epochs, bool) or not isinstance(self.epochs, int) or self.epochs < 0:
+            raise ConfigError(f"[train] epochs must be a whole number from 0 (the starting weights exported untrained), got {self.epochs!r}")
         if self.monitor not in MONITORS:
             raise ConfigError(f"[train] monitor must be 'loss' or 'macro_f1', got {self.monitor!r}")
         _check_normalisation(self.normalisation)
@@ -128,6 +139,9 @@ class TrainSettings:
             raise ConfigError(f"[train] balance must be 'source' or 'none', got {self.balance!r}")
         if not 0.0 <= self.balance_power <= 1.0:
             raise ConfigError(f"[train] balance_power must be between 0 and 1, got {self.balance_power}")
+        unknown = [part for part in self.freeze if part not in FREEZABLE]
+        if unknown or len(set(self.freeze)) == len(FREEZABLE):
+            raise ConfigError(f"[train] freeze names parts of {list(FREEZABLE)}, not all of them; got {list(self.freeze)!r}")
 
 
 MONITORS = ("loss", "macro_f1")
@@ -135,6 +149,7 @@ SCHEDULES = ("plateau", "cosine")
 BALANCES = (None, "source")
 COSINE_FLOOR = 0.01  # the cosine schedule's last rate, a share of `lr`
 NORMALISATIONS = ("minmax", "robust")
+FREEZABLE = ("input", "blocks", "head")  # GaitTCN's parts with weights, input to output
 
 
 def _check_normalisation(kind: str) -> None:
@@ -155,9 +170,21 @@ def weight_average(model: torch.nn.Module, decay: float) -> torch.optim.swa_util
 
     def ema(averaged: torch.Tensor, current: torch.Tensor, n: torch.Tensor) -> torch.Tensor:
         d = min(decay, (1.0 + float(n)) / (10.0 + float(n)))
-        return averaged * d + current * (1.0 - d)
+        # Where nothing moved (a frozen part) the average stays exactly what it is: a*d + a*(1-d)
+        # is not a in floating point.
+        return torch.where(averaged == current, averaged, averaged * d + current * (1.0 - d))
 
     return torch.optim.swa_utils.AveragedModel(model, avg_fn=ema, use_buffers=True)
+
+
+def frozen_parts(model: torch.nn.Module, parts: list[str]) -> list[torch.nn.Module]:
+    """The named parts of a `Normalised` GaitTCN (`TrainSettings.freeze`), their weights
+    made constant; the caller keeps them in evaluation mode while training, so that their
+    batch-norm statistics stay too."""
+    modules = [getattr(model.model, part) for part in parts]
+    for module in modules:
+        module.requires_grad_(False)
+    return modules
 
 
 def seed_everything(seed: int, threads: int) -> None:
@@ -193,7 +220,8 @@ def fit(
     run_dir.mkdir(parents=True, exist_ok=True)
     streaming = stream_data is not None
     weights = class_weights(train.y, n_classes, settings.class_weight_power)
-    opt = torch.optim.Adam(model.parameters(), lr=settings.lr)
+    frozen = frozen_parts(model, settings.freeze)
+    opt = torch.optim.Adam([p for p in model.parameters() if p.requires_grad], lr=settings.lr)
     per_epoch = min(-(-len(train) // settings.batch), settings.max_batches or len(train))  # the batches `batch_rows` gives an epoch
     cosine = settings.schedule == "cosine"
     if cosine:
@@ -224,9 +252,15 @@ def fit(
         average.load_state_dict(saved["average"])
     kept = average.module if average is not None else model  # what is validated, kept and exported
     draw = balanced_draw(train.y, domains, settings.balance_power) if settings.balance is not None else None
+
+    def save(epoch: int) -> None:
+        torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(), "history": history, "best": best, "epoch": epoch, "torch_rng": torch.get_rng_state(), "average": average.state_dict() if average is not None else None}, checkpoint)
+
     for epoch in range(start_epoch, settings.epochs):
         t0 = time.perf_counter()
         model.train()
+        for module in frozen:
+            module.eval()
         total_loss, count = 0.0, 0
         batches = list(batch_rows(len(train), settings.batch, rng, draw, per_epoch * settings.batch))[: settings.max_batches]
         for rows in tqdm(batches, desc=f"epoch {epoch + 1}/{settings.epochs}", unit="batch", leave=False, disable=not w.main):
@@ -264,7 +298,7 @@ def fit(
         else:
             stale += 1
         if w.main:  # under torchrun the others only train along
-            torch.save({"model": model.state_dict(), "optimizer": opt.state_dict(), "scheduler": sched.state_dict(), "history": history, "best": best, "epoch": epoch, "torch_rng": torch.get_rng_state(), "average": average.state_dict() if average is not None else None}, checkpoint)
+            save(epoch)
             tqdm.write(f"epoch {epoch + 1}: train loss {history['train_loss'][-1]:.4f}  val loss {val_loss:.4f}  val acc {val_acc:.3f}  val macro-F1 {val_f1:.3f}  ({history['seconds'][-1]:.0f} s)")
         if stale >= settings.patience and not cosine:
             if w.main:
@@ -272,6 +306,9 @@ def fit(
             break
     if best["state"] is not None:
         model.load_state_dict(best["state"])  # the averaged weights' state when averaging: the same keys
+    elif w.main:  # no epoch trained (epochs = 0): the starting weights are the run's, read back as any run's
+        best = {**best, "state": {k: v.clone() for k, v in model.state_dict().items()}}
+        save(-1)
     history["best_epoch"] = best["epoch"]
     if w.main:
         (run_dir / "history.json").write_text(json.dumps({**history, "settings": asdict(settings)}, indent=1))
