@@ -195,16 +195,22 @@ def test_the_weight_average_follows_its_decay_and_is_what_training_keeps(tmp_pat
     assert not torch.allclose(trained[0.9][name], last[name])
 
 
-def test_the_cosine_schedule_anneals_every_batch_trains_every_epoch_and_keeps_the_last_weights(tmp_path):
-    from gaitrt_train.train import COSINE_FLOOR, TrainSettings, build_model, fit
+def _noise_and_model():
+    """40 windows of noise in two classes and a small TCN for them, seeded."""
+    from gaitrt_train.train import build_model
     from gaitrt_train.windows import Windows
 
     rng = np.random.default_rng(0)
     x = rng.normal(size=(40, 34, 60)).astype(np.float32)
     y = rng.integers(0, 2, 40)
-    w = Windows(x, y, np.zeros(40, int), np.full(40, 60), np.full(40, 60))
     torch.manual_seed(0)
-    m = build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), x.min((0, 2)), x.max((0, 2)))
+    return Windows(x, y, np.zeros(40, int), np.full(40, 60), np.full(40, 60)), build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), x.min((0, 2)), x.max((0, 2)))
+
+
+def test_the_cosine_schedule_anneals_every_batch_trains_every_epoch_and_keeps_the_last_weights(tmp_path):
+    from gaitrt_train.train import COSINE_FLOOR, TrainSettings, fit
+
+    w, m = _noise_and_model()
     # patience 1 would stop a plateau run after its first worse epoch; cosine trains all four
     settings = TrainSettings(epochs=4, batch=8, threads=1, patience=1, lr=1e-3, schedule="cosine")
     history = fit(m, w, w, 2, settings, tmp_path)
@@ -218,15 +224,9 @@ def test_the_cosine_schedule_anneals_every_batch_trains_every_epoch_and_keeps_th
 
 
 def test_frozen_parts_keep_their_weights_and_batch_norm_statistics_while_the_rest_trains(tmp_path):
-    from gaitrt_train.train import TrainSettings, build_model, fit
-    from gaitrt_train.windows import Windows
+    from gaitrt_train.train import TrainSettings, fit
 
-    rng = np.random.default_rng(0)
-    x = rng.normal(size=(40, 34, 60)).astype(np.float32)
-    y = rng.integers(0, 2, 40)
-    w = Windows(x, y, np.zeros(40, int), np.full(40, 60), np.full(40, 60))
-    torch.manual_seed(0)
-    m = build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), x.min((0, 2)), x.max((0, 2)))
+    w, m = _noise_and_model()
     before = {k: v.clone() for k, v in m.state_dict().items()}
     fit(m, w, w, 2, TrainSettings(epochs=2, batch=8, threads=1, lr=1e-2, freeze=["input", "blocks"], weight_average=0.9), tmp_path)
     after = m.state_dict()
