@@ -73,8 +73,9 @@ def test_the_model_cards_delays_and_simulator_figures_come_from_the_benchmarks_r
     (tmp_path / "delay-model.json").write_text(json.dumps({"model": "/r/source-x/tcn/gaitrt-tcn.onnx", "delay": {"window, joined real clips": switch(800, 1700)}}))
     scripts = {"demo walker": {"agreement": 0.7}, **{f"random build, seed {k}": {"agreement": 0.6 + k / 100} for k in range(10)}}
     (tmp_path / "invariance.json").write_text(json.dumps({"build_sweep": {"stand": {"0.75": 1.0, "1.05": 1.0}, "squat": {"0.75": 0.1, "1.05": 0.3}}, "scripts": scripts}))
-    text = card(runs, None, "streaming", None, None, delay=tmp_path / "delay.json", delay_model=tmp_path / "delay-model.json", invariance=tmp_path / "invariance.json")
-    assert "fold `source-x` (people never seen) 0.80 / 1.70 s" in text and "0.40 / 0.90 s and 0.50 false switches" in text and "1.20 / 2.50 s (38 of 40 detected)" in text
+    (tmp_path / "delay-stream.json").write_text(json.dumps({"model": "/r/source-x/streaming/gaitrt-streaming.onnx", "delay": {"streaming, joined real clips": switch(600, 1100)}}))
+    text = card(runs, None, "streaming", None, None, delay=tmp_path / "delay.json", delay_model=(tmp_path / "delay-model.json", tmp_path / "delay-stream.json"), invariance=tmp_path / "invariance.json")
+    assert "with the window model of the fold `source-x` (people never seen) 0.80 / 1.70 s" in text and "with the streaming model of the fold `source-x` (people never seen) 0.60 / 1.10 s" in text and "0.40 / 0.90 s and 0.50 false switches" in text and "1.20 / 2.50 s (38 of 40 detected)" in text
     assert "stand 100%, squat 10% to 30%" in text and "agrees on 70% of answered frames, random builds (seeds 0 to 9) 60% to 69%" in text
     assert "read as jogging" not in text  # results from before the suite measured it
     reads = {"stand -> walk": {"walk": 0.6, "jog": 0.3, "stand": 0.1}}

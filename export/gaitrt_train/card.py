@@ -152,18 +152,19 @@ def _read(path: Path | None) -> dict:
     return json.loads(path.read_text()) if path is not None and path.exists() else {}
 
 
-def _delay_line(delay: dict, delay_model: dict) -> str:
+def _delay_line(delay: dict, delay_models: list[dict] = ()) -> str:
     """The detection delays of `benches/suite.py --delay-only` (the shipped models) and with
-    `--delay-model` (a fold's model, whose held-out people the joined clips are)."""
+    `--delay-model` (a fold's window or streaming model, whose held-out people the joined clips are)."""
     if not delay:
         return "- Detection delay: not measured for this build."
     d = delay["delay"]
     s = lambda k: f"{d[k]['median_ms'] / 1000:.2f} / {d[k]['p90_ms'] / 1000:.2f} s"  # noqa: E731
     line = "- Detection delay (`benches/suite.py --delay-only`, median / p90) on joined real Bandai clips: "
-    if delay_model:
-        m = delay_model["delay"]["window, joined real clips"]
+    for delay_model in delay_models:
+        engine = next(e for e in ("window", "streaming") if f"{e}, joined real clips" in delay_model["delay"])
+        m = delay_model["delay"][f"{engine}, joined real clips"]
         fold = Path(delay_model["model"]).parent.parent.name
-        line += (f"with the window model of the fold `{fold}` (people never seen) {m['median_ms'] / 1000:.2f} / {m['p90_ms'] / 1000:.2f} s, "
+        line += (f"with the {engine} model of the fold `{fold}` (people never seen) {m['median_ms'] / 1000:.2f} / {m['p90_ms'] / 1000:.2f} s, "
                  f"{m['false_switches_per_min']:.1f} false switches per minute; ")
     real, simulated = "streaming, joined real clips", "streaming, SIMULATED switches"
     return line + (f"the shipped streaming model, which trained on most of those recordings, {s(real)} and {d[real]['false_switches_per_min']:.2f} "
@@ -280,7 +281,7 @@ def _kept_stairs(previous_card: str) -> tuple[list[str], list[str]]:
 
 
 def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None,
-         stairs_runs: Path | None = None, stairs_people: Path | None = None, *, delay: Path | None = None, delay_model: Path | None = None,
+         stairs_runs: Path | None = None, stairs_people: Path | None = None, *, delay: Path | None = None, delay_model: tuple[Path, ...] = (),
          invariance: Path | None = None, other_seeds: tuple[Path, ...] = (), kept_stairs: str | None = None, sources: Path | None = None,
          other_sources: tuple[Path, ...] = (), streaming_people: Path | None = None) -> str:
     table = json.loads((runs / "table.json").read_text())
@@ -362,7 +363,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "shown only as such.", "",
         "## Known limitations", "",
         _range_line(folds),
-        _delay_line(_read(delay), _read(delay_model)),
+        _delay_line(_read(delay), [_read(m) for m in delay_model]),
         _simulator_line(_read(invariance)),
         "- Jumping is scarce (0.3 minutes of labelled frames, HDM05's single hops and a few CMU jumps): its F1 is the weakest and varies most between folds.",
         "- Standing is mostly Bandai's performers gesturing; HDM05 gives a few seconds per actor, CMU a few standing starts and ends.",

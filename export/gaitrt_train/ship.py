@@ -37,7 +37,7 @@ def main() -> None:
     ap.add_argument("--stairs-people", type=Path, help="bench_people's results for --stairs-runs (the comparison on the classes both know)")
     ap.add_argument("--keep-stairs", action="store_true", help="leave the shipped stairs label set's files as they are and carry their card sections over (a new default beside them)")
     ap.add_argument("--delay", type=Path, help="benches/results/delay.json (suite.py --delay-only: the shipped models)")
-    ap.add_argument("--delay-model", type=Path, help="benches/results/delay-model.json (suite.py --delay-only --delay-model: a fold's model)")
+    ap.add_argument("--delay-model", type=Path, nargs="+", default=(), help="benches/results/delay-model.json (suite.py --delay-only --delay-model: a fold's model; its window and streaming files each)")
     ap.add_argument("--other-seeds", type=Path, nargs="*", default=[], help="bench_people results of the same folds trained with other seeds (every fold in each)")
     ap.add_argument("--sources", type=Path, help="bench_people results of a people_loso.toml training: whole sources held out, a table beside the folds'")
     ap.add_argument("--other-sources", type=Path, nargs="*", default=[], help="bench_people results of the same whole sources held out with other seeds (each source they hold)")
