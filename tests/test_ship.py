@@ -257,7 +257,7 @@ def test_the_model_card_gives_the_default_engine_beside_the_window_files_folds(t
     (tmp_path / "streaming.json").write_text(json.dumps(streaming(**{"group:bd": 0.75})))  # one fold only: no mean
     text = card(runs, None, "streaming", tmp_path / "people.json", None, streaming_people=tmp_path / "streaming.json")
     assert "| group:bd | 0.700 | **0.750** |" in text and "| **mean** |" not in text.split("### The default engine")[1].split("###")[0]
-    assert "The streaming stage fine-tuned from each fold's window file" in text and "not trained further" not in text
+    assert "The streaming stage fine-tuned from each fold's window file" in text and "not trained further" not in text and "Rule R1" not in text
 
 
 def test_the_model_card_says_when_the_streaming_file_is_the_window_weights_untrained(tmp_path):
@@ -269,5 +269,6 @@ def test_the_model_card_says_when_the_streaming_file_is_the_window_weights_untra
     (tmp_path / "streaming.json").write_text(json.dumps({"folds": {"group:bd/Streaming TCN": fold("group:bd", 0.72, "Streaming TCN")}}))
     text = card(runs, None, "streaming", tmp_path / "people.json", None, streaming_people=tmp_path / "streaming.json")
     assert "Each fold's window file run as a causal model, its weights not trained further (`people_streaming.toml`: `epochs = 0`" in text
-    assert "fine-tuned" not in text and "| gaitrt-streaming.onnx | streaming (default) |" in text
+    assert "fine-tuned from each" not in text and "| gaitrt-streaming.onnx | streaming (default) |" in text
+    assert "not fine-tuned further as a streaming model" in text.split("## Why these")[1]
     assert "; the window file's weights, not trained further |" in text.split("| gaitrt-streaming.onnx |")[1].split("\n")[0] + " |"

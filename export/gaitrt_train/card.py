@@ -85,6 +85,11 @@ def _seeds_lines(folds: dict, others: list[dict]) -> list[str]:
             "in one training's figures is not a finding."]
 
 
+UNTRAINED_STREAM_WHY = (" The streaming file is the window file's weights run causally, not fine-tuned further as a streaming model: fine-tuning "
+                        "read people of the labs in training a little better and a lab never seen worse, with more false switches "
+                        "(the README's \"No streaming stage\", Rule R1 in docs/experiments.md).")
+
+
 def _engine_lines(folds: dict, streaming: dict, untrained: bool = False) -> list[str]:
     """The default engine on the same people never seen: each fold's window file made a streaming
     model as the shipped one was (`untrained`: its weights exported as they are; else the streaming
@@ -376,6 +381,6 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "## Why these", "",
         "The streaming TCN is the default engine: it meets the per-frame budget at 240 Hz input with one new column per layer per frame "
         "(see the README's runtime figures). Widths 32/64/128 (not the paper's 128/256/512) keep training on this 2-core machine to minutes per "
-        "model and a frame's inference well under 1 ms." + departures(stream),
+        "model and a frame's inference well under 1 ms." + departures(stream) + (UNTRAINED_STREAM_WHY if untrained_stream else ""),
     ]
     return "\n".join(lines) + "\n"
