@@ -157,7 +157,7 @@ def _read(path: Path | None) -> dict:
     return json.loads(path.read_text()) if path is not None and path.exists() else {}
 
 
-def _delay_line(delay: dict, delay_models: list[dict] = ()) -> str:
+def _delay_line(delay: dict, delay_models: list[dict]) -> str:
     """The detection delays of `benches/suite.py --delay-only` (the shipped models) and with
     `--delay-model` (a fold's window or streaming model, whose held-out people the joined clips are)."""
     if not delay:

@@ -41,7 +41,7 @@ def main() -> None:
     ap.add_argument("--other-seeds", type=Path, nargs="*", default=[], help="bench_people results of the same folds trained with other seeds (every fold in each)")
     ap.add_argument("--sources", type=Path, help="bench_people results of a people_loso.toml training: whole sources held out, a table beside the folds'")
     ap.add_argument("--other-sources", type=Path, nargs="*", default=[], help="bench_people results of the same whole sources held out with other seeds (each source they hold)")
-    ap.add_argument("--streaming-people", type=Path, help="bench_people results of the streaming stage of the same folds (--runs-matching '*/streaming*'): the default engine beside the window files")
+    ap.add_argument("--streaming-people", type=Path, help="bench_people results of the same folds' streaming files, made as the shipped one (--runs-matching '*/streaming*'): the default engine beside the window files")
     ap.add_argument("--invariance", type=Path, help="benches/results/invariance.json (bench_invariance.py: the shipped streaming model)")
     args = ap.parse_args()
     PACKAGE_MODELS.mkdir(parents=True, exist_ok=True)
