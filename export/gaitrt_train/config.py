@@ -112,13 +112,23 @@ class ExperimentConfig:
 TABLES = ("data", "augment", "split", "model", "train", "export")
 
 
-def _raw(path: Path) -> dict:
+def read_text(path: Path) -> str:
     try:
-        cfg = tomllib.loads(path.read_text())
+        return path.read_text()
     except OSError as e:
         raise ConfigError(f"{path}: cannot read ({e.strerror or e})") from None
+
+
+def read_toml(path: Path) -> dict:
+    """A TOML file's tables; a file that cannot be read or parsed is a ConfigError naming it (and the line and column)."""
+    try:
+        return tomllib.loads(read_text(path))
     except tomllib.TOMLDecodeError as e:
         raise ConfigError(f"{path}: {e}") from None
+
+
+def _raw(path: Path) -> dict:
+    cfg = read_toml(path)
     parent = cfg.pop("extends", None)
     if parent is None:
         return cfg
@@ -128,18 +138,19 @@ def _raw(path: Path) -> dict:
     return merged
 
 
-def _check_keys(path: Path, where: str, given: dict, known: set[str]) -> None:
+def check_keys(path: Path, where: str, given: dict, known, noun: str = "setting") -> None:
+    """A ConfigError for the first key of `given` not in `known`, naming the file, the table and the nearest known key."""
     for key in given:
         if key not in known:
             near = difflib.get_close_matches(key, sorted(known), n=1)
             hint = f"did you mean {near[0]!r}? " if near else ""
-            raise ConfigError(f"{path}: {where} has no setting {key!r} ({hint}settings: {', '.join(sorted(known))})")
+            raise ConfigError(f"{path}: {where} has no {noun} {key!r} ({hint}{noun}s: {', '.join(sorted(known))})")
 
 
 def _typed(path: Path, table: str, cls: type, values: dict, exclude: tuple[str, ...] = ()):
     """`cls(**values)` with the keys checked and TOML lists as tuples."""
     names = {f.name for f in fields(cls)} - set(exclude) - {"extra"}
-    _check_keys(path, f"[{table}]", values, names)
+    check_keys(path, f"[{table}]", values, names)
     floats = {f.name for f in fields(cls) if isinstance(f.default, float)}
     try:
         return cls(**{k: tuple(v) if isinstance(v, list) else float(v) if k in floats and isinstance(v, int) and not isinstance(v, bool) else v for k, v in values.items()})
@@ -153,7 +164,7 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
     """The experiment config at `path`, with its `extends` chain, checked key by key."""
     path = Path(path)
     raw = _raw(path)
-    _check_keys(path, "the config", raw, set(TABLES))
+    check_keys(path, "the config", raw, set(TABLES))
     for table, values in raw.items():
         if not isinstance(values, dict):
             raise ConfigError(f"{path}: {table} must be a table ([{table}]), found {values!r}")
@@ -176,7 +187,7 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
         )
     model = dict(raw.get("model", {}))
     own = {k: model.pop(k) for k in ("kinds", "tag", "init_from") if k in model}
-    _check_keys(path, "[model]", model, {f.name for f in fields(Architecture)} - {"kind", "context", "extra"})
+    check_keys(path, "[model]", model, {f.name for f in fields(Architecture)} - {"kind", "context", "extra"})
     drop = model.get("input_dropout", 0.0)
     if isinstance(drop, bool) or not isinstance(drop, (int, float)) or not 0.0 <= drop < 1.0:
         raise ConfigError(f"{path}: [model] input_dropout must be a chance from 0 to below 1, got {drop!r}")
