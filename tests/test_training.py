@@ -277,3 +277,27 @@ def test_the_distilled_loss_is_the_labels_loss_with_one_hot_teachers_and_mixes_b
     mixed = distilled_loss(logits, y, uniform, weights, 0.5)
     assert torch.allclose(mixed, 0.5 * hard + 0.5 * distilled_loss(logits, y, uniform, weights, 1.0))
 
+
+
+def test_label_smoothing_moves_the_training_target_off_one_hot_and_is_checked_as_read(tmp_path):
+    from gaitrt_train.config import load_experiment_config
+    from gaitrt_train.losses import Objective, batch_loss
+    from gaitrt_train.train import TrainSettings, build_model
+
+    rng = np.random.default_rng(0)
+    x = torch.tensor(rng.normal(size=(8, 34, 60)), dtype=torch.float32)
+    y = torch.tensor(rng.integers(0, 2, 8))
+    m = build_model(34, ["a", "b"], Architecture(kind="tcn", **SMALL), np.zeros(34), np.ones(34)).eval()
+    weights = torch.tensor([1.0, 3.0])
+    plain, logits = batch_loss(m, x, y, weights, False, None)
+    smoothed, _ = batch_loss(m, x, y, weights, False, None, smoothing=0.2)
+    expected = torch.nn.functional.cross_entropy(logits, y, weight=weights, label_smoothing=0.2)
+    assert torch.allclose(smoothed, expected) and not torch.allclose(smoothed, plain)
+    assert torch.allclose(Objective(m, weights, False, None)(x, y, None), plain)  # 0: the reference's one-hot loss
+    assert torch.allclose(Objective(m, weights, False, None, smoothing=0.2)(x, y, None), smoothed)
+    (tmp_path / "smooth.toml").write_text("[train]\nlabel_smoothing = 0.1\n")
+    assert load_experiment_config(tmp_path / "smooth.toml").train.label_smoothing == 0.1
+    assert TrainSettings().label_smoothing == 0.0
+    for bad in (-0.1, 1.0, True, "0.1"):
+        with pytest.raises(gaitrt.ConfigError, match="label_smoothing must be from 0 up to"):
+            TrainSettings(label_smoothing=bad)

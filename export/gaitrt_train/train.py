@@ -115,6 +115,15 @@ class TrainSettings:
     # 0.718 against every layer's 0.708, all of Bandai held out 0.547 against 0.525 (three
     # seeds) but HDM05's bd 0.034 lower: not adopted, off in every shipped config.
     freeze: list[str] = field(default_factory=list)
+    # Label smoothing of the training loss (Szegedy et al. 2016): each target puts this share of
+    # its weight evenly on every class; 0 (the reference) is the one-hot target. Validation's
+    # loss stays the one-hot one. Why: the labeller's borders between standing, quasi-static work
+    # and walking, and a switch's first frames, are rules, not facts, and a model pushed to
+    # certainty on them is certain on another lab's borderline frames too; smoothing is the
+    # usual remedy for noisy labels (Lukasik et al. 2020). Measured at 0.1 on the six leave-one-group-out folds, seed 3:
+    # mean frame macro-F1 0.7895 against 0.784 (every HDM05 actor and Bandai higher, both CMU halves lower; the rule asked
+    # 0.794 to go on, docs/experiments.md "Label smoothing"): off in every shipped config.
+    label_smoothing: float = 0.0
     extra: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -131,6 +140,8 @@ class TrainSettings:
         check_class_weight_power(self.class_weight_power)
         if self.schedule not in SCHEDULES:
             raise ConfigError(f"[train] schedule must be 'plateau' or 'cosine', got {self.schedule!r}")
+        if isinstance(self.label_smoothing, bool) or not isinstance(self.label_smoothing, (int, float)) or not 0.0 <= self.label_smoothing < 1.0:
+            raise ConfigError(f"[train] label_smoothing must be from 0 up to (not including) 1, got {self.label_smoothing!r}")
         if not 0.0 <= self.distil_weight <= 1.0:
             raise ConfigError(f"[train] distil_weight must be between 0 and 1, got {self.distil_weight}")
         if self.balance == "none":
@@ -246,7 +257,7 @@ def fit(
         total = length + settings.warmup
         scored = torch.linspace(total - length, total - 1, settings.loss_frames).round().long()
     stale = 0 if start_epoch == 0 else start_epoch - 1 - best["epoch"]
-    objective = distributed.wrap(Objective(model, weights, streaming, scored, settings.distil_weight if soft is not None else 0.0), w)
+    objective = distributed.wrap(Objective(model, weights, streaming, scored, settings.distil_weight if soft is not None else 0.0, settings.label_smoothing), w)
     average = weight_average(model, settings.weight_average) if settings.weight_average is not None else None
     if average is not None and resume and checkpoint.exists() and saved.get("average") is not None:
         average.load_state_dict(saved["average"])
