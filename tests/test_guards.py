@@ -86,6 +86,8 @@ def test_the_command_exits_1_on_a_missed_guard_0_when_every_one_is_met_and_2_on_
     ("[guards]\ndemmo = { at_least = 0.7 }\n", "did you mean 'demo'"),
     ("[guards]\ndemo = { above = 0.7 }\n", "at_least = NUMBER"),
     ("[guards]\ndemo = 0.7\n", "at_least = NUMBER"),
+    ("[guards]\ndemo = { at_least = true }\n", "at_least = NUMBER"),
+    ("[guards]\ndemo = { at_least = 0.7, at_most = 0.9 }\n", "at_least = NUMBER"),
     ("[other]\n", "no [guards] table"),
     ("[guards\n", "guards.toml"),
 ])

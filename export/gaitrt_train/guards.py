@@ -124,10 +124,10 @@ def load_bars(path: Path) -> list[Bar]:
     check_keys(path, "[guards]", guards, FIGURES, noun="figure")
     bars = []
     for name, limit in guards.items():
-        if not isinstance(limit, dict) or len(limit) != 1 or next(iter(limit)) not in ("at_least", "at_most") \
-                or not isinstance(next(iter(limit.values())), (int, float)) or isinstance(next(iter(limit.values())), bool):
+        ((kind, bound),) = limit.items() if isinstance(limit, dict) and len(limit) == 1 else ((None, None),)
+        if kind not in ("at_least", "at_most") or isinstance(bound, bool) or not isinstance(bound, (int, float)):
             raise ConfigError(f"{path}: [guards] {name} must be {{ at_least = NUMBER }} or {{ at_most = NUMBER }}, got {limit!r}")
-        bars.append(Bar(name, **{k: float(v) for k, v in limit.items()}))
+        bars.append(Bar(name, **{kind: float(bound)}))
     return bars
 
 
