@@ -6,7 +6,8 @@ import numpy as np
 import torch
 
 from gaitrt_train.models import Architecture
-from gaitrt_train.train import TrainSettings, build_model
+from gaitrt_train.settings import TrainSettings
+from gaitrt_train.train import build_model
 from gaitrt_train.windows import Windows
 
 STEPS = 4

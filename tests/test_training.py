@@ -52,7 +52,8 @@ def test_robust_normalisation_spreads_every_feature_alike_and_bounds_outliers(tm
 
 
 def test_training_is_deterministic(tmp_path):
-    from gaitrt_train.train import TrainSettings, build_model, fit
+    from gaitrt_train.settings import TrainSettings
+    from gaitrt_train.train import build_model, fit
     from gaitrt_train.windows import Windows
 
     rng = np.random.default_rng(0)
@@ -70,7 +71,8 @@ def test_training_is_deterministic(tmp_path):
 
 def test_the_weight_average_follows_its_decay_and_is_what_training_keeps(tmp_path):
     from gaitrt.errors import ConfigError
-    from gaitrt_train.train import TrainSettings, build_model, fit, weight_average
+    from gaitrt_train.settings import TrainSettings
+    from gaitrt_train.train import build_model, fit, weight_average
     from gaitrt_train.windows import Windows
 
     lin = torch.nn.Linear(1, 1, bias=False)
@@ -122,7 +124,8 @@ def _noise_and_model():
 
 
 def test_the_cosine_schedule_anneals_every_batch_trains_every_epoch_and_keeps_the_last_weights(tmp_path):
-    from gaitrt_train.train import COSINE_FLOOR, TrainSettings, fit
+    from gaitrt_train.settings import TrainSettings
+    from gaitrt_train.train import COSINE_FLOOR, fit
 
     w, m = _noise_and_model()
     # patience 1 would stop a plateau run after its first worse epoch; cosine trains all four
@@ -138,7 +141,8 @@ def test_the_cosine_schedule_anneals_every_batch_trains_every_epoch_and_keeps_th
 
 
 def test_frozen_parts_keep_their_weights_and_batch_norm_statistics_while_the_rest_trains(tmp_path):
-    from gaitrt_train.train import TrainSettings, fit
+    from gaitrt_train.settings import TrainSettings
+    from gaitrt_train.train import fit
 
     w, m = _noise_and_model()
     before = {k: v.clone() for k, v in m.state_dict().items()}
@@ -169,7 +173,8 @@ def test_the_balanced_draw_gives_each_source_an_equal_share_of_a_class_and_keeps
 
 def test_a_tempered_draw_weighs_each_source_by_a_power_of_its_count():
     from gaitrt.errors import ConfigError
-    from gaitrt_train.train import TrainSettings, balanced_draw
+    from gaitrt_train.settings import TrainSettings
+    from gaitrt_train.train import balanced_draw
 
     y = np.zeros(20, int)  # one class: 16 windows of source A, 4 of B
     source = np.array(["A"] * 16 + ["B"] * 4)
@@ -194,7 +199,8 @@ def test_batches_drawn_by_probability_follow_it_and_without_one_are_a_permutatio
 
 def test_a_balanced_training_draws_by_its_windows_sources(tmp_path, monkeypatch):
     from gaitrt_train import train as train_module
-    from gaitrt_train.train import TrainSettings, balanced_draw, build_model, fit
+    from gaitrt_train.settings import TrainSettings
+    from gaitrt_train.train import balanced_draw, build_model, fit
     from gaitrt_train.windows import Windows
 
     rng = np.random.default_rng(0)
@@ -227,7 +233,8 @@ def test_validation_builds_no_autograd_graph():
     import warnings
 
     from gaitrt_train.losses import class_weights
-    from gaitrt_train.train import TrainSettings, build_model, evaluate_loss
+    from gaitrt_train.settings import TrainSettings
+    from gaitrt_train.train import build_model, evaluate_loss
     from gaitrt_train.windows import Windows
 
     rng = np.random.default_rng(0)
@@ -244,7 +251,7 @@ def test_validation_builds_no_autograd_graph():
 def test_class_weights_are_the_inverse_frequency_to_the_configured_power(tmp_path):
     from gaitrt_train.config import load_experiment_config
     from gaitrt_train.losses import class_weights
-    from gaitrt_train.train import TrainSettings
+    from gaitrt_train.settings import TrainSettings
 
     y = np.array([0] * 80 + [1] * 16 + [3] * 4)  # class 2 absent
     full = class_weights(y, 4).numpy()
@@ -282,7 +289,8 @@ def test_the_distilled_loss_is_the_labels_loss_with_one_hot_teachers_and_mixes_b
 def test_label_smoothing_moves_the_training_target_off_one_hot_and_is_checked_as_read(tmp_path):
     from gaitrt_train.config import load_experiment_config
     from gaitrt_train.losses import Objective, batch_loss
-    from gaitrt_train.train import TrainSettings, build_model
+    from gaitrt_train.settings import TrainSettings
+    from gaitrt_train.train import build_model
 
     rng = np.random.default_rng(0)
     x = torch.tensor(rng.normal(size=(8, 34, 60)), dtype=torch.float32)

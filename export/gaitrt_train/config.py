@@ -20,7 +20,7 @@ from gaitrt.joins import BLEND_S
 from .augment import Augmentation
 from .models import Architecture
 from .stairs import DEFAULT_MATERIAL, MATERIALS, PLACES
-from .train import TrainSettings
+from .settings import TrainSettings
 
 DEFAULT_CLASSES = ("stand", "walk", "jog", "quasi-static", "jump")
 

@@ -52,7 +52,8 @@ from .metrics import loss_text, scores
 from .models import Architecture
 from .distil import teacher_probabilities
 from .batches import StreamingBatches
-from .train import TrainSettings, build_model, fit, fit_normalisation, predict
+from .settings import TrainSettings
+from .train import build_model, fit, fit_normalisation, predict
 from .windows import Windows, make_windows, split_by_recording, split_leave_group_out, split_random_windows
 
 MODEL_NAMES = {"cnn": "CNN", "bitcn": "Bi-TCN", "tcn": "TCN", "streaming": "Streaming TCN"}
