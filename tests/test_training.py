@@ -157,7 +157,7 @@ def test_frozen_parts_keep_their_weights_and_batch_norm_statistics_while_the_res
 
 
 def test_the_balanced_draw_gives_each_source_an_equal_share_of_a_class_and_keeps_the_class_shares():
-    from gaitrt_train.train import balanced_draw
+    from gaitrt_train.batches import balanced_draw
 
     # class 0: 6 windows of source A, 2 of B; class 1: 2 of A only
     y = np.array([0, 0, 0, 0, 0, 0, 0, 0, 1, 1])
@@ -174,7 +174,7 @@ def test_the_balanced_draw_gives_each_source_an_equal_share_of_a_class_and_keeps
 def test_a_tempered_draw_weighs_each_source_by_a_power_of_its_count():
     from gaitrt.errors import ConfigError
     from gaitrt_train.settings import TrainSettings
-    from gaitrt_train.train import balanced_draw
+    from gaitrt_train.batches import balanced_draw
 
     y = np.zeros(20, int)  # one class: 16 windows of source A, 4 of B
     source = np.array(["A"] * 16 + ["B"] * 4)
@@ -200,7 +200,8 @@ def test_batches_drawn_by_probability_follow_it_and_without_one_are_a_permutatio
 def test_a_balanced_training_draws_by_its_windows_sources(tmp_path, monkeypatch):
     from gaitrt_train import train as train_module
     from gaitrt_train.settings import TrainSettings
-    from gaitrt_train.train import balanced_draw, build_model, fit
+    from gaitrt_train.batches import balanced_draw
+    from gaitrt_train.train import build_model, fit
     from gaitrt_train.windows import Windows
 
     rng = np.random.default_rng(0)

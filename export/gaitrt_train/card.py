@@ -13,6 +13,7 @@ from gaitrt.labels import STAIRS_CLASSES as STAIRS
 
 from .card_training import (balance_text, class_weight_text, contact_text, departures, extra_windows_text, head_and_inputs, jumps_in_place_text, mixed_trials_text, pace_text,
                             run_config, settings_line, starts_text, timing_text, weight_average_text)
+from .guards import JOINED, SIMULATED
 from .metrics import loss_text
 
 SOURCES = """- Bandai-Namco-Research-Motiondataset 1 and 2 (BandaiNamcoResearchInc, GitHub), **CC BY-NC 4.0**:
@@ -171,7 +172,7 @@ def _delay_line(delay: dict, delay_models: list[dict]) -> str:
         fold = Path(delay_model["model"]).parent.parent.name
         line += (f"with the {engine} model of the fold `{fold}` (people never seen) {m['median_ms'] / 1000:.2f} / {m['p90_ms'] / 1000:.2f} s, "
                  f"{m['false_switches_per_min']:.1f} false switches per minute; ")
-    real, simulated = "streaming, joined real clips", "streaming, SIMULATED switches"
+    real, simulated = JOINED, SIMULATED
     return line + (f"the shipped streaming model, which trained on most of those recordings, {s(real)} and {d[real]['false_switches_per_min']:.2f} "
                    f"false switches per minute; on SIMULATED switches {s(simulated)} ({d[simulated]['detected']} of {d[simulated]['switches']} detected)."
                    + _onset_text(d[real], d[simulated]))
