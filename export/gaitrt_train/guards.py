@@ -1,6 +1,7 @@
 """The shipping guards: a draw's benchmark figures against the bars a shipping rule sets.
 
     python -m gaitrt_train.guards export/shipping-guards.toml --people P.json --delay D.json --scripts S.json --placement PL.json
+    python -m gaitrt_train.guards export/stairs-guards.toml --people P.json --stairs ST.json
 
 A shipping rule names its guards before the draw trains (docs/shipping.md); this reads each
 guard's figure from the benchmark result it lives in and says met or missed, so that no
@@ -12,7 +13,8 @@ guard is not met.
 The results: `--people` bench_people.py on the draw's training folder (the recording split),
 `--delay` suite.py --delay-only --delay-model (the draw's streaming file), `--scripts`
 bench_invariance.py --only scripts --only sweep, `--placement` bench_invariance.py --only
-placement without --quick.
+placement without --quick, `--stairs` bench_stairs.py on the draw's folder with `--model` its
+streaming file (a model of the stairs label set: export/stairs-guards.toml).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ from statistics import mean
 from typing import Callable
 
 from gaitrt.errors import ConfigError
+from gaitrt.labels import STAIRS_CLASSES
 
 from .config import check_keys, read_text, read_toml
 
@@ -51,11 +54,22 @@ def _placement_low(placement: dict) -> float:
     return min(v["agreement"] for v in placement["placement_build_rate"].values())
 
 
-def _recording_split(people: dict) -> float:
-    streaming = [v for k, v in people["folds"].items() if k.startswith("recording/Streaming")]
+def _recording_streaming(runs: dict, what: str) -> dict:
+    """The one recording-split streaming run of a result's runs (bench_people's folds, bench_stairs's held-out walkers)."""
+    streaming = [v for k, v in runs.items() if k.startswith("recording/Streaming")]
     if len(streaming) != 1:
-        raise ConfigError(f"the people result holds {len(streaming)} recording-split streaming runs, not one")
-    return streaming[0]["macro_f1"]
+        raise ConfigError(f"the {what} result holds {len(streaming)} recording-split streaming runs, not one")
+    return streaming[0]
+
+
+def _recording_split(people: dict) -> float:
+    return _recording_streaming(people["folds"], "people")["macro_f1"]
+
+
+def _made_stairs(stairs: dict) -> float:
+    """Mean F1 of the four stairs classes on the stairs made from the held-out recordings' walks."""
+    f1 = _recording_streaming(stairs["held_out_walkers"], "stairs")["per_class_f1"]
+    return mean(f1[c] for c in STAIRS_CLASSES)
 
 
 @dataclass(frozen=True)
@@ -88,8 +102,16 @@ FIGURES: dict[str, Figure] = {
                                        "joined real stand -> walk, first 1.5 s read as jogging"),
     "joined_jog_walk_as_jog": Figure("delay", lambda r: _read_as(r["delay"][JOINED], "jog -> walk", "jog"),
                                      "joined real jog -> walk, first 1.5 s read as jogging"),
+    # The stairs label set's (export/stairs-guards.toml)
+    "made_stairs": Figure("stairs", _made_stairs, "made stairs of the held-out recordings, streaming file, mean F1 of the four classes"),
+    "simulated_stairs_up": Figure("stairs", lambda r: r["simulated"]["per_class_f1"]["stairs-up"], "SIMULATED stairs-up, F1"),
+    "simulated_stairs_down": Figure("stairs", lambda r: r["simulated"]["per_class_f1"]["stairs-down"], "SIMULATED stairs-down, F1"),
+    "simulated_stairs_missed": Figure("stairs", lambda r: sum(r["simulated"]["first_step_delay_s"][c]["missed"] for c in ("stairs-up", "stairs-down")),
+                                      "SIMULATED staircases never read as stairs (takes)"),
+    "read_as_stairs": Figure("people", lambda r: _recording_streaming(r["folds"], "people")["read_as_stairs"],
+                             "recording split, real level frames read as stairs (share)"),
 }
-RESULTS = ("people", "delay", "scripts", "placement")
+RESULTS = ("people", "delay", "scripts", "placement", "stairs")
 
 
 @dataclass(frozen=True)
