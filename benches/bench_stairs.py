@@ -16,7 +16,12 @@ classify` reports them (the command line's hysteresis):
    the first stance after the switch half a riser off the floor; the walker, mid-stride at
    the switch, lands there 0.3 to 0.9 s after it), and beside it from the script's switch.
 
-    python benches/bench_stairs.py [RUNS] [--runs-matching 'group-*/*'] [--model FILE] [--step-places walk,start,stop] [--stairs-material 2|3] [--quick] [--name NAME]
+    python benches/bench_stairs.py [RUNS] [--runs-matching 'group-*/*'] [--model FILE] [--step-places walk,start,stop] [--stairs-material 2|3] [--bootstrap N [--against FILE]] [--quick] [--name NAME]
+
+`--bootstrap N` gives each run's four-class mean F1 on its made takes with a 90% interval over
+N resamples of the takes (and, with `--against FILE`, the paired interval of its difference
+from another model on the same takes): how far a shipping bar on those takes can tell two
+models apart (81 takes on the recording split: about ±0.04).
 
 RUNS is a training folder (e.g. after `gaitrt train --config configs/people_stairs_logo.toml`);
 without it only part 2 runs, on --model or the bundled `stairs` label set's streaming model.
@@ -74,12 +79,43 @@ def first_tread_landing(rec, switch_s: float, rise: float) -> float | None:
     return min(landings) if landings else None
 
 
-def scored_takes(takes: list[tuple], model, hop: int) -> dict:
+def take_counts(labels: np.ndarray, modes: np.ndarray) -> np.ndarray:
+    """One take's true positives, false positives and false negatives per stairs class
+    (rows in STAIRS order), over its labelled frames: what a bootstrap over takes sums."""
+    labels = np.asarray(labels, dtype=object)
+    keep = labels != UNLABELLED
+    truth, pred = labels[keep], np.asarray(modes, dtype=object)[keep]
+    return np.array([[np.sum((truth == c) & (pred == c)), np.sum((truth != c) & (pred == c)), np.sum((truth == c) & (pred != c))] for c in STAIRS])
+
+
+def stairs_mean(counts: np.ndarray) -> float:
+    """Mean F1 of the stairs classes the takes hold (as `score` averages), from summed counts
+    (take_counts' layout)."""
+    tp, fp, fn = counts[:, 0], counts[:, 1], counts[:, 2]
+    held = tp + fn > 0
+    return float(np.mean((2 * tp / np.maximum(2 * tp + fp + fn, 1))[held])) if held.any() else float("nan")
+
+
+def bootstrap_interval(counts: np.ndarray, against: np.ndarray | None = None, n: int = 1000, seed: int = 0) -> tuple[float, float]:
+    """5% and 95% points of the stairs mean (of its difference from `against`'s, paired:
+    the same resampled takes) over `n` resamples of the takes; counts are (takes, 4, 3)."""
+    rng = np.random.default_rng(seed)
+    values = []
+    for _ in range(n):
+        pick = rng.integers(0, len(counts), len(counts))
+        value = stairs_mean(counts[pick].sum(axis=0))
+        values.append(value - stairs_mean(against[pick].sum(axis=0)) if against is not None else value)
+    low, high = np.percentile(values, [5, 95])
+    return float(low), float(high)
+
+
+def scored_takes(takes: list[tuple], model, hop: int, modes: list[np.ndarray] | None = None) -> dict:
     """`takes`: (recording, labels, class, start_s[, switch_s]). Frame scores and per-class
     delays from `start_s` (and from `switch_s`, given: a script's switch);
     single steps also by where the walk carries them (`stairs_at`: mid-walk, where it
-    starts or where it stops; made takes only)."""
-    modes = [recording_modes(rec, model, hop) for rec, *_ in takes]
+    starts or where it stops; made takes only). `modes`: the takes' reported modes, when
+    already run."""
+    modes = modes if modes is not None else [recording_modes(rec, model, hop) for rec, *_ in takes]
     r = _scores(takes, modes, model.info.classes)
     if all(len(take) > 4 for take in takes):
         r["delay_from_script_switch_s"] = _scores([(*take[:3], take[4]) for take in takes], modes, model.info.classes)["first_step_delay_s"]
@@ -112,7 +148,8 @@ def _scores(takes: list[tuple], take_modes: list[np.ndarray], classes: list[str]
     return r
 
 
-def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool, places: tuple[str, ...] = ("walk",), material: int | None = None) -> dict:
+def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool, places: tuple[str, ...] = ("walk",), material: int | None = None,
+                     bootstrap: int = 0, against: Path | None = None) -> dict:
     from gaitrt_train.data import stair_takes
     from gaitrt_train.stairs import DEFAULT_MATERIAL
 
@@ -132,8 +169,19 @@ def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool, places: tu
         if not made:
             print(f"{m['split']:40s} {m['model']:24s} no level walk of the held-out people can carry stairs")
             continue
-        r = scored_takes([(t.recording, t.labels, t.recording.metadata["stairs"], t.recording.metadata["first_tread_s"]) for t in made], model, hop)
+        takes = [(t.recording, t.labels, t.recording.metadata["stairs"], t.recording.metadata["first_tread_s"]) for t in made]
+        modes = [recording_modes(t.recording, model, hop) for t in made]
+        r = scored_takes(takes, model, hop, modes)
         r.update(model=m["model"], split=m["split"], walkers=sorted({t.group for t in made}), stairs_material=material)
+        if bootstrap:  # how far the stairs mean of these takes moves with the takes drawn (and against another model on the same takes)
+            counts = np.array([take_counts(t.labels, modes_k) for t, modes_k in zip(made, modes)])
+            r["stairs_mean_f1"] = stairs_mean(counts.sum(axis=0))
+            r["stairs_mean_f1_90"] = bootstrap_interval(counts, n=bootstrap)
+            if against is not None:
+                other = load_model(against)
+                theirs = np.array([take_counts(t.labels, recording_modes(t.recording, other, hop)) for t in made])
+                r["against"] = {"model": str(against), "stairs_mean_f1": stairs_mean(theirs.sum(axis=0)),
+                                "difference_90": bootstrap_interval(counts, theirs, n=bootstrap)}
         out[f"{m['split']}/{m['model']}"] = r
         report(f"{m['split']} {m['model']}", r)
     return out
@@ -164,6 +212,12 @@ def report(name: str, r: dict) -> None:
     for place, p in r.get("steps_by_place", {}).items():
         f1 = "  ".join(f"{c} {p['per_class_f1'][c]:.2f}" for c in ("step-up", "step-down") if c in p["per_class_f1"])
         print(f"{'':60s} single steps {place:5s}: {p['takes']} takes  {f1}")
+    if "stairs_mean_f1_90" in r:
+        low, high = r["stairs_mean_f1_90"]
+        print(f"{'':60s} stairs mean F1 {r['stairs_mean_f1']:.3f}, 90% of take resamples {low:.3f} to {high:.3f}")
+    if "against" in r:
+        a = r["against"]
+        print(f"{'':60s} against {Path(a['model']).name}: {a['stairs_mean_f1']:.3f}, difference (paired) {a['difference_90'][0]:+.3f} to {a['difference_90'][1]:+.3f}")
 
 
 def main() -> None:
@@ -175,6 +229,8 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="every 5th made take, 2 simulated builds")
     ap.add_argument("--step-places", default="walk", help="where the held-out walkers' single steps are: walk (mid-walk), start, stop, comma-separated")
     ap.add_argument("--stairs-material", type=int, choices=(2, 3), help="the stairs maker's version for the held-out walkers' takes (gaitrt_train.stairs.MATERIALS; default: its default)")
+    ap.add_argument("--bootstrap", type=int, default=0, help="held-out walkers: resample the takes this many times for a 90%% interval of the four classes' mean F1")
+    ap.add_argument("--against", type=Path, help="with --bootstrap: another model scored on the same made takes, the difference's interval paired")
     ap.add_argument("--name", help="results/NAME.json (default: stairs, with the pattern when one is given)")
     args = ap.parse_args()
     result = {"seed": SEED, "scripts": SCRIPTS}
@@ -182,7 +238,7 @@ def main() -> None:
         result["runs"] = str(args.runs)
         places = tuple(args.step_places.split(","))
         result["step_places"] = list(places)
-        result["held_out_walkers"] = held_out_walkers(args.runs, args.runs_matching, args.hop, args.quick, places, args.stairs_material)
+        result["held_out_walkers"] = held_out_walkers(args.runs, args.runs_matching, args.hop, args.quick, places, args.stairs_material, args.bootstrap, args.against)
     path = args.model or bundled_model_for("stairs")
     model = load_model(path)
     if set(STAIRS) <= set(model.info.classes):

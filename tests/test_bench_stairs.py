@@ -12,8 +12,9 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
 
-from bench_stairs import first_tread_landing  # noqa: E402
+from bench_stairs import bootstrap_interval, first_tread_landing, stairs_mean, take_counts  # noqa: E402
 from gaitrt.joins import up_vector  # noqa: E402
+from gaitrt.labels import UNLABELLED  # noqa: E402
 from gaitrt.simulate import Body, Realism, simulate  # noqa: E402
 
 
@@ -30,3 +31,17 @@ def test_the_first_tread_landing_is_found_on_the_feet_after_the_switch(script, r
 def test_a_level_walk_has_no_tread_landing():
     rec, _ = simulate("walk 6s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=3), heading_deg=None, body=Body.random(3))
     assert first_tread_landing(rec, 2.0, 0.17) is None
+
+
+def test_the_stairs_mean_is_summed_over_takes_and_its_bootstrap_interval_holds_it():
+    labels = np.array(["walk", "stairs-up", "stairs-up", "step-up", UNLABELLED, "walk"], dtype=object)
+    right = take_counts(labels, labels)  # every labelled frame read right
+    np.testing.assert_array_equal(right[:, 0], [2, 0, 1, 0])
+    assert stairs_mean(right) == 1.0  # over the classes the take holds, as the benchmark's F1 table
+    assert np.isnan(stairs_mean(take_counts(np.array(["walk"], dtype=object), np.array(["walk"], dtype=object))))
+    wrong = take_counts(labels, np.array(["walk", "stairs-up", "walk", "stairs-up", "stairs-down", "walk"], dtype=object))
+    np.testing.assert_array_equal(wrong[0], [1, 1, 1])  # stairs-up: one right, one step read as stairs, one missed; the unlabelled frame not counted
+    counts = np.array([right, wrong] * 10)
+    low, high = bootstrap_interval(counts, n=200)
+    assert low <= stairs_mean(counts.sum(axis=0)) <= high and low < high
+    assert bootstrap_interval(counts, counts, n=50) == (0.0, 0.0)  # a model against itself: no difference on any resample
