@@ -28,7 +28,8 @@ def _results(placement_per=6, joined_false=2.0):
     sweep = {"stand": {"0.75": 1.0, "1.05": 0.99}, "walk": {"0.75": 0.93, "1.05": 0.95},
              "jog": {"0.75": 0.9, "1.05": 0.97}, "squat": {"0.75": 0.6, "1.05": 0.9}}
     scripts = {"demo walker": {"agreement": 0.84}} | {f"random build, seed {s}": {"agreement": 0.8 + s / 100} for s in range(10)}
-    made = {"per_class_f1": {"walk": 0.9, "stairs-up": 0.88, "stairs-down": 0.91, "step-up": 0.66, "step-down": 0.5}}
+    made = {"per_class_f1": {"walk": 0.9, "stairs-up": 0.88, "stairs-down": 0.91, "step-up": 0.66, "step-down": 0.5},
+            "against": {"model": "gaitrt-stairs-streaming.onnx", "stairs_mean_f1": 0.7475, "difference_90": [-0.047, 0.033]}}
     missed = lambda n: {"takes": 10, "median": 0.3 if n < 10 else None, "p90": None, "missed": n}  # noqa: E731
     return {
         "people": {"folds": {"recording/Streaming TCN (from-tcn)": {"macro_f1": 0.914, "read_as_stairs": 0.001}, "recording/TCN": {"macro_f1": 0.5}}},
@@ -66,12 +67,16 @@ def test_the_stairs_guards_read_the_streaming_files_made_stairs_and_the_simulate
     assert _value(verdicts, "made_stairs").value == pytest.approx((0.88 + 0.91 + 0.66 + 0.5) / 4)  # the four classes, not walking; the streaming run
     assert _value(verdicts, "simulated_stairs_up").value == 0.73 and _value(verdicts, "simulated_stairs_missed").value == 0  # the steps' misses not counted
     assert _value(verdicts, "read_as_stairs").value == 0.001
+    assert _value(verdicts, "made_stairs_against_shipped").value == 0.033  # the top of the paired interval: not measurably worse
     assert all(v.met for v in verdicts), [(v.bar.figure, v.value) for v in verdicts if not v.met]
     results = _results()
     results["stairs"]["simulated"]["first_step_delay_s"]["stairs-down"] = {"takes": 10, "median": 0.3, "p90": 0.5, "missed": 1}
     results["stairs"]["held_out_walkers"]["recording/Streaming TCN (other)"] = {}
     verdicts = judge(load_bars(STAIRS_GUARDS), results)
     assert not _value(verdicts, "simulated_stairs_missed").met
+    plain = _results()
+    del plain["stairs"]["held_out_walkers"]["recording/Streaming TCN (from-tcn)"]["against"]  # bench_stairs without --bootstrap --against
+    assert _value(judge(load_bars(STAIRS_GUARDS), plain), "made_stairs_against_shipped").value is None
     assert _value(verdicts, "made_stairs").value is None and "2 recording-split streaming runs" in _value(verdicts, "made_stairs").note
 
 

@@ -104,6 +104,8 @@ FIGURES: dict[str, Figure] = {
                                      "joined real jog -> walk, first 1.5 s read as jogging"),
     # The stairs label set's (export/stairs-guards.toml)
     "made_stairs": Figure("stairs", _made_stairs, "made stairs of the held-out recordings, streaming file, mean F1 of the four classes"),
+    "made_stairs_against_shipped": Figure("stairs", lambda r: _recording_streaming(r["held_out_walkers"], "stairs")["against"]["difference_90"][1],
+                                          "made stairs minus the shipped stairs file's on the same takes, top of the paired 90% interval (--bootstrap --against)"),
     "simulated_stairs_up": Figure("stairs", lambda r: r["simulated"]["per_class_f1"]["stairs-up"], "SIMULATED stairs-up, F1"),
     "simulated_stairs_down": Figure("stairs", lambda r: r["simulated"]["per_class_f1"]["stairs-down"], "SIMULATED stairs-down, F1"),
     "simulated_stairs_missed": Figure("stairs", lambda r: sum(r["simulated"]["first_step_delay_s"][c]["missed"] for c in ("stairs-up", "stairs-down")),
