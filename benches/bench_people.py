@@ -60,16 +60,29 @@ def frame_modes(entry, model, hop: int, n_labels: int, hold: int = HOLD) -> np.n
     return modes[len(modes) - n_labels :]
 
 
-def score(truth: np.ndarray, pred: np.ndarray, classes: list[str]) -> dict:
+def confusion(truth: np.ndarray, pred: np.ndarray, classes: list[str]) -> np.ndarray:
+    """Counts by true class (rows) and answer (columns; the last: no answer or a class not in `classes`)."""
     index = {c: i for i, c in enumerate(classes)}
-    cm = np.zeros((len(classes), len(classes) + 1), int)  # last column: no answer
-    for t, p in zip(truth, pred):
-        cm[index[t], index.get(p, len(classes))] += 1
-    present = [i for i in range(len(classes)) if cm[i].sum()]
+    rows = np.fromiter((index[t] for t in truth), int, len(truth))
+    cols = np.fromiter((index.get(p, len(classes)) for p in pred), int, len(pred))
+    cm = np.zeros((len(classes), len(classes) + 1), int)
+    np.add.at(cm, (rows, cols), 1)
+    return cm
+
+
+def per_class_f1(cm: np.ndarray, classes: list[str]) -> dict[str, float]:
+    """F1 of each class the truth holds, from a `confusion` matrix."""
     f1 = {}
-    for i in present:
+    for i in (i for i in range(len(classes)) if cm[i].sum()):
         tp, fn, fp = cm[i, i], cm[i].sum() - cm[i, i], cm[:, i].sum() - cm[i, i]
         f1[classes[i]] = float(2 * tp / max(2 * tp + fn + fp, 1))
+    return f1
+
+
+def score(truth: np.ndarray, pred: np.ndarray, classes: list[str]) -> dict:
+    cm = confusion(truth, pred, classes)
+    present = [i for i in range(len(classes)) if cm[i].sum()]
+    f1 = per_class_f1(cm, classes)
     answered = cm[:, :-1].sum()
     # The best macro-F1 the runtime could reach here: every answered frame right, the frames
     # before its first answer (a stream's start: 0.25 s of each recording) still misses.

@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from _common import held_out_takes, result_name, write
-from bench_people import recording_modes, score
+from bench_people import confusion, per_class_f1, recording_modes, score
 from gaitrt.labels import STAIRS_CLASSES as STAIRS, UNLABELLED
 from gaitrt.model import bundled_model_for, load_model
 from gaitrt.runtime.engines import DEFAULT_HOP
@@ -79,32 +79,30 @@ def first_tread_landing(rec, switch_s: float, rise: float) -> float | None:
     return min(landings) if landings else None
 
 
-def take_counts(labels: np.ndarray, modes: np.ndarray) -> np.ndarray:
-    """One take's true positives, false positives and false negatives per stairs class
-    (rows in STAIRS order), over its labelled frames: what a bootstrap over takes sums."""
+def take_confusion(labels: np.ndarray, modes: np.ndarray, classes: list[str]) -> np.ndarray:
+    """One take's confusion matrix over its labelled frames (bench_people's layout): what a
+    bootstrap over takes sums."""
     labels = np.asarray(labels, dtype=object)
-    keep = labels != UNLABELLED
-    truth, pred = labels[keep], np.asarray(modes, dtype=object)[keep]
-    return np.array([[np.sum((truth == c) & (pred == c)), np.sum((truth != c) & (pred == c)), np.sum((truth == c) & (pred != c))] for c in STAIRS])
+    keep = (labels != UNLABELLED) & np.isin(labels, classes)
+    return confusion(labels[keep], np.asarray(modes, dtype=object)[keep], classes)
 
 
-def stairs_mean(counts: np.ndarray) -> float:
-    """Mean F1 of the stairs classes the takes hold (as `score` averages), from summed counts
-    (take_counts' layout)."""
-    tp, fp, fn = counts[:, 0], counts[:, 1], counts[:, 2]
-    held = tp + fn > 0
-    return float(np.mean((2 * tp / np.maximum(2 * tp + fp + fn, 1))[held])) if held.any() else float("nan")
+def stairs_mean(cm: np.ndarray, classes: list[str]) -> float:
+    """Mean F1 of the stairs classes the takes hold, from a (summed) confusion matrix."""
+    f1 = per_class_f1(cm, classes)
+    held = [f1[c] for c in STAIRS if c in f1]
+    return float(np.mean(held)) if held else float("nan")
 
 
-def bootstrap_interval(counts: np.ndarray, against: np.ndarray | None = None, n: int = 1000, seed: int = 0) -> tuple[float, float]:
+def bootstrap_interval(cms: np.ndarray, classes: list[str], against: np.ndarray | None = None, n: int = 1000, seed: int = 0) -> tuple[float, float]:
     """5% and 95% points of the stairs mean (of its difference from `against`'s, paired:
-    the same resampled takes) over `n` resamples of the takes; counts are (takes, 4, 3)."""
+    the same resampled takes) over `n` resamples of the takes; `cms`: one confusion matrix a take."""
     rng = np.random.default_rng(seed)
     values = []
     for _ in range(n):
-        pick = rng.integers(0, len(counts), len(counts))
-        value = stairs_mean(counts[pick].sum(axis=0))
-        values.append(value - stairs_mean(against[pick].sum(axis=0)) if against is not None else value)
+        pick = rng.integers(0, len(cms), len(cms))
+        value = stairs_mean(cms[pick].sum(axis=0), classes)
+        values.append(value - stairs_mean(against[pick].sum(axis=0), classes) if against is not None else value)
     low, high = np.percentile(values, [5, 95])
     return float(low), float(high)
 
@@ -154,6 +152,7 @@ def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool, places: tu
     from gaitrt_train.stairs import DEFAULT_MATERIAL
 
     material = DEFAULT_MATERIAL if material is None else material
+    other = load_model(against) if against is not None else None
 
     out = {}
     for metrics_path in sorted(runs.glob(f"{pattern}/metrics.json")):
@@ -174,14 +173,14 @@ def held_out_walkers(runs: Path, pattern: str, hop: int, quick: bool, places: tu
         r = scored_takes(takes, model, hop, modes)
         r.update(model=m["model"], split=m["split"], walkers=sorted({t.group for t in made}), stairs_material=material)
         if bootstrap:  # how far the stairs mean of these takes moves with the takes drawn (and against another model on the same takes)
-            counts = np.array([take_counts(t.labels, modes_k) for t, modes_k in zip(made, modes)])
-            r["stairs_mean_f1"] = stairs_mean(counts.sum(axis=0))
-            r["stairs_mean_f1_90"] = bootstrap_interval(counts, n=bootstrap)
-            if against is not None:
-                other = load_model(against)
-                theirs = np.array([take_counts(t.labels, recording_modes(t.recording, other, hop)) for t in made])
-                r["against"] = {"model": str(against), "stairs_mean_f1": stairs_mean(theirs.sum(axis=0)),
-                                "difference_90": bootstrap_interval(counts, theirs, n=bootstrap)}
+            classes = model.info.classes
+            cms = np.array([take_confusion(t.labels, modes_k, classes) for t, modes_k in zip(made, modes)])
+            r["stairs_mean_f1"] = stairs_mean(cms.sum(axis=0), classes)
+            r["stairs_mean_f1_90"] = bootstrap_interval(cms, classes, n=bootstrap)
+            if other is not None:
+                theirs = np.array([take_confusion(t.labels, recording_modes(t.recording, other, hop), classes) for t in made])
+                r["against"] = {"model": str(against), "stairs_mean_f1": stairs_mean(theirs.sum(axis=0), classes),
+                                "difference_90": bootstrap_interval(cms, classes, theirs, n=bootstrap)}
         out[f"{m['split']}/{m['model']}"] = r
         report(f"{m['split']} {m['model']}", r)
     return out
@@ -233,6 +232,8 @@ def main() -> None:
     ap.add_argument("--against", type=Path, help="with --bootstrap: another model scored on the same made takes, the difference's interval paired")
     ap.add_argument("--name", help="results/NAME.json (default: stairs, with the pattern when one is given)")
     args = ap.parse_args()
+    if args.against is not None and not args.bootstrap:
+        ap.error("--against compares on resampled takes: give --bootstrap N too")
     result = {"seed": SEED, "scripts": SCRIPTS}
     if args.runs is not None:
         result["runs"] = str(args.runs)

@@ -95,3 +95,16 @@ def test_only_finished_honest_runs_are_scored_and_none_is_an_error_not_a_traceba
     empty.mkdir()
     done = subprocess.run([sys.executable, str(Path(__file__).resolve().parents[1] / "benches" / "bench_people.py"), str(empty)], capture_output=True, text=True)
     assert done.returncode == 2 and "error: no finished runs under" in done.stderr and "Traceback" not in done.stderr
+
+
+def test_the_confusion_matrix_counts_answers_outside_the_classes_as_no_answer_and_f1_covers_the_classes_held():
+    from bench_people import confusion, per_class_f1, score
+
+    classes = ["stand", "walk", "jog"]
+    truth = np.array(["stand", "stand", "walk", "walk", "walk"], dtype=object)
+    pred = np.array(["stand", "unknown", "walk", "jog", "stairs-up"], dtype=object)
+    cm = confusion(truth, pred, classes)
+    np.testing.assert_array_equal(cm, [[1, 0, 0, 1], [0, 1, 1, 1], [0, 0, 0, 0]])
+    assert per_class_f1(cm, classes) == {"stand": 2 / 3, "walk": 0.5}  # jog is not in the truth: no F1
+    r = score(truth, pred, classes)
+    assert r["per_class_f1"] == per_class_f1(cm, classes) and r["confusion"] == cm.tolist() and r["answered"] == 3

@@ -12,7 +12,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
 
-from bench_stairs import bootstrap_interval, first_tread_landing, stairs_mean, take_counts  # noqa: E402
+from bench_stairs import bootstrap_interval, first_tread_landing, stairs_mean, take_confusion  # noqa: E402
 from gaitrt.joins import up_vector  # noqa: E402
 from gaitrt.labels import UNLABELLED  # noqa: E402
 from gaitrt.simulate import Body, Realism, simulate  # noqa: E402
@@ -34,14 +34,15 @@ def test_a_level_walk_has_no_tread_landing():
 
 
 def test_the_stairs_mean_is_summed_over_takes_and_its_bootstrap_interval_holds_it():
+    classes = ["walk", "stairs-up", "stairs-down", "step-up", "step-down"]
     labels = np.array(["walk", "stairs-up", "stairs-up", "step-up", UNLABELLED, "walk"], dtype=object)
-    right = take_counts(labels, labels)  # every labelled frame read right
-    np.testing.assert_array_equal(right[:, 0], [2, 0, 1, 0])
-    assert stairs_mean(right) == 1.0  # over the classes the take holds, as the benchmark's F1 table
-    assert np.isnan(stairs_mean(take_counts(np.array(["walk"], dtype=object), np.array(["walk"], dtype=object))))
-    wrong = take_counts(labels, np.array(["walk", "stairs-up", "walk", "stairs-up", "stairs-down", "walk"], dtype=object))
-    np.testing.assert_array_equal(wrong[0], [1, 1, 1])  # stairs-up: one right, one step read as stairs, one missed; the unlabelled frame not counted
-    counts = np.array([right, wrong] * 10)
-    low, high = bootstrap_interval(counts, n=200)
-    assert low <= stairs_mean(counts.sum(axis=0)) <= high and low < high
-    assert bootstrap_interval(counts, counts, n=50) == (0.0, 0.0)  # a model against itself: no difference on any resample
+    right = take_confusion(labels, labels, classes)  # every labelled frame read right
+    np.testing.assert_array_equal(np.diag(right)[1:], [2, 0, 1, 0])
+    assert stairs_mean(right, classes) == 1.0  # over the classes the take holds, as the benchmark's F1 table
+    assert np.isnan(stairs_mean(take_confusion(np.array(["walk"], dtype=object), np.array(["walk"], dtype=object), classes), classes))
+    wrong = take_confusion(labels, np.array(["walk", "stairs-up", "walk", "stairs-up", "stairs-down", "walk"], dtype=object), classes)
+    assert (wrong[1, 1], wrong[:, 1].sum() - wrong[1, 1], wrong[1].sum() - wrong[1, 1]) == (1, 1, 1)  # stairs-up: one right, one step read as stairs, one missed; the unlabelled frame not counted
+    cms = np.array([right, wrong] * 10)
+    low, high = bootstrap_interval(cms, classes, n=200)
+    assert low <= stairs_mean(cms.sum(axis=0), classes) <= high and low < high
+    assert bootstrap_interval(cms, classes, cms, n=50) == (0.0, 0.0)  # a model against itself: no difference on any resample
