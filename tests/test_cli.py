@@ -162,7 +162,7 @@ def test_the_demo_says_it_plays_in_real_time_and_how_to_run_it_at_once(monkeypat
     monkeypatch.setattr(replay.time, "sleep", lambda s: None)  # pacing is not what is tested here
     result = CliRunner().invoke(main, ["stream", "--demo"])
     assert result.exit_code == 0, result.output
-    assert "plays in real time (40 s; --fast runs it at once)" in result.stdout
+    assert "plays in real time (72 s; --fast runs it at once)" in result.stdout
 
 
 def test_one_body_given_for_two_roles_is_refused(tmp_path):

@@ -250,18 +250,20 @@ def test_settings_left_at_their_defaults_follow_the_model_and_changed_ones_are_c
 
 def test_a_bundled_model_is_chosen_by_label_set_and_engine():
     from gaitrt.errors import ModelError
-    from gaitrt.model import BUNDLED, LABEL_SETS, bundled_model_for, bundled_model_path, select_model
+    from gaitrt.model import BUNDLED, DEFAULT_LABEL_SET, LABEL_SETS, bundled_model_for, bundled_model_path, select_model
 
-    assert bundled_model_for() == bundled_model_path(BUNDLED["streaming"])
-    assert bundled_model_for("gait", "window") == bundled_model_path(BUNDLED["window"])
+    assert DEFAULT_LABEL_SET == "stairs"  # issue 15: the label set with the stairs is the default since session 38
+    assert bundled_model_for() == bundled_model_path(BUNDLED["streaming"]) == bundled_model_for("stairs")
+    assert bundled_model_for(None, "window") == bundled_model_for("stairs", "window")
+    assert bundled_model_for(None, "classical") == bundled_model_for("gait", "classical")  # the only classical model: the gait set's
     for name, files in LABEL_SETS.items():
         for engine, file in files.items():
             assert bundled_model_for(name, engine).name == file
             model = select_model(None, engine, label_set=name)
             assert model.info.kind == engine and model.path.name == file
-            if name == "stairs":
-                assert {"stairs-up", "stairs-down", "step-up", "step-down"} <= set(model.info.classes)
-    assert "stairs-up" in Classifier(label_set="stairs").classes and "stairs-up" not in Classifier().classes
+            stairs = {"stairs-up", "stairs-down", "step-up", "step-down"} <= set(model.info.classes)
+            assert stairs == (name == "stairs"), (name, engine)
+    assert "stairs-up" in Classifier().classes and "stairs-up" not in Classifier(label_set="gait").classes
     with pytest.raises(ModelError, match="unknown label set 'stair'"):
         bundled_model_for("stair")
     with pytest.raises(ModelError, match="no bundled classical model"):

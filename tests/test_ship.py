@@ -40,14 +40,27 @@ def test_the_model_card_says_whether_stairs_were_learned_and_from_what(tmp_path,
         assert "No stairs or steps in the label set" in text and "Stairs and steps (made" not in text
 
 
-def test_the_model_card_of_a_stairs_set_shipped_beside_compares_it_with_the_default(tmp_path):
-    runs = _runs(tmp_path, GAIT)
+GAIT_CARD = "\n".join(["# gaitrt bundled models", "", "| file | engine | architecture | parameters |", "|---|---|---|---|",
+                       "| gaitrt-streaming.onnx | streaming (default) | causal TCN | 1 |", "| gaitrt-streaming.offline.onnx | (its offline graph) | the same | (the same) |",
+                       "| gaitrt-window.onnx | window | the paper's TCN | 2 |", "| gaitrt-classical.npz | classical | KNN | - |", "",
+                       "Label set: stand, walk, jog, quasi-static, jump (what the shared recordings support).", "",
+                       "## Accuracy on people the model never saw (the headline)", "", "| group:bd | **0.765** |", "",
+                       "### The default engine on the same people", "", "| group:bd | 0.727 |", "",
+                       "## The stairs label set (`--label-set stairs`), beside the default", "", "old stairs", "", "## Training data and licences", "", "old sources"])
+
+
+def test_the_model_card_of_a_stairs_default_compares_it_with_the_gait_set_kept_beside(tmp_path):
+    runs = _runs(tmp_path, GAIT + STAIRS)
     fold = lambda f1, **more: {"split": "group:bd", "model": "TCN", "recordings": 3, "frames": 100, "macro_f1": f1, "per_class_f1": {"stand": f1}, "window_macro_f1": f1, **more}  # noqa: E731
-    (tmp_path / "people.json").write_text(json.dumps({"folds": {"group:bd/TCN": fold(0.70)}}))
-    (tmp_path / "people-stairs.json").write_text(json.dumps({"folds": {"group:bd/TCN": fold(0.60, read_as_stairs=0.05)}}))
-    text = card(runs, None, "streaming", tmp_path / "people.json", None, runs, tmp_path / "people-stairs.json")
-    assert "--label-set stairs" in text and "no real stairs recording was in training" in text
-    assert "| group:bd | 0.700 | 0.600 | 5.0% |" in text and "**0.600** macro-F1 on average against the default's **0.700**" in text
+    (tmp_path / "people.json").write_text(json.dumps({"folds": {"group:bd/TCN": fold(0.80, read_as_stairs=0.001)}}))
+    (tmp_path / "people-gait.json").write_text(json.dumps({"folds": {"group:bd/TCN": fold(0.70)}}))
+    text = card(runs, None, "streaming", tmp_path / "people.json", None, kept_gait=GAIT_CARD, gait_people=tmp_path / "people-gait.json")
+    assert "--label-set gait" in text and "no real stairs recording was in training" in text and "the `gait` label set beside it has the first five only" in text
+    assert "| group:bd | 0.800 | 0.700 | 0.1% |" in text and "**0.800** macro-F1 on average against the gait files' recipe's **0.700**" in text
+    assert "| frame macro-F1 | F1 stand | window macro-F1 |" in text  # no real recording climbs: the headline table has no stairs columns
+    assert "(`people_stairs_logo.toml`) trained once per fold" in text
+    with pytest.raises(ValueError, match="beside a default that knows the stairs"):
+        card(_runs(tmp_path / "gait", GAIT), None, "streaming", None, None, kept_gait=GAIT_CARD)
 
 
 def test_the_model_card_says_what_the_head_sees_and_how_the_inputs_are_normalised(tmp_path):
@@ -168,20 +181,17 @@ def test_the_card_says_how_the_loss_weighs_the_classes(tmp_path):
     assert "to the power 0.5" in card(_runs(tmp_path, GAIT, config={"train": {"class_weight_power": 0.5}}), None, "streaming", None, None)
 
 
-def test_a_new_default_beside_kept_stairs_files_carries_their_rows_and_sections_over(tmp_path):
-    runs = _runs(tmp_path, GAIT)
-    previous = "\n".join(["# gaitrt bundled models", "", "| file | engine | architecture | parameters |", "|---|---|---|---|",
-                          "| gaitrt-streaming.onnx | streaming (default) | old | 1 |", "| gaitrt-stairs-window.onnx | window, `--label-set stairs` | the stairs TCN | 7 |", "",
-                          "## The stairs label set (`--label-set stairs`), beside the default", "", "they score **0.687** against the default's **0.715**", "",
-                          "## Stairs and steps (made from real walks)", "", "| SIMULATED walker | 0.748 |", "", "## Training data and licences", "", "old sources"])
-    text = card(runs, None, "streaming", None, None, kept_stairs=previous)
-    assert "| gaitrt-stairs-window.onnx | window, `--label-set stairs` | the stairs TCN | 7 |" in text and "| old | 1 |" not in text
-    assert "unchanged from an earlier build" in text and "**0.687** against the default's **0.715**" in text and "| SIMULATED walker | 0.748 |" in text
-    assert text.count("## Training data and licences") == 1 and "old sources" not in text
-    again = card(runs, None, "streaming", None, None, kept_stairs=text)  # a second ship keeps them once more: one note, the same sections
-    assert again.count("unchanged from an earlier build") == 1 and again == text
-    with pytest.raises(ValueError, match="no stairs label set to keep"):
-        card(runs, None, "streaming", None, None, kept_stairs="# a card without stairs\n")
+def test_a_stairs_default_carries_the_gait_files_rows_and_figures_over_from_their_card(tmp_path):
+    runs = _runs(tmp_path, GAIT + STAIRS)
+    text = card(runs, None, "streaming", None, None, kept_gait=GAIT_CARD)
+    assert "| gaitrt-gait-streaming.onnx | streaming, `--label-set gait` | causal TCN | 1 |" in text and "| gaitrt-gait-streaming.offline.onnx | (its offline graph) |" in text
+    assert "| gaitrt-gait-window.onnx | window, `--label-set gait --engine window` | the paper's TCN | 2 |" in text
+    assert "### Accuracy on people the model never saw (the headline)" in text and "#### The default engine on the same people" in text and "| group:bd | **0.765** |" in text
+    assert "old stairs" not in text and "old sources" not in text and text.count("## Training data and licences") == 1
+    again = card(runs, None, "streaming", None, None, kept_gait=text)  # a second ship keeps them once more: the same rows and figures
+    assert again == text
+    with pytest.raises(ValueError, match="not the card of a gait default"):
+        card(runs, None, "streaming", None, None, kept_gait="# a card without a gait default\n")
 
 
 def test_the_model_card_gives_whole_sources_held_out_beside_the_folds(tmp_path):
@@ -242,6 +252,15 @@ def test_the_model_card_says_its_fold_rows_are_the_recipe_not_the_shipped_files(
     (tmp_path / "people.json").write_text(json.dumps({"folds": {"group:bd/TCN": fold}}))
     text = card(_runs(tmp_path / "r", GAIT, config={"train": {"seed": 6}}), None, "streaming", tmp_path / "people.json", None)
     assert "trained once per fold without its group" in text and "training part (seed 6), so they have seen every group" in text
+
+
+def test_the_model_card_says_which_shipping_draw_its_files_are(tmp_path):
+    fold = {"split": "group:bd", "model": "TCN", "recordings": 3, "frames": 100, "macro_f1": 0.8, "per_class_f1": {"stand": 0.8}, "window_macro_f1": 0.8}
+    (tmp_path / "people.json").write_text(json.dumps({"folds": {"group:bd/TCN": fold}}))
+    runs = _runs(tmp_path / "r", GAIT, config={"train": {"seed": 20}})
+    text = card(runs, None, "streaming", tmp_path / "people.json", None, draw=7)
+    assert "(seed 20; shipping draw 7 of this recipe: the 6 before it each missed a bar of its rule" in text
+    assert "shipping draw" not in card(runs, None, "streaming", tmp_path / "people.json", None, draw=1)
 
 
 def test_the_model_card_gives_the_default_engine_beside_the_window_files_folds(tmp_path):

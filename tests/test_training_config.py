@@ -155,5 +155,5 @@ def test_the_shipped_files_answer_from_what_the_shipping_config_says():
 
     want = load_experiment_config(EXPORT / "configs" / "people.toml").export.answer_from
     assert want == 12  # README, "Answering sooner"
-    for name in ("gaitrt-streaming.onnx", "gaitrt-streaming.offline.onnx", "gaitrt-window.onnx", "gaitrt-stairs-streaming.onnx", "gaitrt-stairs-streaming.offline.onnx", "gaitrt-stairs-window.onnx"):
+    for name in ("gaitrt-streaming.onnx", "gaitrt-streaming.offline.onnx", "gaitrt-window.onnx", "gaitrt-gait-streaming.onnx", "gaitrt-gait-streaming.offline.onnx", "gaitrt-gait-window.onnx"):
         assert int(metadata_of(bundled_model_path(name))["gaitrt.min_context"]) == want, name

@@ -57,14 +57,18 @@ def _verdict(folds: dict) -> str:
             "the bows (its only quasi-static frames, few once their still ends are standing) with it.")
 
 
-def _provenance_lines(folds: dict, window: dict) -> list[str]:
+def _provenance_lines(folds: dict, window: dict, logo_config: str = "people_logo.toml", draw: int | None = None) -> list[str]:
     """Whose models the leave-one-group-out rows are: the shipped files' recipe trained once
-    per fold without its group, not the shipped files (which trained on every group)."""
+    per fold without its group, not the shipped files (which trained on every group). `draw`:
+    which shipping draw of the recipe the files are (the ones before it missed their rule)."""
     if not _logo(folds):
         return []
     seed = run_config(window, "train").get("seed")
-    drawn = f" (seed {seed})" if seed is not None else ""
-    return [f"The rows are the shipped files' recipe (`people_logo.toml`) trained once per fold without its group; the shipped files are "
+    said = [f"seed {seed}"] if seed is not None else []
+    if draw is not None and draw > 1:
+        said.append(f"shipping draw {draw} of this recipe: the {draw - 1} before it each missed a bar of its rule, docs/shipping.md")
+    drawn = f" ({'; '.join(said)})" if said else ""
+    return [f"The rows are the shipped files' recipe (`{logo_config}`) trained once per fold without its group; the shipped files are "
             f"that recipe trained on the recording split's training part{drawn}, so they have seen every group."]
 
 
@@ -91,7 +95,7 @@ UNTRAINED_STREAM_WHY = (" The streaming file is the window file's weights run ca
                         "(the README's \"No streaming stage\", Rule R1 in docs/experiments.md).")
 
 
-def _engine_lines(folds: dict, streaming: dict, untrained: bool = False) -> list[str]:
+def _engine_lines(folds: dict, streaming: dict, untrained: bool = False, config: str = "people_streaming.toml") -> list[str]:
     """The default engine on the same people never seen: each fold's window file made a streaming
     model as the shipped one was (`untrained`: its weights exported as they are; else the streaming
     stage fine-tuned from it) and scored by the streaming engine (bench_people's results), beside
@@ -100,8 +104,8 @@ def _engine_lines(folds: dict, streaming: dict, untrained: bool = False) -> list
     rows = {r["split"]: r for r in _logo(streaming) if r["split"] in mine}
     if not rows:
         return []
-    made = ("Each fold's window file run as a causal model, its weights not trained further (`people_streaming.toml`: `epochs = 0`, as the "
-            "shipped streaming file)" if untrained else "The streaming stage fine-tuned from each fold's window file (`people_streaming.toml`, the same seed)")
+    made = (f"Each fold's window file run as a causal model, its weights not trained further (`{config}`: `epochs = 0`, as the "
+            "shipped streaming file)" if untrained else f"The streaming stage fine-tuned from each fold's window file (`{config}`, the same seed)")
     lines = ["### The default engine on the same people", "",
              f"The table scores the window files; the default engine is the streaming one. {made} and scored with the streaming engine, frame macro-F1:", "",
              "| held out (never trained on) | window file | streaming file (the default engine) |", "|---|---|---|",
@@ -249,47 +253,56 @@ def _stairs_lines(stairs: dict, metrics: dict) -> list[str]:
     return lines + [""]
 
 
-def _beside_lines(folds: dict, stairs_folds: dict, stairs_result: dict, stairs_metrics: dict) -> list[str]:
-    """The stairs label set shipped beside the default: why, the comparison on the classes
-    both know (leave-one-group-out, frame level), and the stairs figures."""
-    by_split = {r["split"]: r for r in stairs_folds.values()}
-    pairs = [(g, by_split[g["split"]]) for g in folds.values() if g["split"] != "recording" and g["split"] in by_split]
-    mean = lambda rs: sum(r["macro_f1"] for r in rs) / len(rs) if rs else float("nan")  # noqa: E731
-    gait, stairs = mean([g for g, _ in pairs]), mean([s for _, s in pairs])
-    lines = ["## The stairs label set (`--label-set stairs`), beside the default", "",
-             f"`gaitrt-stairs-streaming.onnx` and `gaitrt-stairs-window.onnx` know the default's classes and stairs-up, stairs-down, step-up, step-down. "
-             f"On the classes both know, people never seen (leave-one-group-out, frame level as above) they score **{stairs:.3f}** macro-F1 on average "
-             f"against the default's **{gait:.3f}**; the default would change only at no loss (within 0.01 on average), so they ship beside it. "
-             "Choose them with `--label-set stairs` (`gaitrt stream`, `classify`, `serve`) or `Classifier(label_set=\"stairs\")`.", "",
-             "| held out | default macro-F1 | stairs model macro-F1 | real frames the stairs model reads as stairs |", "|---|---|---|---|"]
-    for g, s in sorted(pairs, key=lambda p: p[0]["split"]):
-        lines.append(f"| {g['split']} | {g['macro_f1']:.3f} | {s['macro_f1']:.3f} | {s.get('read_as_stairs', float('nan')):.1%} |")
-    return lines + [""] + _stairs_lines(stairs_result, stairs_metrics)
+def _gait_lines(folds: dict, gait_folds: dict, kept: list[str]) -> list[str]:
+    """The gait label set beside the stairs default: what it is, the comparison on the classes
+    both know (leave-one-group-out, frame level, the two recipes' window files), and the
+    figures it shipped with (`kept`, from its own card)."""
+    by_split = {r["split"]: r for r in _logo(gait_folds)}
+    pairs = [(s, by_split[s["split"]]) for s in _logo(folds) if s["split"] in by_split]
+    lines = ["## The gait label set (`--label-set gait`), beside the default", "",
+             "`gaitrt-gait-streaming.onnx` (+ `.offline.onnx`), `gaitrt-gait-window.onnx` and the classical baseline `gaitrt-classical.npz` know "
+             "stand, walk, jog, quasi-static and jump only: the default before the stairs label set, unchanged. Choose them with `--label-set gait` "
+             "(`gaitrt stream`, `classify`, `serve`) or `Classifier(label_set=\"gait\")`; `--engine classical` is theirs."]
+    if pairs:
+        mean = lambda rs: sum(r["macro_f1"] for r in rs) / len(rs)  # noqa: E731
+        lines += ["", f"On the classes both know, people never seen (the folds above; each recipe's window files, frame level) the default scores "
+                      f"**{mean([s for s, _ in pairs]):.3f}** macro-F1 on average against the gait files' recipe's **{mean([g for _, g in pairs]):.3f}** "
+                      "(issue 15: the label set with the stairs becomes the default at no loss there):", "",
+                  "| held out | default (stairs label set) | gait label set | real frames the default reads as stairs |", "|---|---|---|---|",
+                  *[f"| {s['split']} | {s['macro_f1']:.3f} | {g['macro_f1']:.3f} | {s.get('read_as_stairs', float('nan')):.1%} |" for s, g in sorted(pairs, key=lambda p: p[0]["split"])]]
+    return lines + ["", KEPT_GAIT_NOTE, "", *kept]
 
 
-KEPT_STAIRS_NOTE = ("These two files are unchanged from an earlier build (the stairs label set was not retrained with the default); this "
-                    "section and the next are that build's, and the default they are compared with here is that build's default.")
+KEPT_GAIT_NOTE = "The figures below are the gait files' own, from the card they shipped with (their headings one level down)."
+_GAIT_FILES = {"| gaitrt-streaming.onnx | streaming (default) |": "| gaitrt-gait-streaming.onnx | streaming, `--label-set gait` |",
+               "| gaitrt-streaming.offline.onnx |": "| gaitrt-gait-streaming.offline.onnx |",
+               "| gaitrt-window.onnx | window |": "| gaitrt-gait-window.onnx | window, `--label-set gait --engine window` |"}
 
 
-def _kept_stairs(previous_card: str) -> tuple[list[str], list[str]]:
-    """The stairs label set's rows of the file table and its two sections, from the card the
-    stairs files shipped with: for a build that ships a new default beside unchanged stairs
-    files (`--keep-stairs`), whose figures are not on disk to be made again."""
-    rows = [line for line in previous_card.splitlines() if line.startswith("| gaitrt-stairs-")]
-    start, end = previous_card.find("## The stairs label set"), previous_card.find("## Training data")
-    if not rows or start < 0 or end < start:
-        raise ValueError("--keep-stairs: the current model card has no stairs label set to keep")
-    heading, *body = previous_card[start:end].rstrip().splitlines()
-    body = [line for line in body if not line.startswith("These two files are unchanged from")]  # kept once more: the note once
-    while body and not body[0]:
-        body.pop(0)
-    return rows, [heading, "", KEPT_STAIRS_NOTE, "", *body, ""]
+def _kept_gait(previous_card: str) -> tuple[list[str], list[str]]:
+    """The gait label set's rows of the file table and its figures, from the card its files
+    shipped with (`--keep-gait`): a card whose default was the gait set (its default rows
+    renamed, its headline sections one heading level down) or a card that already kept them."""
+    if "## The gait label set" in previous_card:
+        rows = [line for line in previous_card.splitlines() if line.startswith("| gaitrt-gait-")]
+        kept = previous_card[previous_card.index(KEPT_GAIT_NOTE) + len(KEPT_GAIT_NOTE):previous_card.index("\n## ", previous_card.index("## The gait label set") + 1)]
+        return rows, kept.strip("\n").splitlines() + [""]
+    rows = [new + line[len(old):] for line in previous_card.splitlines() for old, new in _GAIT_FILES.items() if line.startswith(old)]
+    start = previous_card.find("## Accuracy on people the model never saw")
+    ends = [i for i in (previous_card.find(h, start) for h in ("## The stairs label set", "## Stairs and steps", "## Training data")) if i > start]
+    if len(rows) != len(_GAIT_FILES) or start < 0 or not ends or "Label set: stand, walk, jog, quasi-static, jump" not in previous_card:
+        raise ValueError("--keep-gait: the card given is not the card of a gait default (its file rows and headline sections)")
+    return rows, ["#" + line if line.startswith("#") else line for line in previous_card[start:min(ends)].rstrip().splitlines()] + [""]
 
 
-def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None,
-         stairs_runs: Path | None = None, stairs_people: Path | None = None, *, delay: Path | None = None, delay_model: tuple[Path, ...] = (),
-         invariance: Path | None = None, other_seeds: tuple[Path, ...] = (), kept_stairs: str | None = None, sources: Path | None = None,
-         other_sources: tuple[Path, ...] = (), streaming_people: Path | None = None) -> str:
+def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", people: Path | None = None, stairs: Path | None = None, *,
+         delay: Path | None = None, delay_model: tuple[Path, ...] = (), invariance: Path | None = None, other_seeds: tuple[Path, ...] = (),
+         kept_gait: str | None = None, gait_people: Path | None = None, sources: Path | None = None, other_sources: tuple[Path, ...] = (),
+         streaming_people: Path | None = None, draw: int | None = None) -> str:
+    """The card of the default label set's files from `runs`; `kept_gait`: the card the gait
+    label set's files shipped with, kept beside a stairs default (`gait_people`: its recipe's
+    folds, for the comparison on the classes both know); `draw`: which shipping draw of its
+    recipe the files are."""
     table = json.loads((runs / "table.json").read_text())
     honest = [m for m in table.values() if not m["leaky"]]
     leaky = [m for m in table.values() if m["leaky"]]
@@ -300,16 +313,16 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
     classes = list(window["per_class_f1"]) if window.get("per_class_f1") else []
     row = lambda m: f"| {m['model']} | {m['split']}{' (LEAKY)' if m['leaky'] else ''} | {loss_text(m['train_loss'])} | {loss_text(m['val_loss'])} | {m['accuracy']:.3f} | {m['precision']:.3f} | {m['recall']:.3f} | {m['f1']:.3f} | {m['mcc']:.3f} |"  # noqa: E731
     folds = json.loads(people.read_text())["folds"] if people is not None and people.exists() else {}
+    scored = [c for c in classes if any(c in r["per_class_f1"] for r in folds.values())] or classes  # no real recording climbs: no stairs columns
     climbs = set(STAIRS) <= set(classes)
-    kept_rows, kept_sections = _kept_stairs(kept_stairs) if kept_stairs is not None and stairs_runs is None else ([], [])
-    beside = stairs_runs is not None or bool(kept_rows)
-    stairs_result = json.loads(stairs.read_text()) if (climbs or beside) and stairs is not None and stairs.exists() else {}
-    stairs_folds = json.loads(stairs_people.read_text())["folds"] if beside and stairs_people is not None and stairs_people.exists() else {}
+    if kept_gait is not None and not climbs:
+        raise ValueError("--keep-gait: the gait label set is kept beside a default that knows the stairs, not beside another gait default")
+    kept_rows, kept_sections = _kept_gait(kept_gait) if kept_gait is not None else ([], [])
+    stairs_result = json.loads(stairs.read_text()) if climbs and stairs is not None and stairs.exists() else {}
     if climbs:
-        label_set = f"Label set: {', '.join(classes)} (the four stairs classes learned from stairs made from real level walks: **no real stairs recording was in training**, below). "
-    elif beside:
-        label_set = (f"Label set: {', '.join(classes)}; the `stairs` label set beside it adds stairs-up, stairs-down, step-up and step-down, learned from stairs made "
-                     "from real level walks: **no real stairs recording was in training** (below). ")
+        beside = "; the `gait` label set beside it has the first five only (below)" if kept_gait is not None else ""
+        label_set = (f"Label set: {', '.join(classes)} (the four stairs classes learned from stairs made from real level walks: **no real stairs recording "
+                     f"was in training**, below){beside}. ")
     else:
         label_set = f"Label set: {', '.join(classes)} (what the shared recordings support: no stairs or steps were available). "
     lines = [
@@ -320,13 +333,9 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         f"| gaitrt-window.onnx | window | the paper's TCN, channels {window['architecture']['channels']}, kernel {window['architecture']['kernel']}, window {window['architecture']['context']}{head_and_inputs(window)} | {window['parameters']:,} |",
     ]
     lines += kept_rows
-    if stairs_runs is not None:
-        stairs_window = json.loads((stairs_runs / "recording" / "tcn" / "metrics.json").read_text())
-        stairs_stream = json.loads((stairs_runs / "recording" / streaming_run / "metrics.json").read_text())
-        lines += [f"| gaitrt-stairs-streaming.onnx (+ .offline.onnx) | streaming, `--label-set stairs` | the streaming TCN, channels {stairs_stream['architecture']['channels']}, with the stairs classes{head_and_inputs(stairs_stream)} | {stairs_stream['parameters']:,} |",
-                  f"| gaitrt-stairs-window.onnx | window, `--label-set stairs --engine window` | the window TCN, channels {stairs_window['architecture']['channels']}, with the stairs classes{head_and_inputs(stairs_window)} | {stairs_window['parameters']:,} |"]
     if classical is not None:
-        lines.append("| gaitrt-classical.npz | classical | weighted KNN (k=10, 1/d^2) on GA-selected stride parameters | - |")
+        five = ", the gait label set's five classes" if climbs else ""
+        lines.append(f"| gaitrt-classical.npz | classical | weighted KNN (k=10, 1/d^2) on GA-selected stride parameters{five} | - |")
     lines += [
         "", label_set + timing_text(stream) + " "
         f"Feature version {gaitrt.FEATURE_VERSION}, in **body units** (`FeatureConfig(units=\"body\")`, recorded in the file and applied by the runtime): "
@@ -338,13 +347,14 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "Leave-one-group-out: each HDM05 actor, the Bandai source as a whole, CMU's subjects in two halves; the model of each row never saw "
         "any recording of the held-out people (nor any augmented or joined take made from them). Scored frame by frame through the runtime "
         "(`benches/bench_people.py`: window engine, hop 10, the command line's hysteresis of 12 frames) against the rule-based labels; "
-        f"macro-F1 over the classes each test set holds{_absent_text(folds, classes)}.", "",
-        *(_people_table(folds, classes) if folds else ["(not measured in this build)"]), "",
-        _verdict(folds), *_provenance_lines(folds, window), *_seeds_lines(folds, [json.loads(o.read_text()) for o in other_seeds]),
+        f"macro-F1 over the classes each test set holds{_absent_text(folds, scored)}.", "",
+        *(_people_table(folds, scored) if folds else ["(not measured in this build)"]), "",
+        _verdict(folds), *_provenance_lines(folds, window, "people_stairs_logo.toml" if climbs else "people_logo.toml", draw), *_seeds_lines(folds, [json.loads(o.read_text()) for o in other_seeds]),
         "Confusion matrices per fold: `docs/figures/` in the repository.", "",
-        *_engine_lines(folds, _read(streaming_people).get("folds", {}), untrained_stream),
-        *_sources_lines(_read(sources).get("folds", {}), classes, [_read(o) for o in other_sources]),
-        *(_stairs_lines(stairs_result, window) if climbs else kept_sections or _beside_lines(folds, stairs_folds, stairs_result, stairs_window) if beside else []),
+        *_engine_lines(folds, _read(streaming_people).get("folds", {}), untrained_stream, "people_stairs_streaming.toml" if climbs else "people_streaming.toml"),
+        *_sources_lines(_read(sources).get("folds", {}), scored, [_read(o) for o in other_sources]),
+        *(_stairs_lines(stairs_result, window) if climbs else []),
+        *(_gait_lines(folds, _read(gait_people).get("folds", {}), kept_sections) if kept_gait is not None else []),
         "## Training data and licences", "", SOURCES, "",
         "Per-frame labels come from the rule-based labeller (`gaitrt label`, `gaitrt/labelling.py`) applied to the manifests' per-clip proposals "
         f"({mixed_trials_text(window)}; kicks are left out; Bandai's dash joins jog; the still start and end of walks, jogs and jumps are `stand`; "
@@ -352,7 +362,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "flight: both feet off the ground, found with the extractor's default contact thresholds), the crouch, walk-up and recovery left out; "
         "in quasi-static clips, where the pelvis stands still, upright and level before, after or while reaching or aiming, too: three rigid "
         "bodies cannot tell that from Bandai's standing gestures" + jumps_in_place_text(window) + ").", "",
-        "Training material (`export/configs/people.toml`): every labelled real recording; joined takes of one performer's clips (8 per performer: "
+        "Training material (`export/configs/" + ("people_stairs.toml`, extending `people.toml`: the made stairs and steps above, and " if climbs else "people.toml`): ") + "every labelled real recording; joined takes of one performer's clips (8 per performer: "
         "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); " + starts_text(window) + extra_windows_text(window) + "two augmented copies of "
         "every take, real, joined and made (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "
         "and ±5 cm fore-aft, the foot body anywhere from behind the heel to mid-foot, a random heading, " + pace_text(window) + ", "
@@ -378,7 +388,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "- Body units scale lengths and speeds, not the window: a 200-frame window is 1.67 s for everyone (a taller person's slower cadence is left to the augmentation).",
         ("- Stairs and steps were learned from stairs made from level walks (above), never from a real climb: real stairs (a handrail, a landing "
          "turn, a child's or an older person's gait, a foot body that hides the riser) may read otherwise until real recordings are trained on."
-         if climbs or beside else "- No stairs or steps in the label set (no public recordings of them were available)."), "",
+         if climbs else "- No stairs or steps in the label set (no public recordings of them were available)."), "",
         "## Why these", "",
         "The streaming TCN is the default engine: it meets the per-frame budget at 240 Hz input with one new column per layer per frame "
         "(see the README's runtime figures). Widths 32/64/128 (not the paper's 128/256/512) keep training on this 2-core machine to minutes per "

@@ -20,11 +20,18 @@ import numpy as np
 from .errors import ModelError
 from .features import FEATURE_NAMES, FEATURE_VERSION
 
-BUNDLED = {"streaming": "gaitrt-streaming.onnx", "window": "gaitrt-window.onnx", "classical": "gaitrt-classical.npz"}  # engine -> file
+# The bundled models by label set: "stairs" (the default since session 38: stand, walk, jog,
+# quasi-static, jump, stairs-up, stairs-down, step-up, step-down) and "gait" (the first five,
+# with the classical baseline, which knows no others; see the model card).
+LABEL_SETS = {
+    "stairs": {"streaming": "gaitrt-streaming.onnx", "window": "gaitrt-window.onnx"},
+    "gait": {"streaming": "gaitrt-gait-streaming.onnx", "window": "gaitrt-gait-window.onnx", "classical": "gaitrt-classical.npz"},
+}
+DEFAULT_LABEL_SET = "stairs"
+# engine -> the file it runs when no label set is asked for: the default label set's, and the
+# classical engine the gait set's (the only one it has).
+BUNDLED = {**LABEL_SETS["gait"], **LABEL_SETS[DEFAULT_LABEL_SET]}
 DEFAULT_MODEL = BUNDLED["streaming"]
-# The bundled models by label set: "gait" (the default: stand, walk, jog, quasi-static, jump)
-# and "stairs" (those and stairs-up, stairs-down, step-up, step-down; see the model card).
-LABEL_SETS = {"gait": BUNDLED, "stairs": {"streaming": "gaitrt-stairs-streaming.onnx", "window": "gaitrt-stairs-window.onnx"}}
 
 
 @dataclass(frozen=True)
@@ -217,13 +224,14 @@ Model = LoadedModel | ClassicalModel  # what `load_model` gives: an ONNX model w
 ENGINES = tuple(BUNDLED)  # "streaming", "window", "classical": the engine of each kind of model
 
 
-def bundled_model_for(label_set: str = "gait", engine: str | None = None) -> Path:
-    """The bundled model file of a label set (`LABEL_SETS`) and engine (default streaming)."""
-    if label_set not in LABEL_SETS:
+def bundled_model_for(label_set: str | None = None, engine: str | None = None) -> Path:
+    """The bundled model file of a label set (`LABEL_SETS`; None: `BUNDLED`, the default's)
+    and engine (default streaming)."""
+    if label_set is not None and label_set not in LABEL_SETS:
         raise ModelError(f"unknown label set {label_set!r} (label sets: {', '.join(LABEL_SETS)})")
     if engine is not None and engine not in BUNDLED:
         raise ModelError(f"unknown engine {engine!r} (engines: {', '.join(ENGINES)})")
-    files = LABEL_SETS[label_set]
+    files = BUNDLED if label_set is None else LABEL_SETS[label_set]
     if (engine or "streaming") not in files:
         raise ModelError(f"the {label_set} label set has no bundled {engine} model (engines: {', '.join(files)})")
     return bundled_model_path(files[engine or "streaming"])
@@ -231,10 +239,11 @@ def bundled_model_for(label_set: str = "gait", engine: str | None = None) -> Pat
 
 def select_model(model: str | Path | None = None, engine: str | None = None, *, label_set: str | None = None, threads: int = 1, spinning: bool = False) -> Model:
     """The model to run: `model` when given (which must be of kind `engine` when both are),
-    else the bundled model of `label_set` (default "gait") and `engine` (default streaming)."""
+    else the bundled model of `label_set` (default: `DEFAULT_LABEL_SET`'s) and `engine`
+    (default streaming)."""
     if model is not None and label_set is not None:
         raise ModelError(f"give a model file or a label set, not both ({model}, {label_set!r})")
-    path = Path(model) if model is not None else bundled_model_for(label_set or "gait", engine)
+    path = Path(model) if model is not None else bundled_model_for(label_set, engine)
     loaded = load_model(path, threads=threads, spinning=spinning)
     if engine is not None and loaded.kind != engine:
         raise ModelError(f"{path}: a {loaded.kind} model cannot run the {engine} engine")

@@ -43,7 +43,7 @@ def reader_options(f):
 
 _engine_options = [
     click.option("--model", type=click.Path(dir_okay=False, path_type=Path), help="An exported gaitrt ONNX model (default: the bundled one)."),
-    click.option("--label-set", type=click.Choice(list(LABEL_SETS)), help="Bundled model of this label set: gait (the default: stand, walk, jog, quasi-static, jump) or stairs (those and stairs-up, stairs-down, step-up, step-down; see the model card)."),
+    click.option("--label-set", type=click.Choice(list(LABEL_SETS)), help="Bundled model of this label set: stairs (the default: stand, walk, jog, quasi-static, jump, stairs-up, stairs-down, step-up, step-down) or gait (the first five, and the classical baseline; see the model card)."),
     click.option("--engine", type=click.Choice(list(ENGINES)), help="Bundled model to use; default streaming."),
     click.option("--threads", type=int, default=1, show_default=True, help="onnxruntime intra-op threads."),
     click.option("--hold", type=int, default=DEFAULT_HOLD, show_default=True, help="Model frames a new mode must lead before it is reported (hysteresis: the reported mode follows the probabilities by this much)."),

@@ -18,7 +18,10 @@ from .walker import MODES, Body, Mode, Segment, parse_script, walk
 
 __all__ = ["DEMO_SCRIPT", "demo_path", "MODES", "Body", "Mode", "Realism", "Segment", "parse_script", "simulate", "write_simulated"]
 
-DEMO_SCRIPT = "stand 3s, walk 8s, jog 6s, walk 4s, stand 3s, squat 5s, stand 3s, walk 5s, stand 3s"
+# Stairs and steps since the default knows them (session 38, issue 15), the segments as
+# benches/bench_stairs.py scripts them.
+DEMO_SCRIPT = ("stand 3s, walk 8s, jog 6s, walk 4s, stand 3s, squat 5s, stand 3s, walk 5s, stand 3s, "
+               "walk 2s, stairs-up 6s, walk 3s, stairs-down 6s, walk 3s, step-up 2s, walk 3s, step-down 2s, walk 2s, stand 3s")
 
 
 def simulate(
@@ -63,7 +66,7 @@ def demo_path() -> Path:
     from ..paths import cache_dir
 
     folder = cache_dir()
-    path = folder / "demo-v5.csv"  # v5: the walker stops on both feet side by side (v4: without its jumps at mode switches)
+    path = folder / "demo-v6.csv"  # v6: stairs and steps (v5: the walker stops on both feet side by side; v4: without its jumps at mode switches)
     if not path.exists():
         folder.mkdir(parents=True, exist_ok=True)
         rec, labels = simulate(DEMO_SCRIPT, rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=1), heading_deg=30.0, body=DEMO_BODY)
