@@ -209,6 +209,18 @@ def test_the_model_card_gives_whole_sources_held_out_beside_the_folds(tmp_path):
     text = card(runs, None, "streaming", None, None, sources=tmp_path / "loso.json", other_sources=(tmp_path / "seed4.json", tmp_path / "seed5.json"))
     assert "other seeds: source:cmu_subsets 0.600 and 0.720 (mean of all 3: 0.670); source:hdm05_subset 0.420 (mean of all 2: 0.435)." in text
 
+def test_a_stairs_cards_whole_sources_name_their_config_and_the_frames_read_as_stairs(tmp_path):
+    runs = _runs(tmp_path / "runs", GAIT + STAIRS)
+    row = {"split": "source:hdm05_subset", "model": "TCN", "recordings": 3, "frames": 300, "macro_f1": 0.45, "window_macro_f1": 0.45,
+           "per_class_f1": dict.fromkeys(GAIT, 0.45), "read_as_stairs": 0.0593}
+    (tmp_path / "loso.json").write_text(json.dumps({"folds": {"source:hdm05_subset/TCN": row}}))
+    text = card(runs, None, "streaming", None, None, sources=tmp_path / "loso.json")
+    assert "(`people_stairs_loso.toml`: the shipped files' recipe" in text
+    assert "read as stairs (none of them is on stairs): source:hdm05_subset 5.9%." in text
+    gait = card(_runs(tmp_path / "gait", GAIT), None, "streaming", None, None, sources=tmp_path / "loso.json")
+    assert "(`people_loso.toml`: the shipped files' recipe" in gait
+
+
 def test_the_card_says_which_held_out_sets_lack_which_classes_from_the_figures():
     from gaitrt_train.card import _absent_text
 

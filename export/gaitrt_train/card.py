@@ -128,17 +128,22 @@ def _other_seed_figures(held: dict, others: list[dict]) -> list[tuple[str, float
     return rows
 
 
-def _sources_lines(sources: dict, classes: list[str], others: list[dict] = ()) -> list[str]:
-    """Whole sources held out (`people_loso.toml`, bench_people's results): the nearest the shared
+def _sources_lines(sources: dict, classes: list[str], others: list[dict] = (), loso_config: str = "people_loso.toml") -> list[str]:
+    """Whole sources held out (`loso_config`, bench_people's results): the nearest the shared
     recordings come to another lab's people, beside the fold table (the recipe's, not the shipped files'),
-    with the same sources held out by trainings of other seeds where given (one draw moves by a tenth)."""
+    with the same sources held out by trainings of other seeds where given (one draw moves by a tenth),
+    and how much of each source's real frames a model that knows stairs reads as stairs."""
     held = {k: r for k, r in sources.items() if str(r.get("split", "")).startswith("source:")}
     if not held:
         return []
     lines = ["### Whole sources held out", "",
-             "Each source held out as a whole (`people_loso.toml`: the shipped files' recipe trained once per source without it), the nearest "
+             f"Each source held out as a whole (`{loso_config}`: the shipped files' recipe trained once per source without it), the nearest "
              f"the shared recordings come to another lab's people{_absent_text(held, classes)}:", "",
              *_people_table(held, classes), ""]
+    stairs = [(r["split"], r["read_as_stairs"]) for r in held.values() if r.get("read_as_stairs") is not None]
+    if stairs:
+        lines += ["Real frames of the held-out source read as stairs (none of them is on stairs): "
+                  + ", ".join(f"{split} {share:.1%}" for split, share in stairs) + ".", ""]
     seeds = _other_seed_figures(held, others)
     if seeds:
         lines += ["The same sources held out by trainings with other seeds: " + "; ".join(
@@ -352,7 +357,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         _verdict(folds), *_provenance_lines(folds, window, "people_stairs_logo.toml" if climbs else "people_logo.toml", draw), *_seeds_lines(folds, [json.loads(o.read_text()) for o in other_seeds]),
         "Confusion matrices per fold: `docs/figures/` in the repository.", "",
         *_engine_lines(folds, _read(streaming_people).get("folds", {}), untrained_stream, "people_stairs_streaming.toml" if climbs else "people_streaming.toml"),
-        *_sources_lines(_read(sources).get("folds", {}), scored, [_read(o) for o in other_sources]),
+        *_sources_lines(_read(sources).get("folds", {}), scored, [_read(o) for o in other_sources], "people_stairs_loso.toml" if climbs else "people_loso.toml"),
         *(_stairs_lines(stairs_result, window) if climbs else []),
         *(_gait_lines(folds, _read(gait_people).get("folds", {}), kept_sections) if kept_gait is not None else []),
         "## Training data and licences", "", SOURCES, "",
