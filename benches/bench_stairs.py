@@ -15,6 +15,9 @@ classify` reports them (the command line's hysteresis):
    counts from the first foot landing on a tread as for the made takes (found on the feet:
    the first stance after the switch half a riser off the floor; the walker, mid-stride at
    the switch, lands there 0.3 to 0.9 s after it), and beside it from the script's switch.
+   The single steps also as a diagnostic beside the script's truth: scored by the made takes'
+   rule (the step from the lead foot's lift to the trailing foot's landing, standing after
+   it) and what the model reports before the lift, during the step and standing after it.
 
     python benches/bench_stairs.py [RUNS] [--runs-matching 'group-*/*'] [--model FILE] [--step-places walk,start,stop] [--stairs-material 2|3] [--bootstrap N [--against FILE]] [--quick] [--name NAME]
 
@@ -77,6 +80,44 @@ def first_tread_landing(rec, switch_s: float, rise: float) -> float | None:
         on = np.flatnonzero(~before & (speed < LANDED_SPEED) & (np.abs(height - floor) > abs(rise) / 2))
         landings += [float(rec.t[on[0]])] if len(on) else []
     return min(landings) if landings else None
+
+
+def step_phases(rec, switch_s: float, rise: float) -> tuple[float, float, float] | None:
+    """A single step's phases on the feet: when the lead foot leaves the floor for the
+    platform, when it lands there, and when the trailing foot lands beside it (None when
+    either foot never stands on the new level)."""
+    up = up_vector(rec)
+    dt = float(np.median(np.diff(rec.t)))
+    before, feet = rec.t < switch_s, []
+    for foot in (rec.left, rec.right):
+        height, speed = foot @ up, np.linalg.norm(np.gradient(foot, dt, axis=0), axis=1)
+        standing = speed < LANDED_SPEED
+        floor = np.median(height[before & standing])
+        on_new = np.flatnonzero(~before & standing & (np.abs(height - floor) > abs(rise) / 2))
+        if not len(on_new):
+            return None
+        on_floor = np.flatnonzero(standing[: on_new[0]] & (np.abs(height[: on_new[0]] - floor) < abs(rise) / 2))
+        feet.append((int(on_new[0]), int(on_floor[-1]) + 1 if len(on_floor) else 0))
+    (lead_land, lift), (trail_land, _) = sorted(feet)
+    return float(rec.t[lift]), float(rec.t[lead_land]), float(rec.t[trail_land])
+
+
+def made_rule_labels(labels: np.ndarray, t: np.ndarray, cls: str, phases: tuple[float, float, float]) -> np.ndarray:
+    """A simulated single step's labels by the made takes' rule (`gaitrt_train.stairs`): the
+    step from the lead foot's lift-off to the trailing foot's landing, the script's label
+    before it, standing after it for the rest of the step's segment (the walker stands on the
+    new level), `MARGIN_S` undecided at both edges."""
+    from gaitrt_train.stairs import MARGIN_S
+
+    lift, _, both = phases
+    out = np.asarray(labels, dtype=object).copy()
+    segment = out == cls
+    out[segment & (t < lift)] = "walk"
+    out[segment & (t >= both)] = "stand"
+    out[(t >= lift) & (t < both)] = cls
+    for edge in (lift, both):
+        out[np.abs(t - edge) < MARGIN_S] = UNLABELLED
+    return out
 
 
 def take_confusion(labels: np.ndarray, modes: np.ndarray, classes: list[str]) -> np.ndarray:
@@ -196,9 +237,41 @@ def simulated(model, seeds: int) -> dict:
             switch = float(rec.t[np.argmax(labels == cls)])
             landing = first_tread_landing(rec, switch, MODES[cls].rise)
             takes.append((rec, labels, cls, switch if landing is None else landing, switch))
-    r = scored_takes(takes, model, DEFAULT_HOP)
+    modes = [recording_modes(rec, model, DEFAULT_HOP) for rec, *_ in takes]
+    r = scored_takes(takes, model, DEFAULT_HOP, modes)
     r["builds"] = seeds
+    r["steps_by_made_rule"] = steps_by_made_rule(takes, modes, model.info.classes)
     return r
+
+
+def steps_by_made_rule(takes: list[tuple], take_modes: list[np.ndarray], classes: list[str]) -> dict:
+    """The simulated single steps scored beside the script's truth (a diagnostic, not the
+    benchmark's figure): by the made takes' rule (`made_rule_labels`), and what the model
+    reports in each of the script's step frames' phases: before the lead foot lifts, from
+    the lift to the trailing foot's landing, standing on the new level after it."""
+    out = {}
+    for cls in ("step-up", "step-down"):
+        truth, pred, phases_read = [], [], {"before the lift": [], "lift to both feet landed": [], "standing after": []}
+        for (rec, labels, c, *_), modes in zip(takes, take_modes):
+            phases = step_phases(rec, float(rec.t[np.argmax(np.asarray(labels) == c)]), MODES[c].rise) if c == cls else None
+            if phases is None:
+                continue
+            relabelled = made_rule_labels(labels, rec.t, cls, phases)
+            keep = (relabelled != UNLABELLED) & np.isin(relabelled, classes)
+            truth.append(relabelled[keep]), pred.append(modes[keep])
+            scripted = np.asarray(labels) == cls
+            for name, part in zip(phases_read, (rec.t < phases[0], (rec.t >= phases[0]) & (rec.t < phases[2]), rec.t >= phases[2])):
+                phases_read[name].append(modes[scripted & part])
+        if not truth:
+            continue
+        r = score(np.concatenate(truth), np.concatenate(pred), classes)
+        shares = {}
+        for name, parts in phases_read.items():
+            read = np.concatenate(parts)
+            kinds, counts = np.unique(read.astype(str), return_counts=True)
+            shares[name] = {"frames": int(len(read)), "read_as": {str(k): round(float(n) / len(read), 3) for k, n in sorted(zip(kinds, counts), key=lambda x: -x[1])}}
+        out[cls] = {"takes": len(truth), "f1": r["per_class_f1"].get(cls), "script_frames_by_phase": shares}
+    return out
 
 
 def report(name: str, r: dict) -> None:
@@ -214,6 +287,10 @@ def report(name: str, r: dict) -> None:
     if "stairs_mean_f1_90" in r:
         low, high = r["stairs_mean_f1_90"]
         print(f"{'':60s} stairs mean F1 {r['stairs_mean_f1']:.3f}, 90% of take resamples {low:.3f} to {high:.3f}")
+    for cls, d in r.get("steps_by_made_rule", {}).items():
+        phases = "; ".join(f"{name} ({p['frames']} frames): " + " ".join(f"{k} {v:.0%}" for k, v in list(p["read_as"].items())[:3])
+                           for name, p in d["script_frames_by_phase"].items())
+        print(f"{'':60s} {cls} by the made takes' rule (a diagnostic): F1 {d['f1']:.2f}; the script's {cls} frames read as: {phases}")
     if "against" in r:
         a = r["against"]
         print(f"{'':60s} against {Path(a['model']).name}: {a['stairs_mean_f1']:.3f}, difference (paired) {a['difference_90'][0]:+.3f} to {a['difference_90'][1]:+.3f}")

@@ -12,7 +12,7 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
 
-from bench_stairs import bootstrap_interval, first_tread_landing, stairs_mean, take_confusion  # noqa: E402
+from bench_stairs import bootstrap_interval, first_tread_landing, made_rule_labels, stairs_mean, step_phases, steps_by_made_rule, take_confusion  # noqa: E402
 from gaitrt.joins import up_vector  # noqa: E402
 from gaitrt.labels import UNLABELLED  # noqa: E402
 from gaitrt.simulate import Body, Realism, simulate  # noqa: E402
@@ -46,3 +46,29 @@ def test_the_stairs_mean_is_summed_over_takes_and_its_bootstrap_interval_holds_i
     low, high = bootstrap_interval(cms, classes, n=200)
     assert low <= stairs_mean(cms.sum(axis=0), classes) <= high and low < high
     assert bootstrap_interval(cms, classes, cms, n=50) == (0.0, 0.0)  # a model against itself: no difference on any resample
+
+
+@pytest.mark.parametrize("cls, rise", [("step-up", 0.2), ("step-down", -0.2)])
+def test_a_simulated_single_steps_phases_are_found_on_the_feet_and_relabelled_by_the_made_takes_rule(cls, rise):
+    rec, labels = simulate(f"walk 2s, {cls} 2s, walk 2s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=3), heading_deg=None, body=Body.random(3))
+    labels = np.asarray(labels, dtype=object)
+    lift, lead, both = step_phases(rec, 2.0, rise)
+    assert 2.0 < lift < lead < both < 4.0  # the lead foot lifts after the switch, lands, then the trailing foot joins it
+    up, i = up_vector(rec), int(np.searchsorted(rec.t, both))
+    floor = [np.median(f[:240] @ up) for f in (rec.left, rec.right)]
+    assert all(abs((f[i] @ up - h) - rise) < 0.05 for f, h in zip((rec.left, rec.right), floor))  # both feet a riser up (down) then
+    relabelled = made_rule_labels(labels, rec.t, cls, (lift, lead, both))
+    t = rec.t
+    assert set(relabelled[(t > lift + 0.2) & (t < both - 0.2)]) == {cls}
+    assert set(relabelled[(labels == cls) & (t < lift - 0.2)]) <= {"walk"} and set(relabelled[(labels == cls) & (t > both + 0.2)]) == {"stand"}
+    assert set(relabelled[np.abs(t - lift) < 0.19]) == {UNLABELLED} and set(relabelled[labels != cls]) <= {"walk", UNLABELLED}
+    # a reader that says the step between the lift and both feet landing, and walks otherwise, is right by that rule
+    modes = np.where((t >= lift) & (t < both), cls, "walk").astype(object)
+    r = steps_by_made_rule([(rec, labels, cls, lead, 2.0)], [modes], ["walk", "stand", cls])
+    assert r[cls]["f1"] == 1.0 and r[cls]["script_frames_by_phase"]["lift to both feet landed"]["read_as"] == {cls: 1.0}
+    assert r[cls]["script_frames_by_phase"]["standing after"]["read_as"] == {"walk": 1.0}
+
+
+def test_a_level_walk_has_no_step_phases():
+    rec, _ = simulate("walk 6s", rate_hz=120.0, realism=Realism(noise_mm=1.0, seed=3), heading_deg=None, body=Body.random(3))
+    assert step_phases(rec, 2.0, 0.2) is None
