@@ -147,6 +147,8 @@ def test_the_card_says_whether_walks_were_made_to_start_and_stop_from_the_runs_c
 
     assert "started from standing and stopped in it" in starts_text({"config": {"augment": {"starts": 1}}})
     assert starts_text({"config": {"augment": {"starts": 0}}}) == starts_text({"config": {}}) == ""  # runs from before the option
+    assert "and from each of those 1 staircase and 1 single step where it stops (climbs that end in standing); " in starts_text({"config": {"augment": {"starts": 1, "stair_starts": 1}}})
+    assert "where it stops" not in starts_text({"config": {"augment": {"starts": 1}}})
     with_starts = card(_runs(tmp_path / "a", GAIT, config={"augment": {"starts": 1}}), None, "streaming", None, None)
     assert "1 walk per real walk started from standing" in with_starts
     assert "started from standing" not in card(_runs(tmp_path / "b", GAIT), None, "streaming", None, None)

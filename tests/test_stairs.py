@@ -304,3 +304,35 @@ def test_the_configured_stairs_material_makes_the_training_stairs_and_names_thei
     assert len(list(tmp_path.glob("synthetic-*.pkl"))) == 1
     data.synthetic_clips([], Augmentation(), 0, 0, 120.0, stairs=2, steps=1, stairs_material=5 - material)  # the other material: its own cache
     assert len(list(tmp_path.glob("synthetic-*.pkl"))) == 2
+
+
+def test_climbs_made_from_walks_that_stop_end_standing_on_the_new_level(walk):
+    """`[augment] stair_starts`: staircases and steps made from the made start-stop walks,
+    the steps where the walk stops: the feet end a riser (a flight) up or down, standing."""
+    from gaitrt_train.data import Take, stair_takes, start_stop_takes
+
+    rec, labels = walk
+    started = start_stop_takes([Take("w.bvh", "s", "walker", rec, labels, None, ["w.bvh"])], 1, np.random.default_rng(0))
+    assert started and started[0].labels[-1] == "stand"
+    made = stair_takes(started, 1, 1, np.random.default_rng(4), ("stop",))
+    assert {t.labels[-1] for t in made} == {"stand"} and all(t.group == "walker" for t in made)
+    step = [t for t in made if t.name.endswith(("step-up1", "step-down1"))]
+    assert step and step[0].recording.metadata["stairs_at"] == "stop"
+    for t in made:
+        out, up = t.recording, up_vector(t.recording)
+        climbed = [(f[-1] - f[0]) @ up for f in (out.left, out.right)]
+        assert min(abs(c) for c in climbed) > 0.14 and np.sign(climbed[0]) == np.sign(climbed[1])  # both feet up (down) at the end
+
+
+def test_climbs_from_walks_that_stop_are_asked_for_by_the_config_and_name_their_cache(monkeypatch, tmp_path):
+    import gaitrt_train.data as data
+    from gaitrt_train.augment import Augmentation
+
+    seen = []
+    monkeypatch.setattr(data, "stair_takes", lambda takes, stairs, steps, rng, places, m: seen.append((stairs, steps, places)) or [])
+    monkeypatch.setenv("GAITRT_CACHE", str(tmp_path))
+    data.synthetic_clips([], Augmentation(), 0, 0, 120.0, stairs=2, steps=1, starts=1)
+    assert seen == [(2, 1, ("walk",))]
+    data.synthetic_clips([], Augmentation(), 0, 0, 120.0, stairs=2, steps=1, starts=1, stair_starts=1)
+    assert seen[1:] == [(2, 1, ("walk",)), (1, 1, ("stop",))]  # the real walks' climbs, then those of the walks made to stop
+    assert len(list(tmp_path.glob("synthetic-*.pkl"))) == 2  # its own cache

@@ -157,3 +157,16 @@ def test_the_shipped_files_answer_from_what_the_shipping_config_says():
     assert want == 12  # README, "Answering sooner"
     for name in ("gaitrt-streaming.onnx", "gaitrt-streaming.offline.onnx", "gaitrt-window.onnx", "gaitrt-gait-streaming.onnx", "gaitrt-gait-streaming.offline.onnx", "gaitrt-gait-window.onnx"):
         assert int(metadata_of(bundled_model_path(name))["gaitrt.min_context"]) == want, name
+
+
+def test_climbs_from_the_walks_made_to_stop_need_those_walks(tmp_path):
+    from gaitrt_train.config import load_experiment_config
+
+    (tmp_path / "ok.toml").write_text("[augment]\nstarts = 1\nstair_starts = 1\n")
+    assert load_experiment_config(tmp_path / "ok.toml").augment.stair_starts == 1
+    (tmp_path / "plain.toml").write_text("[augment]\nstarts = 1\n")
+    assert load_experiment_config(tmp_path / "plain.toml").augment.stair_starts == 0
+    for bad, value in (("alone", "stair_starts = 1"), ("negative", "starts = 1\nstair_starts = -1"), ("text", 'starts = 1\nstair_starts = "one"')):
+        (tmp_path / f"{bad}.toml").write_text(f"[augment]\n{value}\n")
+        with pytest.raises(gaitrt.ConfigError, match=rf"{bad}.toml: \[augment\] stair_starts must be a count of 0 or more, and needs starts"):
+            load_experiment_config(tmp_path / f"{bad}.toml")

@@ -56,7 +56,13 @@ def starts_text(metrics: dict) -> str:
         return ""
     return (f"{per_walk} walk{'s' if per_walk > 1 else ''} per real walk started from standing and stopped in it (`gaitrt_train/starts.py`: "
             "the speed ramped up from rest and down to it over 0.8 to 1.6 s, the feet side by side while standing 1 to 3 s; almost no shared "
-            "walk starts or stops: they are cut from longer captures); ")
+            "walk starts or stops: they are cut from longer captures)"
+            + _climbs_to_stop(run_config(metrics, "augment").get("stair_starts", 0)) + "; ")
+
+
+def _climbs_to_stop(per_walk: int) -> str:
+    return (f", and from each of those {per_walk} staircase{'s' if per_walk > 1 else ''} and {per_walk} single step{'s' if per_walk > 1 else ''} "
+            "where it stops (climbs that end in standing)") if per_walk else ""
 
 
 def extra_windows_text(metrics: dict) -> str:

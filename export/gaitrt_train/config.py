@@ -61,6 +61,9 @@ class AugmentConfig:
     # blend); None: the blend and 0.2 s after it unlabelled (gaitrt_train.joins).
     join_lead_s: float | None = None
     augmentation: Augmentation = field(default_factory=Augmentation)
+    # Staircases and single steps made from the made start-stop walks too, this many of each
+    # per walk, the steps where it stops: climbs that end in standing (training only).
+    stair_starts: int = 0
 
 
 @dataclass(frozen=True)
@@ -179,11 +182,15 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
         material = table.pop("stairs_material", DEFAULT_MATERIAL)
         if isinstance(material, bool) or material not in MATERIALS:
             raise ConfigError(f"{path}: [augment] stairs_material must be one of {', '.join(map(str, MATERIALS))}, found {material!r}")
+        stair_starts = table.pop("stair_starts", 0)
+        if isinstance(stair_starts, bool) or not isinstance(stair_starts, int) or stair_starts < 0 or (stair_starts and not starts):
+            raise ConfigError(f"{path}: [augment] stair_starts must be a count of 0 or more, and needs starts (the walks it climbs), found {stair_starts!r}")
         lead = table.pop("join_lead_s", None)
         if lead is not None and (isinstance(lead, bool) or not isinstance(lead, (int, float)) or not 0 <= lead <= BLEND_S):
             raise ConfigError(f"{path}: [augment] join_lead_s must be seconds from 0 to the blend's {BLEND_S} s, found {lead!r}")
         augment = AugmentConfig(
-            int(joins), int(seed), int(stairs), int(steps), int(starts), tuple(places), int(material), None if lead is None else float(lead), _typed(path, "augment", Augmentation, table)
+            int(joins), int(seed), int(stairs), int(steps), int(starts), tuple(places), int(material), None if lead is None else float(lead), _typed(path, "augment", Augmentation, table),
+            stair_starts,
         )
     model = dict(raw.get("model", {}))
     own = {k: model.pop(k) for k in ("kinds", "tag", "init_from") if k in model}

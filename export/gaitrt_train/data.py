@@ -223,12 +223,13 @@ def start_stop_takes(takes: list[Take], per_walk: int, rng: np.random.Generator)
 
 def synthetic_clips(
     takes: list[Take], aug: Augmentation, joins: int, seed: int, rate_hz: float, use_cache: bool = True, stairs: int = 0, steps: int = 0, starts: int = 0, step_places: tuple[str, ...] = ("walk",),
-    stairs_material: int = DEFAULT_MATERIAL, join_lead_s: float | None = None,
+    stairs_material: int = DEFAULT_MATERIAL, join_lead_s: float | None = None, stair_starts: int = 0,
 ) -> list[Clip]:
     """Training material beyond the real recordings: `joins` joined takes per group
     (`gaitrt_train.joins`, their seams labelled from `join_lead_s` when given), `stairs` staircases and `steps` single steps from every level
     walk (`stair_takes`, the steps at `step_places`), `starts` walks started from standing and stopped in it from every
-    walk (`start_stop_takes`), then `aug.copies` augmented copies of every take, real,
+    walk (`start_stop_takes`), `stair_starts` staircases and single steps from each of those (the steps where
+    it stops: climbs that end in standing; training only), then `aug.copies` augmented copies of every take, real,
     joined, climbed and started (`gaitrt_train.augment`), each back on the model clock in
     body units (begun `aug.start_s` into its take when that is set: `late_start`; its
     features with drawn contact thresholds when those are set: `contact_settings`). Only the climbed ones are tested on (`Clip.stairs`)."""
@@ -239,7 +240,10 @@ def synthetic_clips(
         joined = joined_takes(takes, joins, rng, join_lead_s)
         climbed = stair_takes(takes, stairs, steps, rng, step_places, stairs_material)
         # Drawn after the stairs, from their own generator: the other material is what it was without them.
-        joined += start_stop_takes(takes, starts, np.random.default_rng([seed, 1])) + climbed
+        started = start_stop_takes(takes, starts, np.random.default_rng([seed, 1]))
+        # And so are these: the standing after a climb, which no other take has.
+        climbed_to_stop = stair_takes(started, stair_starts, stair_starts, np.random.default_rng([seed, 4]), ("stop",), stairs_material) if stair_starts else []
+        joined += started + climbed_to_stop + climbed
         out = [clip_of_take(t, synthetic=True) for t in joined]
         for clip in out[len(joined) - len(climbed) :]:
             clip.stairs = True
@@ -260,7 +264,7 @@ def synthetic_clips(
         return build()
     from .starts import STARTS_VERSION
 
-    keys = [sorted(t.name for t in takes), described(aug), joins, seed] + ([stairs, steps, stairs_material] if stairs or steps else []) + ([list(step_places)] if steps and tuple(step_places) != ("walk",) else []) + ([f"starts{starts}", STARTS_VERSION] if starts else []) + ([f"lead{join_lead_s:g}"] if join_lead_s is not None else [])  # older material keeps its name
+    keys = [sorted(t.name for t in takes), described(aug), joins, seed] + ([stairs, steps, stairs_material] if stairs or steps else []) + ([list(step_places)] if steps and tuple(step_places) != ("walk",) else []) + ([f"starts{starts}", STARTS_VERSION] if starts else []) + ([f"lead{join_lead_s:g}"] if join_lead_s is not None else []) + ([f"stairstarts{stair_starts}"] if stair_starts else [])  # older material keeps its name
     digest = hashlib.sha1(json.dumps(keys).encode()).hexdigest()[:12]
     return _cache(f"synthetic-v{gaitrt.FEATURE_VERSION}-{rate_hz:g}hz-{digest}{_settings_tag(feature_settings(MODEL_UNITS))}", build)
 

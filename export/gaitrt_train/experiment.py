@@ -7,7 +7,8 @@
               per performer (`gaitrt_train.joins`), `stairs` staircases and `steps` single
               steps from every level walk (`gaitrt_train.stairs`; `step_places`: mid-walk, at
               its start, at its stop), `starts` walks started from standing and stopped in
-              it from every walk (`gaitrt_train.starts`), and the `Augmentation` fields
+              it from every walk (`gaitrt_train.starts`), `stair_starts` staircases and
+              steps from each of those (the steps where it stops), and the `Augmentation` fields
               (`gaitrt_train.augment`: copies, scale, base_up_m, base_forward_m, foot_along,
               foot_down_m, rates_hz, noise_mm, gaps_per_minute, gap_s, stance_m, speed,
               still_speed, walk_speed, reverse_probability, mirror_probability, start_s), seed
@@ -82,7 +83,7 @@ def _clips(cfg: ExperimentConfig) -> tuple[list[Clip], list[Clip]]:
     if cfg.augment is None:
         return real, []
     a = cfg.augment
-    return real, synthetic_clips(takes, a.augmentation, a.joins, a.seed, data.rate_hz, stairs=a.stairs, steps=a.steps, starts=a.starts, step_places=a.step_places, stairs_material=a.stairs_material, join_lead_s=a.join_lead_s)
+    return real, synthetic_clips(takes, a.augmentation, a.joins, a.seed, data.rate_hz, stairs=a.stairs, steps=a.steps, starts=a.starts, step_places=a.step_places, stairs_material=a.stairs_material, join_lead_s=a.join_lead_s, stair_starts=a.stair_starts)
 
 
 def trained_with_mixed_trials(metrics: dict) -> bool:
