@@ -67,37 +67,39 @@ def first_detection(modes: np.ndarray, labels: np.ndarray, t: np.ndarray, cls: s
     return float(t[hit[0]] - start_s) if len(hit) else None
 
 
-def first_tread_landing(rec, switch_s: float, rise: float) -> float | None:
-    """When a foot first stands on a tread after `switch_s`: the first frame with a foot
-    slower than `LANDED_SPEED` and at least half a riser above or below the floor it stood
-    on before the switch (None if none does)."""
-    up = up_vector(rec)
-    dt = float(np.median(np.diff(rec.t)))
-    before, landings = rec.t < switch_s, []
-    for foot in (rec.left, rec.right):
-        height, speed = foot @ up, np.linalg.norm(np.gradient(foot, dt, axis=0), axis=1)
-        floor = np.median(height[before & (speed < LANDED_SPEED)])
-        on = np.flatnonzero(~before & (speed < LANDED_SPEED) & (np.abs(height - floor) > abs(rise) / 2))
-        landings += [float(rec.t[on[0]])] if len(on) else []
-    return min(landings) if landings else None
-
-
-def step_phases(rec, switch_s: float, rise: float) -> tuple[float, float, float] | None:
-    """A single step's phases on the feet: when the lead foot leaves the floor for the
-    platform, when it lands there, and when the trailing foot lands beside it (None when
-    either foot never stands on the new level)."""
+def _feet_off_the_floor(rec, switch_s: float, rise: float) -> list[tuple[int | None, int]]:
+    """Per foot: the first frame after `switch_s` it stands at least half a riser above or
+    below the floor it stood on before the switch (None if never), and the frame after its
+    last stance on that floor before then (its lift-off)."""
     up = up_vector(rec)
     dt = float(np.median(np.diff(rec.t)))
     before, feet = rec.t < switch_s, []
     for foot in (rec.left, rec.right):
         height, speed = foot @ up, np.linalg.norm(np.gradient(foot, dt, axis=0), axis=1)
         standing = speed < LANDED_SPEED
-        floor = np.median(height[before & standing])
-        on_new = np.flatnonzero(~before & standing & (np.abs(height - floor) > abs(rise) / 2))
-        if not len(on_new):
-            return None
-        on_floor = np.flatnonzero(standing[: on_new[0]] & (np.abs(height[: on_new[0]] - floor) < abs(rise) / 2))
-        feet.append((int(on_new[0]), int(on_floor[-1]) + 1 if len(on_floor) else 0))
+        off = np.abs(height - np.median(height[before & standing])) > abs(rise) / 2
+        on_new = np.flatnonzero(~before & standing & off)
+        land = int(on_new[0]) if len(on_new) else None
+        on_floor = np.flatnonzero((standing & ~off)[:land])
+        feet.append((land, int(on_floor[-1]) + 1 if len(on_floor) else 0))
+    return feet
+
+
+def first_tread_landing(rec, switch_s: float, rise: float) -> float | None:
+    """When a foot first stands on a tread after `switch_s`: the first frame with a foot
+    slower than `LANDED_SPEED` and at least half a riser above or below the floor it stood
+    on before the switch (None if none does)."""
+    landings = [land for land, _ in _feet_off_the_floor(rec, switch_s, rise) if land is not None]
+    return float(rec.t[min(landings)]) if landings else None
+
+
+def step_phases(rec, switch_s: float, rise: float) -> tuple[float, float, float] | None:
+    """A single step's phases on the feet: when the lead foot leaves the floor for the
+    platform, when it lands there, and when the trailing foot lands beside it (None when
+    either foot never stands on the new level)."""
+    feet = _feet_off_the_floor(rec, switch_s, rise)
+    if any(land is None for land, _ in feet):
+        return None
     (lead_land, lift), (trail_land, _) = sorted(feet)
     return float(rec.t[lift]), float(rec.t[lead_land]), float(rec.t[trail_land])
 
@@ -251,26 +253,23 @@ def steps_by_made_rule(takes: list[tuple], take_modes: list[np.ndarray], classes
     the lift to the trailing foot's landing, standing on the new level after it."""
     out = {}
     for cls in ("step-up", "step-down"):
-        truth, pred, phases_read = [], [], {"before the lift": [], "lift to both feet landed": [], "standing after": []}
+        cms, phases_read = [], {"before the lift": [], "lift to both feet landed": [], "standing after": []}
         for (rec, labels, c, *_), modes in zip(takes, take_modes):
             phases = step_phases(rec, float(rec.t[np.argmax(np.asarray(labels) == c)]), MODES[c].rise) if c == cls else None
             if phases is None:
                 continue
-            relabelled = made_rule_labels(labels, rec.t, cls, phases)
-            keep = (relabelled != UNLABELLED) & np.isin(relabelled, classes)
-            truth.append(relabelled[keep]), pred.append(modes[keep])
+            cms.append(take_confusion(made_rule_labels(labels, rec.t, cls, phases), modes, classes))
             scripted = np.asarray(labels) == cls
             for name, part in zip(phases_read, (rec.t < phases[0], (rec.t >= phases[0]) & (rec.t < phases[2]), rec.t >= phases[2])):
                 phases_read[name].append(modes[scripted & part])
-        if not truth:
+        if not cms:
             continue
-        r = score(np.concatenate(truth), np.concatenate(pred), classes)
         shares = {}
         for name, parts in phases_read.items():
             read = np.concatenate(parts)
             kinds, counts = np.unique(read.astype(str), return_counts=True)
             shares[name] = {"frames": int(len(read)), "read_as": {str(k): round(float(n) / len(read), 3) for k, n in sorted(zip(kinds, counts), key=lambda x: -x[1])}}
-        out[cls] = {"takes": len(truth), "f1": r["per_class_f1"].get(cls), "script_frames_by_phase": shares}
+        out[cls] = {"takes": len(cms), "f1": per_class_f1(np.sum(cms, axis=0), classes).get(cls), "script_frames_by_phase": shares}
     return out
 
 

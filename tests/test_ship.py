@@ -224,12 +224,12 @@ def test_a_stairs_cards_whole_sources_name_their_config_and_the_frames_read_as_s
 
 
 def test_the_card_says_which_held_out_sets_lack_which_classes_from_the_figures():
-    from gaitrt_train.card import _absent_text
+    from gaitrt_train.card_people import absent_text
 
     folds = {"a": {"split": "group:bd", "per_class_f1": {"stand": 0.9, "jump": 0.8}}, "b": {"split": "source:x", "per_class_f1": {"stand": 0.9}},
              "r": {"split": "recording", "per_class_f1": {}}}  # the recording split is not a held-out group
-    assert _absent_text(folds, ["stand", "jump"]) == " (a '-' is a class it does not hold: source:x no jump)"
-    assert _absent_text({"a": folds["a"]}, ["stand", "jump"]) == ""
+    assert absent_text(folds, ["stand", "jump"]) == " (a '-' is a class it does not hold: source:x no jump)"
+    assert absent_text({"a": folds["a"]}, ["stand", "jump"]) == ""
 
 
 def test_the_card_says_from_how_much_context_the_model_answers_from_the_runs_config(tmp_path):
