@@ -42,6 +42,7 @@ import numpy as np
 import gaitrt
 from _common import DATA, RESULTS, machine, model_file, write
 from bench_runtime import end_to_end, features_alone, inference_alone
+from gaitrt.features import FEATURE_NAMES, recording_features
 from gaitrt.frames import recording_frames
 from gaitrt.joins import join, join_labels
 from gaitrt.labels import UNLABELLED
@@ -49,22 +50,24 @@ from gaitrt.model import BUNDLED, bundled_model_path, load_model
 from gaitrt.runtime import Classifier
 from gaitrt.runtime.events import DEFAULT_HOLD, ModeTracker
 from gaitrt.simulate import Realism, simulate
-from switch_scores import reads_text, scored_delays
+from switch_scores import kinds_text, reads_text, scored_delays
 
 PUBLISHED = {"classical_recognition_ms": 89.0, "literature_delay_ms": [300.0, 650.0]}
 ENGINES = BUNDLED
+SUPPORT_PHASE = FEATURE_NAMES.index("support_phase")
 
 
 # --- detection delay (the measures: switch_scores.py) --------------------------------
 
 def run_delays(engine: str, recs: list[tuple[gaitrt.Recording, np.ndarray]], path: Path | None = None) -> dict:
     model = load_model(path or bundled_model_path(ENGINES[engine]))
-    modes, classes = [], []
+    modes, classes, phases = [], [], []
     for rec, _ in recs:
         c = Classifier.for_recording(rec, model)  # the default hysteresis, as the command line
         modes.append([c.push_frame(f).mode for f in recording_frames(rec)])
+        phases.append(recording_features(rec, c.config)[0][:, SUPPORT_PHASE])  # the feet as the model's extractor sees them
         classes = c.classes
-    return scored_delays(recs, modes, classes)
+    return scored_delays(recs, modes, classes, phases)
 
 
 def run_hold_sweep(recs: list[tuple[gaitrt.Recording, np.ndarray]], path: Path, holds: list[int]) -> dict:
@@ -178,6 +181,9 @@ def run_all_delays(quick: bool, model: Path | None = None) -> dict:
             out[f"{engine}, {source}"] = r
             print(f"delay {engine:9s} {source:20s}: median {_ms(r['median_ms'])} ms, p90 {_ms(r['p90_ms'])} ms, {r['detected']}/{r['switches']} detected, {r['false_switches_per_min']:.2f} false switches/min")
             print("      first 1.5 s after each kind of switch read as: " + reads_text(r))
+            print("      median by kind: " + kinds_text(r["by_kind"]))
+            feet = r["from_feet"]
+            print(f"      from where the feet show it ({feet['n']} switches): median {_ms(feet['median_ms'])} ms, p90 {_ms(feet['p90_ms'])} ms; " + kinds_text(feet["by_kind"]))
             if r.get("false_switches_by_clip"):
                 print("      most false switches: " + ", ".join(f"{key} ({n})" for key, n in list(r["false_switches_by_clip"].items())[:4]))
     return out
@@ -288,11 +294,12 @@ def report(r: dict) -> str:
     for x in r["latency"]:
         if x["what"] != "end to end":
             lines.append(f"\n{x['what']} ({x.get('engine', '')} {x.get('rate_hz', '')}): p50 {x['p50_ms']:.4f} ms, p99 {x['p99_ms']:.4f} ms")
-    lines += ["", "The classical engine's figure is per frame; the second reference's 89 ms is per recognition (published, not measured here).", "", "## Mode-switch detection delay", "", "| engine, source | switches | detected | median ms | p90 ms | false switches / min |", "|---|---|---|---|---|---|"]
+    lines += ["", "The classical engine's figure is per frame; the second reference's 89 ms is per recognition (published, not measured here).", "", "## Mode-switch detection delay", "", "| engine, source | switches | detected | median ms | p90 ms | false switches / min | from the feet: median ms | p90 ms |", "|---|---|---|---|---|---|---|---|"]
     for k, x in r["delay"].items():
         fmt = lambda v: "-" if v is None else f"{v:.0f}"  # noqa: E731
-        lines.append(f"| {k} | {x['switches']} | {x['detected']} | {fmt(x['median_ms'])} | {fmt(x['p90_ms'])} | {x['false_switches_per_min']:.2f} |")
-    lines += ["", "Literature (published): 300 to 650 ms. Joined real clips have a seam where the second clip's feet start; SIMULATED switches are smooth but simulated.", ""]
+        feet = x.get("from_feet", {})
+        lines.append(f"| {k} | {x['switches']} | {x['detected']} | {fmt(x['median_ms'])} | {fmt(x['p90_ms'])} | {x['false_switches_per_min']:.2f} | {fmt(feet.get('median_ms'))} | {fmt(feet.get('p90_ms'))} |")
+    lines += ["", "Literature (published): 300 to 650 ms. The delay is from the truth's switch: joined real clips blend into the second clip over 0.4 s from it; the SIMULATED walker changes gait over half a second to a second after its script's switch. 'From the feet' times each switch from where the feet first show it (switch_scores.feet_onset: the first foot off after standing, the first flight after walking, the first double support after jogging, the start of half a second with both feet down), beside the truth's delay, which stays the figure.", ""]
     if "accuracy" in r:
         lines += ["## Accuracy (from `gaitrt train`)", "", "| split | model | accuracy | precision | recall | F1 | MCC |", "|---|---|---|---|---|---|---|"]
         for x in r["accuracy"].values():
@@ -307,7 +314,7 @@ def report(r: dict) -> str:
         lines.append("")
     t = r["throughput"]
     lines += ["## Offline", "", f"`classify` {t['classify_frames_per_s']:.0f} frames/s (the streaming model's offline graph, one thread; frame by frame {t.get('stepped_frames_per_s', float('nan')):.0f}); start-up {t['startup_s'] * 1e3:.0f} ms (model load and warm-up); peak RSS {t['peak_rss_mb']:.0f} MB.", "", "## Where gaitrt is behind", "",
-              "- Detection delay on joined clips is longer than the literature's 300 to 650 ms whenever the median above exceeds 650 ms: the 200-frame context (1.67 s) and the hysteresis (0.1 s) both add to it.",
+              "- Detection delay on joined clips is longer than the literature's 300 to 650 ms whenever the median above exceeds 650 ms; the switch from jogging to walking is the slowest kind. The hysteresis adds 0.1 s; the 200-frame context is not what holds it (a 1.0 s window was slower: docs/experiments.md, 'A 1.0 s window').",
               "- The classical engine can only decide once per stride, and has no class for standing.", "", "Figures: " + ", ".join(r["figures"])]
     return "\n".join(lines) + "\n"
 

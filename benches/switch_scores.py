@@ -7,7 +7,11 @@ per-frame truth and reported modes.
 - `false_switches`: reported changes to a wrong mode outside 1.5 s after a true switch (and,
   on a joined recording, `false_switches_by_clip`: in which source clip and as what);
 - `reads_after_switches`: what each kind of switch ("stand -> walk") is read as over its first 1.5 s;
-- `scored_delays`: all of them summed over recordings.
+- `feet_onset`: where the feet show a switch (the first foot off after standing, the first flight
+  after walking, ...): a SIMULATED walker changes gait over half a second to a second after its
+  script's switch, so a delay from the script's time holds the body's own delay too;
+- `scored_delays`: all of them summed over recordings, by kind of switch, and, given the support
+  phases, also from the feet.
 """
 
 from __future__ import annotations
@@ -31,6 +35,11 @@ def true_switches(truth: np.ndarray, classes: list[str]) -> list[int]:
             out.append(k)
         last = label
     return out
+
+
+def _before(truth: np.ndarray, k: int) -> str | None:
+    """The last decided class before frame k."""
+    return next((truth[j] for j in range(k - 1, -1, -1) if truth[j] != UNLABELLED), None)
 
 
 def delays(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[int], keep_s: float = 0.5) -> tuple[list[float], int]:
@@ -79,7 +88,7 @@ def reads_after_switches(modes: list[str], t: np.ndarray, truth: np.ndarray, swi
     wrongly (a walk from standing read as jogging: a robot told to jog); this shows it."""
     out: dict[str, Counter] = {}
     for k in switches:
-        before = next((truth[j] for j in range(k - 1, -1, -1) if truth[j] != UNLABELLED), None)
+        before = _before(truth, k)
         until = int(np.searchsorted(t, t[k] + span_s))
         out.setdefault(f"{before} -> {truth[k]}", Counter()).update(modes[k:until])
     return {kind: dict(counts) for kind, counts in out.items()}
@@ -89,14 +98,60 @@ def shares(counts: dict[str, dict[str, int]]) -> dict[str, dict[str, float]]:
     return {kind: {m: n / sum(c.values()) for m, n in sorted(c.items(), key=lambda kv: -kv[1])} for kind, c in sorted(counts.items())}
 
 
-def scored_delays(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[list[str]], classes: list[str]) -> dict:
-    """The delays and false switches of each recording's reported modes, summed up."""
+# The support phase's values (the extractor's `support_phase` feature).
+SINGLE, DOUBLE, FLIGHT = 0.0, 1.0, 2.0
+STILL_S = 0.5  # both feet down this long: the walker has stopped
+
+
+def feet_onset(phase: np.ndarray, t: np.ndarray, k: int, before: str, after: str) -> int | None:
+    """The first frame from the true switch at `k` where the feet show it, from the support
+    phase (the extractor's: single, double, flight): into standing, the start of the first
+    `STILL_S` with both feet down; out of standing, the first frame a foot is off; walk to jog,
+    the first flight; jog to walk, the first double support. None for switches the feet do
+    not show (standing and quasi-static work) or that they never show."""
+    if after == "stand" and before in ("walk", "jog"):
+        down = phase[k:] == DOUBLE
+        start = None
+        for j, d in enumerate(down):
+            if not d:
+                start = None
+            elif start is None:
+                start = j
+            if start is not None and t[k + j] - t[k + start] >= STILL_S:
+                return k + start
+        return None
+    wanted = {("stand", "walk"): phase != DOUBLE, ("stand", "jog"): phase != DOUBLE, ("walk", "jog"): phase == FLIGHT, ("jog", "walk"): phase == DOUBLE}.get((before, after))
+    if wanted is None:
+        return None
+    hit = np.flatnonzero(wanted[k:])
+    return k + int(hit[0]) if len(hit) else None
+
+
+def _spread(seconds: list[float]) -> dict:
+    ms = np.array(seconds) * 1e3
+    return {"n": len(ms), "median_ms": float(np.median(ms)) if len(ms) else None, "p90_ms": float(np.percentile(ms, 90)) if len(ms) else None}
+
+
+def scored_delays(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[list[str]], classes: list[str], phases: list[np.ndarray] | None = None) -> dict:
+    """The delays and false switches of each recording's reported modes, summed up, and by
+    kind of switch. With each recording's support phase (`phases`), also the delays from
+    where the feet show each switch (`feet_onset`; a figure beside the truth's, which stays
+    the delay)."""
     all_delays, false, minutes, missed, by_clip, after = [], 0, 0.0, 0, Counter(), {}
-    for (rec, truth), reported in zip(recs, modes):
+    by_kind: dict[str, list[float]] = {}
+    from_feet: dict[str, list[float]] = {}
+    for i, ((rec, truth), reported) in enumerate(zip(recs, modes)):
         switches = true_switches(truth, classes)
         for kind, counts in reads_after_switches(reported, rec.t, truth, switches).items():
             after.setdefault(kind, Counter()).update(counts)
         d, f = delays(reported, rec.t, truth, switches)
+        for k, x in zip(switches, d):
+            kind = f"{_before(truth, k)} -> {truth[k]}"
+            if x is not None:
+                by_kind.setdefault(kind, []).append(x)
+            onset = None if phases is None else feet_onset(phases[i], rec.t, k, _before(truth, k), truth[k])
+            if x is not None and onset is not None:
+                from_feet.setdefault(kind, []).append(x - float(rec.t[onset] - rec.t[k]))
         all_delays += [x for x in d if x is not None]
         missed += sum(x is None for x in d)
         false += f
@@ -104,6 +159,9 @@ def scored_delays(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[l
         by_clip.update(false_switches_by_clip(rec, reported, truth, switches))
     ms = np.array(all_delays) * 1e3
     out = {"switches": len(all_delays) + missed, "detected": len(all_delays), "median_ms": float(np.median(ms)) if len(ms) else None, "p90_ms": float(np.percentile(ms, 90)) if len(ms) else None, "false_switches_per_min": false / max(minutes, 1e-9), "delays_ms": ms.tolist()}
+    out["by_kind"] = {kind: _spread(x) for kind, x in sorted(by_kind.items())}
+    if phases is not None:
+        out["from_feet"] = _spread([x for xs in from_feet.values() for x in xs]) | {"by_kind": {kind: _spread(x) for kind, x in sorted(from_feet.items())}}
     out["first_1_5_s_read_as"] = shares(after)
     if by_clip:
         out["false_switches_by_clip"] = dict(sorted(by_clip.items(), key=lambda kv: (-kv[1], kv[0])))
@@ -113,3 +171,8 @@ def scored_delays(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[l
 def reads_text(result: dict) -> str:
     """`first_1_5_s_read_as` of a `scored_delays` result in one line: each kind's three most read modes."""
     return "; ".join(f"{kind}: " + " ".join(f"{m} {v:.0%}" for m, v in list(read.items())[:3]) for kind, read in result["first_1_5_s_read_as"].items())
+
+
+def kinds_text(by_kind: dict) -> str:
+    """A `by_kind` table of `scored_delays` in one line: each kind's median (ms) and count."""
+    return "; ".join(f"{kind} {x['median_ms']:.0f} ({x['n']})" for kind, x in by_kind.items() if x["median_ms"] is not None)

@@ -13,7 +13,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
 
 from bench_switching import cusum_modes, held_modes, split_of  # noqa: E402
-from switch_scores import delays, false_switches, false_switches_by_clip, reads_after_switches, scored_delays, true_switches  # noqa: E402
+from switch_scores import DOUBLE, FLIGHT, SINGLE, delays, false_switches, false_switches_by_clip, feet_onset, reads_after_switches, scored_delays, true_switches  # noqa: E402
 
 CLASSES = ["stand", "walk", "jog"]
 
@@ -69,6 +69,38 @@ def test_each_kind_of_switch_is_read_over_its_first_one_and_a_half_seconds():
     summed = scored_delays([(rec, truth), (rec, truth)], [modes, modes], CLASSES)["first_1_5_s_read_as"]
     assert summed["stand -> walk"] == {"walk": 2 / 3, "jog": 1 / 3}  # shares over both recordings, most read first
     assert list(summed["walk -> stand"]) == ["stand", "walk"]
+
+
+def test_the_feet_show_a_switch_where_the_support_phase_changes_as_that_switch_needs():
+    t = np.arange(400) / 100.0
+    walking = np.array([SINGLE] * 40 + [DOUBLE] * 10, float)
+    stopping = np.concatenate([np.tile(walking, 4), [SINGLE] * 20, [DOUBLE] * 180])  # the last step lands at frame 220
+    assert feet_onset(stopping, t, 100, "walk", "stand") == 220  # not the short double supports of the walk (0.1 s)
+    assert feet_onset(stopping, t, 100, "jog", "stand") == 220
+    assert feet_onset(stopping[:260], t, 100, "walk", "stand") is None  # never half a second with both feet down
+    starting = np.concatenate([[DOUBLE] * 130, walking, walking])
+    assert feet_onset(starting, t, 100, "stand", "walk") == 130  # the first foot off
+    running = np.concatenate([walking, [SINGLE] * 35, [FLIGHT] * 10, [SINGLE] * 30])
+    assert feet_onset(running, t, 20, "walk", "jog") == 85  # the first flight, not the walk's double support
+    assert feet_onset(running, t, 52, "jog", "walk") is None  # no double support from there on
+    assert feet_onset(running, t, 20, "jog", "walk") == 40
+    assert feet_onset(starting, t, 100, "stand", "quasi-static") is None  # the feet do not show it
+
+
+def test_delays_are_given_by_kind_and_from_where_the_feet_show_the_switch():
+    import gaitrt
+
+    t = np.arange(600) / 100.0
+    truth = np.array(["stand"] * 200 + ["walk"] * 400, dtype=object)
+    modes = ["stand"] * 260 + ["walk"] * 340  # walk reported 0.6 s after the truth's switch
+    phase = np.concatenate([[DOUBLE] * 240, np.tile([SINGLE] * 40 + [DOUBLE] * 10, 8)[:360]])  # the first foot off 0.4 s after it
+    zeros = np.zeros((600, 3))
+    rec = gaitrt.Recording(t, zeros, zeros, zeros, None, np.ones((600, 3), bool), 100.0)
+    r = scored_delays([(rec, truth)], [modes], CLASSES, [phase])
+    assert r["by_kind"]["stand -> walk"]["n"] == 1 and np.isclose(r["by_kind"]["stand -> walk"]["median_ms"], 600)
+    assert r["from_feet"]["n"] == 1 and np.isclose(r["from_feet"]["median_ms"], 200)  # 0.6 s less the 0.4 s the feet took
+    assert np.isclose(r["median_ms"], 600)  # the truth's delay stays the figure
+    assert "from_feet" not in scored_delays([(rec, truth)], [modes], CLASSES)  # only given the phases
 
 
 def test_the_change_detector_switches_sooner_on_stronger_evidence_and_the_hold_after_its_frames():

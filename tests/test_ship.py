@@ -103,6 +103,24 @@ def test_the_model_cards_delays_and_simulator_figures_come_from_the_benchmarks_r
     assert "read as jogging on 1% of frames (joined real clips) and 0% (SIMULATED)." in text and "robot told to jog" not in text
 
 
+def test_the_model_card_times_the_switches_from_the_feet_too_when_the_suite_did(tmp_path):
+    runs = _runs(tmp_path / "runs", GAIT)
+    kind = lambda median: {"n": 5, "median_ms": median, "p90_ms": median * 2}  # noqa: E731
+    feet = lambda median, kinds: {"n": 10, "median_ms": median, "p90_ms": 800, "by_kind": kinds}  # noqa: E731
+    switch = lambda median, f: {"switches": 10, "detected": 10, "median_ms": median, "p90_ms": 1000, "false_switches_per_min": 1.0, "from_feet": f}  # noqa: E731
+    real = switch(500, feet(350, {"jog -> walk": kind(720), "stand -> walk": kind(370)}))
+    simulated = switch(830, feet(300, {"jog -> walk": kind(890), "walk -> stand": kind(430)}))
+    (tmp_path / "delay.json").write_text(json.dumps({"delay": {"streaming, joined real clips": real, "streaming, SIMULATED switches": simulated}}))
+    (tmp_path / "fold.json").write_text(json.dumps({"model": "/r/source-x/streaming/gaitrt-streaming.onnx", "delay": {"streaming, joined real clips": switch(370, feet(200, {}))}}))
+    text = card(runs, None, "streaming", None, None, delay=tmp_path / "delay.json", delay_model=(tmp_path / "fold.json",))
+    assert "(people never seen) 0.37 / 1.00 s (0.20 / 0.80 s from where the feet show it)" in text
+    assert "0.50 / 1.00 s (0.35 / 0.80 s from where the feet show it) and 1.00 false switches" in text and "0.83 / 1.00 s (0.30 / 0.80 s from where the feet show it) (10 of 10" in text
+    assert "the slowest kind on the joined clips is jog -> walk (median 0.72 s, SIMULATED 0.89 s)" in text
+    del real["from_feet"], simulated["from_feet"]  # results from before the suite timed them so
+    (tmp_path / "delay.json").write_text(json.dumps({"delay": {"streaming, joined real clips": real, "streaming, SIMULATED switches": simulated}}))
+    assert "where the feet" not in card(runs, None, "streaming", None, None, delay=tmp_path / "delay.json")
+
+
 def test_the_model_card_gives_the_folds_of_other_seeds_beside_its_own(tmp_path):
     runs = _runs(tmp_path / "runs", GAIT)
     fold = lambda split, f1: {"split": split, "model": "TCN", "recordings": 3, "frames": 300, "macro_f1": f1, "window_macro_f1": f1, "per_class_f1": dict.fromkeys(GAIT, f1)}  # noqa: E731

@@ -47,12 +47,35 @@ def _delay_line(delay: dict, delay_models: list[dict]) -> str:
         engine = next(e for e in ("window", "streaming") if f"{e}, joined real clips" in delay_model["delay"])
         m = delay_model["delay"][f"{engine}, joined real clips"]
         fold = Path(delay_model["model"]).parent.parent.name
-        line += (f"with the {engine} model of the fold `{fold}` (people never seen) {m['median_ms'] / 1000:.2f} / {m['p90_ms'] / 1000:.2f} s, "
+        line += (f"with the {engine} model of the fold `{fold}` (people never seen) {m['median_ms'] / 1000:.2f} / {m['p90_ms'] / 1000:.2f} s{_from_feet(m)}, "
                  f"{m['false_switches_per_min']:.1f} false switches per minute; ")
     real, simulated = JOINED, SIMULATED
-    return line + (f"the shipped streaming model, which trained on most of those recordings, {s(real)} and {d[real]['false_switches_per_min']:.2f} "
-                   f"false switches per minute; on SIMULATED switches {s(simulated)} ({d[simulated]['detected']} of {d[simulated]['switches']} detected)."
-                   + _onset_text(d[real], d[simulated]))
+    return line + (f"the shipped streaming model, which trained on most of those recordings, {s(real)}{_from_feet(d[real])} and {d[real]['false_switches_per_min']:.2f} "
+                   f"false switches per minute; on SIMULATED switches {s(simulated)}{_from_feet(d[simulated])} ({d[simulated]['detected']} of {d[simulated]['switches']} detected)."
+                   + _feet_note(d[real], d[simulated]) + _onset_text(d[real], d[simulated]))
+
+
+def _from_feet(r: dict) -> str:
+    """The same delays timed from where the feet first show each switch (the suite's
+    `from_feet`; results from before it lack it)."""
+    feet = r.get("from_feet")
+    if not feet or feet["median_ms"] is None:
+        return ""
+    return f" ({feet['median_ms'] / 1000:.2f} / {feet['p90_ms'] / 1000:.2f} s from where the feet show it)"
+
+
+def _feet_note(real: dict, simulated: dict) -> str:
+    """What the delays from the feet are, and the slowest kind of switch from there."""
+    feet = [r.get("from_feet") for r in (real, simulated)]
+    if not all(feet):
+        return ""
+    real_kinds, simulated_kinds = ({kind: x["median_ms"] for kind, x in f["by_kind"].items() if x["median_ms"] is not None} for f in feet)
+    slowest = max(real_kinds, key=real_kinds.get)
+    also = f", SIMULATED {simulated_kinds[slowest] / 1000:.2f} s" if slowest in simulated_kinds else ""
+    return (" The delay runs from the truth's switch; the joined clips blend into the second clip over 0.4 s from it and the SIMULATED walker takes"
+            " half a second to a second to change its gait, so each switch is also timed from where the feet first show it (the first foot off after"
+            " standing, the first flight after walking, the first double support after jogging, the start of half a second with both feet down:"
+            f" `switch_scores.feet_onset`); from there the slowest kind on the joined clips is {slowest} (median {real_kinds[slowest] / 1000:.2f} s{also}).")
 
 
 def _onset_text(real: dict, simulated: dict) -> str:
