@@ -263,5 +263,48 @@ def test_a_contact_threshold_range_is_checked_and_later_settings_keep_the_cache_
     assert Augmentation(contact_speed=[1, 2]).contact_speed == (1.0, 2.0)
     # material cached before these settings existed is found under the name it had
     aug = Augmentation(copies=3)
-    assert described(aug) == repr(aug).replace(", start_s=(0.0, 0.0), contact_speed=None, contact_height=None", "")
+    assert described(aug) == repr(aug).replace(", start_s=(0.0, 0.0), contact_speed=None, contact_height=None, bounce=None", "")
     assert "contact_speed=(1.0, 2.0)" in described(Augmentation(contact_speed=(1.0, 2.0)))
+
+
+def test_the_bounce_scales_the_pelvis_rise_and_fall_about_its_mean_and_keeps_the_feet():
+    from gaitrt_train.augment import bounced
+
+    rec, labels = simulate("walk 4s", rate_hz=120.0, heading_deg=0.0)
+    up = np.array([0.0, 1.0, 0.0]) if rec.up == "y" else np.array([0.0, 0.0, 1.0])
+    height = lambda r: r.base @ up  # noqa: E731
+    middle = slice(120, len(rec) - 120)  # a full moving average either side
+    base = bounced(rec.base, up, rec.rate_hz, 3.0)
+    swing = lambda h: np.std(h[middle] - np.convolve(h, np.ones(121) / 121, mode="same")[middle])  # noqa: E731
+    assert swing(base @ up) == pytest.approx(3.0 * swing(height(rec)), rel=0.1)  # the steps' rise and fall three times as large
+    assert np.allclose(base - rec.base, 2.0 * (bounced(rec.base, up, rec.rate_hz, 2.0) - rec.base))  # linear in the factor
+    assert np.allclose(base - (base @ up)[:, None] * up, rec.base - height(rec)[:, None] * up)  # only the vertical changes
+    assert abs(np.mean((base @ up)[middle]) - np.mean(height(rec)[middle])) < 3e-3  # about its mean (the swing is 5 cm)
+    assert np.array_equal(bounced(rec.base, up, rec.rate_hz, 1.0), rec.base)
+    holed = rec.base.copy()
+    holed[200:210] = np.nan
+    out = bounced(holed, up, rec.rate_hz, 2.0)
+    assert np.isnan(out[200:210]).all() and np.isfinite(out[:200]).all() and np.isfinite(out[210:]).all()
+
+
+def test_only_walks_are_bounced_and_nothing_is_drawn_when_off():
+    aug = Augmentation(**_PLAIN, bounce=(2.5, 2.5))
+    for script, drawn in (("stand 1s, walk 3s, stand 1s", True), ("walk 2s, jog 2s", False), ("squat 3s", False)):
+        rec, labels = simulate(script, rate_hz=120.0, heading_deg=0.0)
+        labels = np.array(["quasi-static" if x == "squat" else x for x in labels], dtype=object)
+        a = augment(rec, labels, np.random.default_rng(0), aug)
+        assert ("bounce" in a.params) == drawn, script
+    rec, labels = simulate("walk 3s", rate_hz=120.0, heading_deg=0.0)
+    off = augment(rec, labels, np.random.default_rng(0), Augmentation(**_PLAIN))
+    on = augment(rec, labels, np.random.default_rng(0), aug)
+    vertical = lambda r, x: getattr(r, x)[:, 1 if r.up == "y" else 2]  # noqa: E731  (the heading drawn after it turns only the floor's axes)
+    assert np.allclose(vertical(on.recording, "left"), vertical(off.recording, "left")) and np.allclose(vertical(on.recording, "right"), vertical(off.recording, "right"))
+    gap = lambda r: np.linalg.norm(r.left - r.right, axis=1)  # noqa: E731
+    assert np.allclose(gap(on.recording), gap(off.recording))  # the feet as they were
+    assert np.std(vertical(on.recording, "base")) > 1.5 * np.std(vertical(off.recording, "base"))
+    from gaitrt.errors import ConfigError
+    from gaitrt_train.augment import described
+
+    with pytest.raises(ConfigError, match="bounce"):
+        Augmentation(bounce=(0.0, 2.0))
+    assert "bounce=(0.7, 4.0)" in described(Augmentation(bounce=[0.7, 4.0]))

@@ -32,6 +32,12 @@ a stream of that person would give), each augmented copy draws, per recording:
   to a brisk stride, and a walk is a walk at any pace (feet taking turns, never both off
   the ground), which a range as wide as the sources' makes the model learn rather than
   their speeds;
+- **the pelvis's bounce** (`bounce`, log-uniform; takes that only walk and stand): the base's
+  vertical motion about its 1 s moving average scaled by the drawn factor, the feet left as
+  they are. People walk from a glide to a bounce: held out, Bandai's "active" walks (the
+  pelvis's vertical speed four times as spread as CMU's walks, as much as CMU's jogs, yet no
+  flight and 10% double support) were read as jogging; what tells a walk is the feet taking
+  turns, not how much the pelvis rises and falls;
 - **time reversal** (with probability `reverse_probability`): the take played backwards, a
   forward walk becoming a backward walk (the sources' only backward walks are Bandai's, and
   held out they were read as quasi-static work); a squat, a stand or a hop reversed is still
@@ -103,9 +109,10 @@ class Augmentation:
     start_s: tuple[float, float] = (0.0, 0.0)  # each copy begins this far into its take (`late_start`); (0, 0): where it began, no draw
     contact_speed: tuple[float, float] | None = None  # each copy's contact speed threshold (m/s, `contact_settings`); None: the training's, no draw
     contact_height: tuple[float, float] | None = None  # each copy's contact height threshold (m); None: the training's, no draw
+    bounce: tuple[float, float] | None = None  # the pelvis's vertical motion about its 1 s mean scaled, takes that only walk and stand (`bounced`); None: no draw
 
     def __post_init__(self) -> None:
-        for name in ("contact_speed", "contact_height"):
+        for name in ("contact_speed", "contact_height", "bounce"):
             span = getattr(self, name)
             if span is None:
                 continue
@@ -156,7 +163,7 @@ def _speed_range(labels: np.ndarray, aug: Augmentation) -> tuple[float, float]:
 
 # Settings added after material was cached: at these values a copy is what it was before
 # they existed, and `described` leaves them out so that its cache keeps its name.
-LATER_DEFAULTS = {"start_s": (0.0, 0.0), "contact_speed": None, "contact_height": None}
+LATER_DEFAULTS = {"start_s": (0.0, 0.0), "contact_speed": None, "contact_height": None, "bounce": None}
 
 
 def described(aug: Augmentation) -> str:
@@ -174,6 +181,22 @@ def contact_settings(aug: Augmentation, rng: np.random.Generator) -> dict[str, f
         if (span := getattr(aug, name)) is not None:
             drawn[name] = float(np.exp(rng.uniform(*np.log(span))))
     return drawn
+
+
+BOUNCE_MEAN_S = 1.0  # the moving average the bounce is taken about: a stride or more, so the steps' rise and fall is what it scales
+
+
+def bounced(base: np.ndarray, up: np.ndarray, rate_hz: float, factor: float) -> np.ndarray:
+    """The base with its vertical motion about its centred `BOUNCE_MEAN_S` moving average
+    (over the tracked frames in reach) scaled by `factor`; untracked frames stay NaN."""
+    height = base @ up
+    known = np.isfinite(height)
+    half = max(1, int(round(BOUNCE_MEAN_S * rate_hz / 2)))
+    kernel = np.ones(2 * half + 1)
+    total = np.convolve(np.where(known, height, 0.0), kernel, mode="same")
+    count = np.convolve(known.astype(float), kernel, mode="same")
+    mean = total / np.maximum(count, 1.0)
+    return base + ((factor - 1.0) * (height - mean))[:, None] * up
 
 
 def _gaps(valid: np.ndarray, rate_hz: float, rng: np.random.Generator, per_minute: float, length_s: tuple[float, float]) -> np.ndarray:
@@ -247,6 +270,10 @@ def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, 
     s = float(np.exp(rng.uniform(*np.log(aug.scale))))
     p = {"reversed": float(reverse), "mirrored": float(mirror), "speed": speed, "scale": s, "base_up_m": rng.uniform(*aug.base_up_m), "base_forward_m": rng.uniform(*aug.base_forward_m)}
     left, right = recording.left, recording.right
+    source_base = recording.base
+    if aug.bounce is not None and _walk_take(labels):  # no draw otherwise: older configs draw as before
+        p["bounce"] = float(np.exp(rng.uniform(*np.log(aug.bounce))))
+        source_base = bounced(recording.base, up, recording.rate_hz, p["bounce"])
     if _still_take(labels) and rng.uniform() < aug.stance_probability:
         p["stance_m"] = rng.uniform(*aug.stance_m)
         i = first_tracked(recording)
@@ -265,7 +292,7 @@ def augment(recording: Recording, labels: np.ndarray, rng: np.random.Generator, 
         left = foot_point(left, toes[0], up, p["foot_along"], p["foot_down_m"])
         right = foot_point(right, toes[1], up, p["foot_along"], p["foot_down_m"])
     quat = recording.base_quat
-    base = base_offset(recording.base, quat, up, recording.forward_axis, p["base_up_m"], p["base_forward_m"])
+    base = base_offset(source_base, quat, up, recording.forward_axis, p["base_up_m"], p["base_forward_m"])
     p["heading_rad"] = rng.uniform(-math.pi, math.pi)
     turn = yaw_quat(up, p["heading_rad"])
     rotate = lambda x: quat_rotate(turn, x) * s  # noqa: E731
