@@ -37,7 +37,9 @@ a stream of that person would give), each augmented copy draws, per recording:
   they are. People walk from a glide to a bounce: held out, Bandai's "active" walks (the
   pelvis's vertical speed four times as spread as CMU's walks, as much as CMU's jogs, yet no
   flight and 10% double support) were read as jogging; what tells a walk is the feet taking
-  turns, not how much the pelvis rises and falls;
+  turns, not how much the pelvis rises and falls. Measured with (0.7, 4.0) on the six folds,
+  one seed (Rule B1): those walks were read as jogging more, not less, and the six folds
+  scored 0.796 against 0.814; off in every shipped config;
 - **time reversal** (with probability `reverse_probability`): the take played backwards, a
   forward walk becoming a backward walk (the sources' only backward walks are Bandai's, and
   held out they were read as quasi-static work); a squat, a stand or a hop reversed is still
