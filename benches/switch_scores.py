@@ -42,6 +42,11 @@ def _before(truth: np.ndarray, k: int) -> str | None:
     return next((truth[j] for j in range(k - 1, -1, -1) if truth[j] != UNLABELLED), None)
 
 
+def _segment_end(truth: np.ndarray, k: int) -> int:
+    """The end (exclusive) of the segment a true switch at k starts: the next other decided class."""
+    return next((j for j in range(k + 1, len(truth)) if truth[j] not in (truth[k], UNLABELLED)), len(truth))
+
+
 def delays(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[int], keep_s: float = 0.5) -> tuple[list[float], int]:
     """Delay (s) from each true switch to the first frame reporting the new mode and keeping
     it for `keep_s` (or to the segment's end: the truth's next other decided class); None
@@ -50,7 +55,7 @@ def delays(modes: list[str], t: np.ndarray, truth: np.ndarray, switches: list[in
     out = []
     for k in switches:
         new = truth[k]
-        end = next((j for j in range(k + 1, len(truth)) if truth[j] not in (new, UNLABELLED)), len(truth))
+        end = _segment_end(truth, k)
         found = None
         for j in range(k, end):
             if modes[j] == new:
@@ -103,27 +108,27 @@ SINGLE, DOUBLE, FLIGHT = 0.0, 1.0, 2.0
 STILL_S = 0.5  # both feet down this long: the walker has stopped
 
 
-def feet_onset(phase: np.ndarray, t: np.ndarray, k: int, before: str, after: str) -> int | None:
-    """The first frame from the true switch at `k` where the feet show it, from the support
-    phase (the extractor's: single, double, flight): into standing, the start of the first
-    `STILL_S` with both feet down; out of standing, the first frame a foot is off; walk to jog,
-    the first flight; jog to walk, the first double support. None for switches the feet do
-    not show (standing and quasi-static work) or that they never show."""
+def feet_onset(phase: np.ndarray, t: np.ndarray, truth: np.ndarray, k: int) -> int | None:
+    """The first frame of the segment a true switch at `k` starts where the feet show it, from
+    the support phase (the extractor's: single, double, flight): into standing, the start of
+    the first `STILL_S` with both feet down; out of standing, the first frame a foot is off;
+    walk to jog, the first flight; jog to walk, the first double support. None for switches
+    the feet do not show (standing and quasi-static work) or do not show within the segment."""
+    before, after, end = _before(truth, k), truth[k], _segment_end(truth, k)
     if after == "stand" and before in ("walk", "jog"):
-        down = phase[k:] == DOUBLE
         start = None
-        for j, d in enumerate(down):
-            if not d:
+        for j in range(k, end):
+            if phase[j] != DOUBLE:
                 start = None
-            elif start is None:
-                start = j
-            if start is not None and t[k + j] - t[k + start] >= STILL_S:
-                return k + start
+                continue
+            start = j if start is None else start
+            if t[j] - t[start] >= STILL_S:
+                return start
         return None
     wanted = {("stand", "walk"): phase != DOUBLE, ("stand", "jog"): phase != DOUBLE, ("walk", "jog"): phase == FLIGHT, ("jog", "walk"): phase == DOUBLE}.get((before, after))
     if wanted is None:
         return None
-    hit = np.flatnonzero(wanted[k:])
+    hit = np.flatnonzero(wanted[k:end])
     return k + int(hit[0]) if len(hit) else None
 
 
@@ -149,7 +154,7 @@ def scored_delays(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[l
             kind = f"{_before(truth, k)} -> {truth[k]}"
             if x is not None:
                 by_kind.setdefault(kind, []).append(x)
-            onset = None if phases is None else feet_onset(phases[i], rec.t, k, _before(truth, k), truth[k])
+            onset = None if phases is None else feet_onset(phases[i], rec.t, truth, k)
             if x is not None and onset is not None:
                 from_feet.setdefault(kind, []).append(x - float(rec.t[onset] - rec.t[k]))
         all_delays += [x for x in d if x is not None]

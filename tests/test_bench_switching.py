@@ -73,18 +73,22 @@ def test_each_kind_of_switch_is_read_over_its_first_one_and_a_half_seconds():
 
 def test_the_feet_show_a_switch_where_the_support_phase_changes_as_that_switch_needs():
     t = np.arange(400) / 100.0
+    truth = lambda a, b, n=400: np.array([a] * 100 + [b] * (n - 100), dtype=object)  # noqa: E731  (the switch at frame 100)
     walking = np.array([SINGLE] * 40 + [DOUBLE] * 10, float)
     stopping = np.concatenate([np.tile(walking, 4), [SINGLE] * 20, [DOUBLE] * 180])  # the last step lands at frame 220
-    assert feet_onset(stopping, t, 100, "walk", "stand") == 220  # not the short double supports of the walk (0.1 s)
-    assert feet_onset(stopping, t, 100, "jog", "stand") == 220
-    assert feet_onset(stopping[:260], t, 100, "walk", "stand") is None  # never half a second with both feet down
+    assert feet_onset(stopping, t, truth("walk", "stand"), 100) == 220  # not the short double supports of the walk (0.1 s)
+    assert feet_onset(stopping, t, truth("jog", "stand"), 100) == 220
+    assert feet_onset(stopping[:260], t, truth("walk", "stand", 260), 100) is None  # never half a second with both feet down
+    short = truth("walk", "stand")
+    short[250:] = "walk"
+    assert feet_onset(stopping, t, short, 100) is None  # nor within the standing segment
     starting = np.concatenate([[DOUBLE] * 130, walking, walking])
-    assert feet_onset(starting, t, 100, "stand", "walk") == 130  # the first foot off
-    running = np.concatenate([walking, [SINGLE] * 35, [FLIGHT] * 10, [SINGLE] * 30])
-    assert feet_onset(running, t, 20, "walk", "jog") == 85  # the first flight, not the walk's double support
-    assert feet_onset(running, t, 52, "jog", "walk") is None  # no double support from there on
-    assert feet_onset(running, t, 20, "jog", "walk") == 40
-    assert feet_onset(starting, t, 100, "stand", "quasi-static") is None  # the feet do not show it
+    assert feet_onset(starting, t, truth("stand", "walk", 230), 100) == 130  # the first foot off
+    running = np.concatenate([[SINGLE] * 85, [FLIGHT] * 10, [SINGLE] * 30])
+    assert feet_onset(running, t, truth("walk", "jog", 125), 100) is None  # no flight after the switch
+    assert feet_onset(np.concatenate([walking, walking, running]), t, truth("walk", "jog", 225), 100) == 185  # the first flight, not the walk's double support
+    assert feet_onset(np.concatenate([walking, walking, walking]), t, truth("jog", "walk", 150), 100) == 140  # the first double support
+    assert feet_onset(starting, t, truth("stand", "quasi-static", 230), 100) is None  # the feet do not show it
 
 
 def test_delays_are_given_by_kind_and_from_where_the_feet_show_the_switch():
