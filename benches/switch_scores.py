@@ -162,8 +162,8 @@ def scored_delays(recs: list[tuple[gaitrt.Recording, np.ndarray]], modes: list[l
         false += f
         minutes += rec.duration_s / 60
         by_clip.update(false_switches_by_clip(rec, reported, truth, switches))
-    ms = np.array(all_delays) * 1e3
-    out = {"switches": len(all_delays) + missed, "detected": len(all_delays), "median_ms": float(np.median(ms)) if len(ms) else None, "p90_ms": float(np.percentile(ms, 90)) if len(ms) else None, "false_switches_per_min": false / max(minutes, 1e-9), "delays_ms": ms.tolist()}
+    spread = _spread(all_delays)
+    out = {"switches": len(all_delays) + missed, "detected": len(all_delays), "median_ms": spread["median_ms"], "p90_ms": spread["p90_ms"], "false_switches_per_min": false / max(minutes, 1e-9), "delays_ms": (np.array(all_delays) * 1e3).tolist()}
     out["by_kind"] = {kind: _spread(x) for kind, x in sorted(by_kind.items())}
     if phases is not None:
         out["from_feet"] = _spread([x for xs in from_feet.values() for x in xs]) | {"by_kind": {kind: _spread(x) for kind, x in sorted(from_feet.items())}}
