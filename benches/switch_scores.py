@@ -21,6 +21,8 @@ from collections import Counter
 import numpy as np
 
 import gaitrt
+from gaitrt.features import SUPPORT_DOUBLE, SUPPORT_FLIGHT
+from gaitrt.labelling import true_runs
 from gaitrt.labels import UNLABELLED
 
 
@@ -103,8 +105,6 @@ def shares(counts: dict[str, dict[str, int]]) -> dict[str, dict[str, float]]:
     return {kind: {m: n / sum(c.values()) for m, n in sorted(c.items(), key=lambda kv: -kv[1])} for kind, c in sorted(counts.items())}
 
 
-# The support phase's values (the extractor's `support_phase` feature).
-SINGLE, DOUBLE, FLIGHT = 0.0, 1.0, 2.0
 STILL_S = 0.5  # both feet down this long: the walker has stopped
 
 
@@ -116,16 +116,9 @@ def feet_onset(phase: np.ndarray, t: np.ndarray, truth: np.ndarray, k: int) -> i
     the feet do not show (standing and quasi-static work) or do not show within the segment."""
     before, after, end = _before(truth, k), truth[k], _segment_end(truth, k)
     if after == "stand" and before in ("walk", "jog"):
-        start = None
-        for j in range(k, end):
-            if phase[j] != DOUBLE:
-                start = None
-                continue
-            start = j if start is None else start
-            if t[j] - t[start] >= STILL_S:
-                return start
-        return None
-    wanted = {("stand", "walk"): phase != DOUBLE, ("stand", "jog"): phase != DOUBLE, ("walk", "jog"): phase == FLIGHT, ("jog", "walk"): phase == DOUBLE}.get((before, after))
+        still = [a for a, b in true_runs(phase[k:end] == SUPPORT_DOUBLE) if t[k + b - 1] - t[k + a] >= STILL_S]
+        return k + int(still[0]) if still else None
+    wanted = {("stand", "walk"): phase != SUPPORT_DOUBLE, ("stand", "jog"): phase != SUPPORT_DOUBLE, ("walk", "jog"): phase == SUPPORT_FLIGHT, ("jog", "walk"): phase == SUPPORT_DOUBLE}.get((before, after))
     if wanted is None:
         return None
     hit = np.flatnonzero(wanted[k:end])

@@ -13,7 +13,8 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benches"))
 
 from bench_switching import cusum_modes, held_modes, split_of  # noqa: E402
-from switch_scores import DOUBLE, FLIGHT, SINGLE, delays, false_switches, false_switches_by_clip, feet_onset, reads_after_switches, scored_delays, true_switches  # noqa: E402
+from gaitrt.features import SUPPORT_DOUBLE as DOUBLE, SUPPORT_FLIGHT as FLIGHT, SUPPORT_SINGLE as SINGLE  # noqa: E402
+from switch_scores import delays, false_switches, false_switches_by_clip, feet_onset, reads_after_switches, scored_delays, true_switches  # noqa: E402
 
 CLASSES = ["stand", "walk", "jog"]
 

@@ -11,7 +11,8 @@
               steps from each of those (the steps where it stops), and the `Augmentation` fields
               (`gaitrt_train.augment`: copies, scale, base_up_m, base_forward_m, foot_along,
               foot_down_m, rates_hz, noise_mm, gaps_per_minute, gap_s, stance_m, speed,
-              still_speed, walk_speed, reverse_probability, mirror_probability, start_s), seed
+              still_speed, walk_speed, reverse_probability, mirror_probability, start_s,
+              contact_speed, contact_height, bounce), seed
     [split]   kinds, any of: "recording" (by recording, stratified), "group:<g>" (leave one
               performer out: an HDM05 actor "bd", a CMU subject "cmu07"; "actor:<g>" is the
               same), "groups:<g>,<g>,..." (several performers out), "source:<s>" (leave

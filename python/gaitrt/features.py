@@ -20,7 +20,13 @@ __all__ = [
     "extract",
     "recording_features",
     "standing_height_m",
+    "SUPPORT_SINGLE",
+    "SUPPORT_DOUBLE",
+    "SUPPORT_FLIGHT",
 ]
+
+# The `support_phase` feature's values (contact.rs, `support_phase`): one foot down, both, neither.
+SUPPORT_SINGLE, SUPPORT_DOUBLE, SUPPORT_FLIGHT = 0.0, 1.0, 2.0
 
 
 def config_for(recording: Recording, **settings: Any) -> FeatureConfig:

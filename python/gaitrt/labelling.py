@@ -59,7 +59,7 @@ from pathlib import Path
 
 import numpy as np
 
-from .features import FEATURE_NAMES
+from .features import FEATURE_NAMES, SUPPORT_FLIGHT
 from .labels import UNLABELLED
 from .recording import Recording
 
@@ -106,7 +106,6 @@ _LEFT_VEL = [FEATURE_NAMES.index(f"left_vel_{a}") for a in "xyz"]
 _RIGHT_VEL = [FEATURE_NAMES.index(f"right_vel_{a}") for a in "xyz"]
 _FEET_Z = [FEATURE_NAMES.index("left_rel_z"), FEATURE_NAMES.index("right_rel_z")]
 _SUPPORT = FEATURE_NAMES.index("support_phase")
-FLIGHT_PHASE = 2.0  # the support phase code of a flight (both feet off the ground)
 
 
 @dataclass(frozen=True)
@@ -170,7 +169,7 @@ def true_runs(mask: np.ndarray) -> list[tuple[int, int]]:
 
 def _flights(t: np.ndarray, features: np.ndarray, valid: np.ndarray) -> list[tuple[int, int]]:
     """[start, end) of each flight of at least `FLIGHT_S`."""
-    flight = (features[:, _SUPPORT] == FLIGHT_PHASE) & valid
+    flight = (features[:, _SUPPORT] == SUPPORT_FLIGHT) & valid
     step = t[1] - t[0] if len(t) > 1 else 0.0
     return [(a, b) for a, b in true_runs(flight) if t[b - 1] - t[a] + step >= FLIGHT_S]
 

@@ -25,7 +25,7 @@ def features(recording: Path, output: Path | None, units: str | None, model: Pat
     """Read RECORDING (Motive CSV, BVH, AMC, TRC or C3D) and compute its 34 features per frame:
     a CSV (t, valid, the features) on standard output or in --output, a summary on stderr."""
     from .. import FEATURE_NAMES, read_recording, recording_features
-    from ..features import config_for, config_for_model
+    from ..features import SUPPORT_DOUBLE, SUPPORT_FLIGHT, SUPPORT_SINGLE, config_for, config_for_model
     from ..model import load_model
 
     info = load_model(model).info if model is not None else None  # before reading: a bad model file costs nothing
@@ -42,7 +42,7 @@ def features(recording: Path, output: Path | None, units: str | None, model: Pat
             k = FEATURE_NAMES.index(name)
             say(f"  {name:16s} median {np.median(v[:, k]):+.3f}  range {v[:, k].min():+.3f} .. {v[:, k].max():+.3f}")
         phase = v[:, FEATURE_NAMES.index("support_phase")]
-        shares = ", ".join(f"{label} {np.mean(phase == code):.0%}" for code, label in ((0, "single"), (1, "double"), (2, "flight")))
+        shares = ", ".join(f"{label} {np.mean(phase == code):.0%}" for code, label in ((SUPPORT_SINGLE, "single"), (SUPPORT_DOUBLE, "double"), (SUPPORT_FLIGHT, "flight")))
         # Contact is kinematic (the foot body's speed and height): a heel that rises before the
         # other foot lands counts as lift-off, so a brisk walk shows some "flight".
         say(f"  support          {shares} (kinematic: from each foot body's speed and height)")
