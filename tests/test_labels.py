@@ -222,6 +222,74 @@ def test_cmu_mixed_trials_get_the_rule_of_what_they_hold_or_none():
     assert row("mixed:walk-on-uneven-terrain").label is None  # it climbs: no class
 
 
+def _jog(feet_down, dt=0.01):
+    """A jog clip moving at 2.5 m/s from its first frame to its last, and its feet's heights
+    above the floor: per frame how many feet are down (2, 1 or 0; the other 10 cm up)."""
+    down = np.asarray(feet_down)
+    height = np.stack([np.where(down >= 1, 0.01, 0.10), np.where(down >= 2, 0.01, 0.10)], axis=1)
+    t = np.arange(len(down)) * dt
+    return t, _features_with_speed(np.full(len(down), 2.5)), np.ones(len(down), bool), height
+
+
+def test_a_jog_clip_whose_feet_walk_is_a_walk():
+    stride = [1] * 40 + [2] * 8  # one foot down, then both: the feet take turns, never both off
+    t, f, v, height = _jog(stride * 6)
+    assert set(label_frames("jog", t, f, v, height)) == {"walk"}
+    assert set(label_frames("jog", t, f, v)) == {"jog"}  # without the feet's heights the rule cannot tell
+
+
+def test_a_jog_clip_that_flies_or_never_has_both_feet_down_stays_a_jog():
+    running = [1] * 30 + [0] * 10  # stance, then flight
+    grounded = [1] * 40  # a grounded run: one foot down at a time, never both
+    flicker = [1] * 30 + [2] * 6 + [1] * 2 + [0] * 1 + [1] * 1  # both down on 15%, both off on 2.5%
+    for stride in (running, grounded, flicker):
+        assert set(label_frames("jog", *_jog(stride * 6))) == {"jog"}
+    assert set(label_frames("jog", *_jog(([1] * 40 + [2] * 8) * 2))) == {"jog"}  # under 1 s of jogging: too little to tell
+
+
+def test_the_feet_above_their_floor_from_a_recording():
+    import warnings
+    from dataclasses import replace
+
+    from gaitrt.labelling import feet_above_floor
+    from gaitrt.recording import Recording
+
+    n = 200
+    t = np.arange(n) / 100.0
+    left = np.zeros((n, 3)); right = np.zeros((n, 3))
+    left[:, 1] = 0.05 + 0.1 * (np.arange(n) % 20 >= 10)  # Y up: the floor 5 cm below the left foot body
+    right[:, 1] = 0.07
+    valid = np.ones((n, 3), bool)
+    valid[5, 1] = False
+    rec = Recording(t=t, base=np.ones((n, 3)), left=left, right=right, base_quat=np.tile([0, 0, 0, 1.0], (n, 1)), valid=valid, rate_hz=100.0, up="y")
+    height = feet_above_floor(rec)
+    assert np.isnan(height[5, 0]) and np.nanmax(np.abs(height[:, 1])) < 1e-12
+    down = (np.arange(n) % 20 < 10) & valid[:, 1]
+    assert np.allclose(height[down, 0], 0.0) and np.allclose(height[10, 0], 0.1)
+    valid[:, 2] = False  # a foot never tracked: no floor, no heights, and no warning about it
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert np.isnan(feet_above_floor(replace(rec, valid=valid))[:, 1]).all()
+
+
+def test_bandais_elderly_run_is_a_walk_by_its_feet_and_its_runs_stay_jogs():
+    import gaitrt
+    from conftest import DATA, data_path
+    from gaitrt.labelling import entries_by_name, label_entry_on_clock
+
+    def labelled(name):
+        data_path(name)
+        entry = entries_by_name(DATA)[name]
+        assert entry.label == "jog"
+        return label_entry_on_clock(entry, 120.0)[1]
+
+    elderly = labelled("bandai_namco_motiondataset/dataset-2/data/dataset-2_run_elderly_001.bvh")
+    assert "jog" not in set(elderly) and np.mean(elderly == "walk") > 0.8
+    for name in ("dataset-2_run_normal_001.bvh", "dataset-1_run_sad_001.bvh"):  # a run; a grounded run (no double support)
+        lab = labelled(f"bandai_namco_motiondataset/dataset-{name[8]}/data/{name}")
+        assert "walk" not in set(lab) and np.mean(lab == "jog") > 0.8
+
+
 def test_the_labeller_on_real_clips(bandai_walk, hdm05_jog):
     import gaitrt
 

@@ -160,6 +160,13 @@ def test_the_card_says_whether_the_runs_labels_had_the_jumps_of_standing_and_qua
     assert jumps_in_place_text({}) == ""  # runs from before the rule: their labels called those jumps standing or quasi-static work
 
 
+def test_the_card_says_whether_the_runs_labels_had_the_runs_whose_feet_walk():
+    from gaitrt_train.card_training import runs_that_walk_text
+
+    assert "`run_elderly`" in runs_that_walk_text({"label_rules": 3})
+    assert runs_that_walk_text({"label_rules": 2}) == runs_that_walk_text({}) == ""  # runs from before the rule: those clips were jogging
+
+
 def test_the_card_says_whether_walks_were_made_to_start_and_stop_from_the_runs_config(tmp_path):
     from gaitrt_train.card_training import starts_text
 

@@ -11,7 +11,7 @@ import gaitrt
 
 from gaitrt.labels import STAIRS_CLASSES as STAIRS
 
-from .card_training import (balance_text, class_weight_text, contact_text, departures, extra_windows_text, head_and_inputs, jumps_in_place_text, mixed_trials_text, pace_text,
+from .card_training import (balance_text, class_weight_text, contact_text, departures, extra_windows_text, head_and_inputs, jumps_in_place_text, mixed_trials_text, runs_that_walk_text, pace_text,
                             run_config, settings_line, starts_text, timing_text, weight_average_text)
 from .card_people import absent_text, engine_lines, logo_rows, people_table, provenance_lines, range_line, seeds_lines, sources_lines, verdict
 from .guards import JOINED, SIMULATED
@@ -257,7 +257,7 @@ def card(runs: Path, classical: Path | None, streaming_run: str = "streaming", p
         "in jump trials the figures below count only the jump itself as `jump`, from 0.2 s before take-off to 0.3 s after landing (the "
         "flight: both feet off the ground, found with the extractor's default contact thresholds), the crouch, walk-up and recovery left out; "
         "in quasi-static clips, where the pelvis stands still, upright and level before, after or while reaching or aiming, too: three rigid "
-        "bodies cannot tell that from Bandai's standing gestures" + jumps_in_place_text(window) + ").", "",
+        "bodies cannot tell that from Bandai's standing gestures" + jumps_in_place_text(window) + runs_that_walk_text(window) + ").", "",
         "Training material (`export/configs/" + ("people_stairs.toml`, extending `people.toml`: the made stairs and steps above, and " if climbs else "people.toml`): ") + "every labelled real recording; joined takes of one performer's clips (8 per performer: "
         "stand, walk, jog, quasi-static, jump in random order, continuous in position and heading, `gaitrt/joins.py`); " + starts_text(window) + extra_windows_text(window) + "two augmented copies of "
         "every take, real, joined and made (`gaitrt_train/augment.py`: body scale 0.8 to 1.25 dynamically similar, waist body -5 to +15 cm vertical "

@@ -150,6 +150,15 @@ def jumps_in_place_text(metrics: dict) -> str:
     return ""
 
 
+def runs_that_walk_text(metrics: dict) -> str:
+    """The labeller's runs whose feet walk, if the run's labels had them (`label_rules` 3 on:
+    Bandai's `run_elderly` clips labelled walking)."""
+    if metrics.get("label_rules", 1) >= 3:
+        return ("; a jog clip whose feet walk (both on the floor at times, never both off it: Bandai's seven `run_elderly` "
+                "clips) is `walk`")
+    return ""
+
+
 def mixed_trials_text(metrics: dict) -> str:
     """How the shipped run's data took CMU's mixed trials (its own config says)."""
     from .experiment import trained_with_mixed_trials

@@ -19,6 +19,16 @@ with the performer standing, so per frame:
    rest of a jump clip (the crouch, the walk-up, the recovery) is undecided: a lowered
    pelvis over planted feet is what a squat looks like too, and three rigid bodies cannot
    tell a crouch that will jump from one that will not before the push-off.
+   A jog clip whose feet walk is a walk: when, over its jog frames (at least `RUN_MIN_S` of
+   them), both feet are more than `FLOOR_HEIGHT` above the floor on under `RUN_FLIGHT` of
+   them and both within it on at least `RUN_DOUBLE`, they are `walk` (a walk has double
+   support and no flight, a run no double support). The heights are the recording's own,
+   above each foot's floor (its 2nd percentile: the real clips are on level floors), not
+   the extractor's support phase, whose speed term takes a shuffling foot for a lifted
+   one. Bandai's seven `run_elderly` clips: both feet off on none of their frames, both
+   down on 23 to 31%; every other jog clip has both feet off on at least 1.4% or both down
+   on at most 11.5%, and a grounded run (never both down) stays `jog`. Walks with flight
+   are left as they are: an ankle joint's heel-off lifts it as a flight would.
 4. Quasi-static clips (squats, bends to the floor, bows, reaching, throwing): still runs
    where the pelvis is also upright, neither rises nor sinks faster than `STILL_RISE` m/s
    and turns slower than `STILL_TURN` rad/s (a bow pitches it) are `stand` when they touch the clip's start or end or last `STANDING_S`: the
@@ -71,7 +81,7 @@ CLASS_OF_PROPOSAL = {
     "quasi-static": "quasi-static",
     "other_hop": "jump",
 }
-RULES_VERSION = 2  # bump when a rule changes any frame's label: training caches are keyed by it (2: jumps in standing and quasi-static clips)
+RULES_VERSION = 3  # bump when a rule changes any frame's label: training caches are keyed by it (2: jumps in standing and quasi-static clips; 3: runs whose feet walk)
 IN_PLACE = "in-place"  # a mixed trial's rule, not a class: standing, quasi-static work and jumps
 # The activities of CMU's mixed trials (the manifest's "mixed:..." notes) -> their rule.
 MIXED_RULES = {
@@ -97,6 +107,11 @@ TAKEOFF_S = 0.2
 LANDING_S = 0.3
 JUMP_RISE = 1.0
 HOP_RISE = 0.5
+# Rule 3's jog clips whose feet walk (module doc): shares of the jog frames, heights above the floor in m.
+FLOOR_HEIGHT = 0.04
+RUN_FLIGHT = 0.01
+RUN_DOUBLE = 0.10
+RUN_MIN_S = 1.0
 JUMP_CONTEXT_S = (1.0, 0.5)  # undecided before a jump's take-off and after its landing (in place)
 
 _BASE_VEL = [FEATURE_NAMES.index(f"base_vel_{a}") for a in "xy"]
@@ -187,6 +202,30 @@ def _around_flights(t: np.ndarray, features: np.ndarray, valid: np.ndarray) -> n
     return _around(t, _flights(t, features, valid), TAKEOFF_S, LANDING_S) & valid
 
 
+def feet_above_floor(recording: Recording) -> np.ndarray:
+    """(T, 2) heights (m) of the left and right foot above their floor: each foot's 2nd
+    percentile over the frames where it is tracked (NaN elsewhere)."""
+    up = "xyz".index(recording.up)
+    heights = np.stack([recording.left[:, up], recording.right[:, up]], axis=1).astype(float)
+    heights[~recording.valid[:, 1:]] = np.nan
+    floor = [np.nanpercentile(h, 2) if np.isfinite(h).any() else np.nan for h in heights.T]
+    return heights - np.asarray(floor)
+
+
+def _runs_that_walk(t: np.ndarray, feet_height: np.ndarray, valid: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """`out` (a jog clip's labels) with its jog frames `walk` if the feet walk there (rule 3)."""
+    jog = (out == "jog") & valid & np.isfinite(feet_height).all(axis=1)
+    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
+    if jog.sum() * dt < RUN_MIN_S:
+        return out
+    both_off = np.mean((feet_height[jog] > FLOOR_HEIGHT).all(axis=1))
+    both_down = np.mean((feet_height[jog] <= FLOOR_HEIGHT).all(axis=1))
+    if both_off < RUN_FLIGHT and both_down >= RUN_DOUBLE:
+        out = out.copy()
+        out[jog] = "walk"
+    return out
+
+
 def _jumps_in_place(t: np.ndarray, features: np.ndarray, valid: np.ndarray, out: np.ndarray) -> np.ndarray:
     """`out` (a standing or quasi-static clip's labels) with the real jumps over it: flights whose
     take-off (`TAKEOFF_S` before them, the flight itself) lifts the pelvis faster than
@@ -201,9 +240,11 @@ def _jumps_in_place(t: np.ndarray, features: np.ndarray, valid: np.ndarray, out:
     return out
 
 
-def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndarray) -> np.ndarray:
+def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndarray, feet_height: np.ndarray | None = None) -> np.ndarray:
     """Per-frame labels of a clip whose whole-clip class is `label`, or of a mixed trial
-    whose rule is `IN_PLACE` (rules in the module doc)."""
+    whose rule is `IN_PLACE` (rules in the module doc). `feet_height` (`feet_above_floor`
+    of the recording) is what tells a jog clip whose feet walk; without it a jog clip's
+    frames stay `jog`."""
     if label == IN_PLACE:
         label = "quasi-static"
     n = len(t)
@@ -225,6 +266,8 @@ def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndar
             out[start:end] = np.where(upright[start:end], "stand", UNLABELLED) if standing else UNLABELLED
             out[max(0, start - margin) : start] = UNLABELLED
             out[end : end + margin] = UNLABELLED
+    if label == "jog" and feet_height is not None:
+        out = _runs_that_walk(t, feet_height, valid, out)
     if label == "jump":
         out = np.where(out == "stand", "stand", UNLABELLED).astype(object)
         out[_around_flights(t, features, valid)] = "jump"
@@ -241,7 +284,7 @@ def label_manifest_entry(entry: ManifestEntry) -> tuple[Recording, np.ndarray, n
 
     recording = read_entry(entry)
     features, valid = recording_features(recording)
-    labels = label_frames(entry.label or "", recording.t, features, valid) if entry.label else np.full(len(recording), UNLABELLED, dtype=object)
+    labels = label_frames(entry.label or "", recording.t, features, valid, feet_above_floor(recording)) if entry.label else np.full(len(recording), UNLABELLED, dtype=object)
     return recording, features, valid, labels
 
 
@@ -252,7 +295,7 @@ def label_entry_on_clock(entry: ManifestEntry, rate_hz: float) -> tuple[Recordin
     from .frames import resample_recording
 
     on_clock, _ = resample_recording(read_entry(entry), rate_hz)
-    return on_clock, label_frames(entry.label or "", on_clock.t, *recording_features(on_clock))
+    return on_clock, label_frames(entry.label or "", on_clock.t, *recording_features(on_clock), feet_above_floor(on_clock))
 
 
 def minutes_per_class(labels: list[np.ndarray], rates: list[float]) -> dict[str, float]:
