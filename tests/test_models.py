@@ -80,6 +80,49 @@ def test_input_dropout_blanks_whole_features_in_training_only():
     assert net.state_dict().keys() == model("tcn").model.state_dict().keys()
 
 
+def test_drop_inputs_blank_the_named_inputs_together_in_training_only():
+    """`Architecture(drop_inputs=names, drop_inputs_chance=p)`: in training, a window's named
+    inputs become zero together (all or none), about a share p of the windows, the others
+    untouched; in evaluation the model is the one without it, with the same state."""
+    from gaitrt import FEATURE_NAMES
+
+    torch.manual_seed(2)
+    x = torch.randn(400, 34, 50)
+    names = ("base_vel_z", "base_acc_z")
+    net = model("tcn", drop_inputs=names, drop_inputs_chance=0.5).model
+    y = net.feature_dropout.train()(x)
+    idx = [FEATURE_NAMES.index(n) for n in names]
+    blank = (y[:, idx] == 0).all(-1)
+    assert torch.equal(blank[:, 0], blank[:, 1]) and 0.4 < blank[:, 0].float().mean() < 0.6
+    others = [k for k in range(34) if k not in idx]
+    assert torch.equal(y[:, others], x[:, others]) and torch.equal(y[~blank[:, 0]], x[~blank[:, 0]])
+    with torch.no_grad():
+        assert torch.equal(net.eval()(x[:4]), model("tcn").model(x[:4]))
+    assert net.state_dict().keys() == model("tcn").model.state_dict().keys()
+
+
+@pytest.mark.parametrize("text, message", [
+    ('drop_inputs = ["base_vel_q"]', r"drop_inputs must be a list of the 34 features' names \(gaitrt.FEATURE_NAMES\), got \['base_vel_q'\]"),
+    ('drop_inputs = "base_vel_z"', "drop_inputs must be a list"),
+    ("drop_inputs_chance = 1.0", "drop_inputs_chance must be a chance from 0 to below 1"),
+])
+def test_bad_drop_inputs_fail_as_the_config_is_read(tmp_path, text, message):
+    import gaitrt
+    from gaitrt_train.config import load_experiment_config
+
+    (tmp_path / "bad.toml").write_text(f"[model]\n{text}\n")
+    with pytest.raises(gaitrt.ConfigError, match=r"bad.toml: \[model\] " + message):
+        load_experiment_config(tmp_path / "bad.toml")
+
+
+def test_drop_inputs_reach_the_architecture_from_a_config(tmp_path):
+    from gaitrt_train.config import load_experiment_config
+
+    (tmp_path / "c.toml").write_text('[model]\ndrop_inputs = ["base_vel_z", "base_acc_z"]\ndrop_inputs_chance = 0.5\n')
+    arch = load_experiment_config(tmp_path / "c.toml").model.architecture
+    assert arch["drop_inputs"] == ("base_vel_z", "base_acc_z") and arch["drop_inputs_chance"] == 0.5
+
+
 @pytest.mark.parametrize("value", ["1.0", "-0.1", "true", '"a lot"'])
 def test_a_bad_input_dropout_fails_as_the_config_is_read(tmp_path, value):
     import gaitrt

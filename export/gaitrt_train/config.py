@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Any
 
 from gaitrt.errors import ConfigError
+from gaitrt.features import FEATURE_NAMES
 from gaitrt.joins import BLEND_S
 
 from .augment import Augmentation
@@ -195,9 +196,14 @@ def load_experiment_config(path: Path) -> ExperimentConfig:
     model = dict(raw.get("model", {}))
     own = {k: model.pop(k) for k in ("kinds", "tag", "init_from") if k in model}
     check_keys(path, "[model]", model, {f.name for f in fields(Architecture)} - {"kind", "context", "extra"})
-    drop = model.get("input_dropout", 0.0)
-    if isinstance(drop, bool) or not isinstance(drop, (int, float)) or not 0.0 <= drop < 1.0:
-        raise ConfigError(f"{path}: [model] input_dropout must be a chance from 0 to below 1, got {drop!r}")
+    for key in ("input_dropout", "drop_inputs_chance"):
+        drop = model.get(key, 0.0)
+        if isinstance(drop, bool) or not isinstance(drop, (int, float)) or not 0.0 <= drop < 1.0:
+            raise ConfigError(f"{path}: [model] {key} must be a chance from 0 to below 1, got {drop!r}")
+    names = model.get("drop_inputs", [])
+    unknown = [n for n in names if n not in FEATURE_NAMES] if isinstance(names, list) else names
+    if unknown or not isinstance(names, list):
+        raise ConfigError(f"{path}: [model] drop_inputs must be a list of the 34 features' names (gaitrt.FEATURE_NAMES), got {unknown!r}")
     train = _typed(path, "train", TrainSettings, raw.get("train", {}))
     if train.epochs == 0 and not own.get("init_from"):
         raise ConfigError(f"{path}: [train] epochs = 0 exports the weights of [model] init_from untrained; set init_from (a run of the same output folder)")

@@ -18,7 +18,8 @@
               same), "groups:<g>,<g>,..." (several performers out), "source:<s>" (leave
               one source out), "folds:<source>:<k>/<n>" (the source's performers in n
               folds, test on fold k), "random" (LEAKY); seed
-    [model]   kinds (any of "cnn", "bitcn", "tcn", "streaming"), channels, kernel, head, ...
+    [model]   kinds (any of "cnn", "bitcn", "tcn", "streaming"), channels, kernel, head, now,
+              input_dropout, drop_inputs and drop_inputs_chance (`gaitrt_train.models.Architecture`)
     [train]   TrainSettings fields
     [export]  onnx (true/false): the ONNX file of every run, with a parity check;
               answer_from: the valid frames before the file's first answer (default min_context)

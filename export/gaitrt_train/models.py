@@ -20,6 +20,11 @@ the whole window long, so that no answer rests on one feature (Srivastava 2014's
 dropout, per channel as in Neverova 2016's ModDrop). Why: a model that never saw a source
 told standing from quasi-static work by one cue of its training people (the pelvis height,
 the stance), which other people do not share. Nothing changes at inference: no graph node.
+`Architecture(drop_inputs=names, drop_inputs_chance=p)` (not the reference): in training, the
+named inputs of a window are blanked together, the whole window long, with chance p (one
+modality dropped, as ModDrop drops one). Why: a fold that never saw Bandai calls Bandai's
+bouncing walks jogging by the pelvis's vertical velocity, not by what the feet do
+(docs/experiments.md, "The pelvis's bounce dropped"). Nothing changes at inference either.
 
 - `padding="causal"`: (k-1)*d on both sides, the right side chomped: each output sees only
   the past. `"centred"`: the Bi-TCN baseline, (k-1)*d/2 on each side. The CNN baseline is
@@ -35,6 +40,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import torch
+from gaitrt.features import FEATURE_NAMES
 from torch import nn
 from torch.nn import functional as F
 
@@ -51,6 +57,8 @@ class Architecture:
     context: int = 200  # the window, in model frames
     now: bool = False  # the head also sees the last frame's encoding (module doc)
     input_dropout: float = 0.0  # training only: each input feature of a window replaced by its median with this chance (module doc)
+    drop_inputs: tuple[str, ...] = ()  # training only: these inputs (feature names) of a window blanked together ...
+    drop_inputs_chance: float = 0.0  # ... with this chance (module doc)
     extra: dict = field(default_factory=dict)
 
     def dilation(self, i: int) -> int:
@@ -147,17 +155,24 @@ class TemporalBlock(nn.Module):
 class FeatureDropout(nn.Module):
     """In training, each (window, feature) row of a (B, features, T) batch zeroed with
     chance `p` over the whole window, unscaled (zero is the feature's median after the
-    normalisation: a feature "not there", not a louder one). The identity in evaluation."""
+    normalisation: a feature "not there", not a louder one); and the features `group`
+    (indices) of a window zeroed together with chance `group_p`. The identity in evaluation."""
 
-    def __init__(self, p: float):
+    def __init__(self, p: float, group: tuple[int, ...] = (), group_p: float = 0.0):
         super().__init__()
-        self.p = p
+        self.p, self.group, self.group_p = p, tuple(group), group_p
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        if not self.training or self.p == 0.0:
+        if not self.training:
             return x
-        keep = torch.rand(x.shape[0], x.shape[1], 1, device=x.device) >= self.p
-        return x * keep
+        if self.p > 0.0:
+            x = x * (torch.rand(x.shape[0], x.shape[1], 1, device=x.device) >= self.p)
+        if self.group and self.group_p > 0.0:
+            hit = torch.rand(x.shape[0], 1, 1, device=x.device) < self.group_p
+            in_group = torch.zeros(1, x.shape[1], 1, dtype=torch.bool, device=x.device)
+            in_group[:, list(self.group)] = True
+            x = x.masked_fill(hit & in_group, 0.0)
+        return x
 
 
 class GaitTCN(nn.Module):
@@ -167,7 +182,7 @@ class GaitTCN(nn.Module):
         super().__init__()
         self.arch = arch
         streaming = arch.kind == "streaming"
-        self.feature_dropout = FeatureDropout(arch.input_dropout)
+        self.feature_dropout = FeatureDropout(arch.input_dropout, tuple(FEATURE_NAMES.index(n) for n in arch.drop_inputs), arch.drop_inputs_chance)
         self.input = nn.Sequential(nn.Conv1d(n_features, arch.input_channels, 1), nn.BatchNorm1d(arch.input_channels))
         blocks, cin = [], arch.input_channels
         for i, cout in enumerate(arch.channels):
