@@ -101,20 +101,6 @@ def test_drop_inputs_blank_the_named_inputs_together_in_training_only():
     assert net.state_dict().keys() == model("tcn").model.state_dict().keys()
 
 
-@pytest.mark.parametrize("text, message", [
-    ('drop_inputs = ["base_vel_q"]', r"drop_inputs must be a list of the 34 features' names \(gaitrt.FEATURE_NAMES\), got \['base_vel_q'\]"),
-    ('drop_inputs = "base_vel_z"', "drop_inputs must be a list"),
-    ("drop_inputs_chance = 1.0", "drop_inputs_chance must be a chance from 0 to below 1"),
-])
-def test_bad_drop_inputs_fail_as_the_config_is_read(tmp_path, text, message):
-    import gaitrt
-    from gaitrt_train.config import load_experiment_config
-
-    (tmp_path / "bad.toml").write_text(f"[model]\n{text}\n")
-    with pytest.raises(gaitrt.ConfigError, match=r"bad.toml: \[model\] " + message):
-        load_experiment_config(tmp_path / "bad.toml")
-
-
 def test_drop_inputs_reach_the_architecture_from_a_config(tmp_path):
     from gaitrt_train.config import load_experiment_config
 
@@ -123,13 +109,21 @@ def test_drop_inputs_reach_the_architecture_from_a_config(tmp_path):
     assert arch["drop_inputs"] == ("base_vel_z", "base_acc_z") and arch["drop_inputs_chance"] == 0.5
 
 
-@pytest.mark.parametrize("value", ["1.0", "-0.1", "true", '"a lot"'])
-def test_a_bad_input_dropout_fails_as_the_config_is_read(tmp_path, value):
+@pytest.mark.parametrize(
+    "text, message",
+    [(f"input_dropout = {v}", "input_dropout must be a chance from 0 to below 1") for v in ("1.0", "-0.1", "true", '"a lot"')]
+    + [
+        ("drop_inputs_chance = 1.0", "drop_inputs_chance must be a chance from 0 to below 1"),
+        ('drop_inputs = ["base_vel_q"]', r"drop_inputs must be a list of the 34 features' names \(gaitrt.FEATURE_NAMES\), got \['base_vel_q'\]"),
+        ('drop_inputs = "base_vel_z"', "drop_inputs must be a list"),
+    ],
+)
+def test_a_bad_input_dropout_or_drop_inputs_fails_as_the_config_is_read(tmp_path, text, message):
     import gaitrt
     from gaitrt_train.config import load_experiment_config
 
-    (tmp_path / "bad.toml").write_text(f"[model]\ninput_dropout = {value}\n")
-    with pytest.raises(gaitrt.ConfigError, match=r"bad.toml: \[model\] input_dropout must be a chance from 0 to below 1"):
+    (tmp_path / "bad.toml").write_text(f"[model]\n{text}\n")
+    with pytest.raises(gaitrt.ConfigError, match=r"bad.toml: \[model\] " + message):
         load_experiment_config(tmp_path / "bad.toml")
 
 
