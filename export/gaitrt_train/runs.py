@@ -17,7 +17,7 @@ def load_run(run: Path, kind: str | None = None) -> tuple[Normalised, dict]:
     as another kind (a window TCN's weights as a streaming model)."""
     metrics = json.loads((run / "metrics.json").read_text())
     arch_fields = metrics["architecture"]
-    arch = Architecture(**{**arch_fields, "kind": kind or arch_fields["kind"], "channels": tuple(arch_fields["channels"]), "drop_inputs": tuple(arch_fields.get("drop_inputs", ()))})
+    arch = Architecture(**{**{k: tuple(v) if isinstance(v, list) else v for k, v in arch_fields.items()}, "kind": kind or arch_fields["kind"]})  # JSON lists back to the tuples they were
     state = torch.load(run / "checkpoint.pt", weights_only=False)["best"]["state"]
     n_features = state["lo"].numel()
     clip = metrics.get("normalisation", {}).get("clip")  # runs before robust normalisation: min-max, no clip

@@ -205,17 +205,18 @@ def _around_flights(t: np.ndarray, features: np.ndarray, valid: np.ndarray) -> n
 def feet_above_floor(recording: Recording) -> np.ndarray:
     """(T, 2) heights (m) of the left and right foot above their floor: each foot's 2nd
     percentile over the frames where it is tracked (NaN elsewhere)."""
-    up = "xyz".index(recording.up)
-    heights = np.stack([recording.left[:, up], recording.right[:, up]], axis=1).astype(float)
+    from .joins import up_vector
+
+    up = up_vector(recording)
+    heights = np.stack([recording.left @ up, recording.right @ up], axis=1)
     heights[~recording.valid[:, 1:]] = np.nan
     floor = [np.nanpercentile(h, 2) if np.isfinite(h).any() else np.nan for h in heights.T]
     return heights - np.asarray(floor)
 
 
-def _runs_that_walk(t: np.ndarray, feet_height: np.ndarray, valid: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """`out` (a jog clip's labels) with its jog frames `walk` if the feet walk there (rule 3)."""
+def _runs_that_walk(dt: float, feet_height: np.ndarray, valid: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """`out` (a jog clip's labels, frames `dt` s apart) with its jog frames `walk` if the feet walk there (rule 3)."""
     jog = (out == "jog") & valid & np.isfinite(feet_height).all(axis=1)
-    dt = float(np.median(np.diff(t))) if len(t) > 1 else 1.0
     if jog.sum() * dt < RUN_MIN_S:
         return out
     both_off = np.mean((feet_height[jog] > FLOOR_HEIGHT).all(axis=1))
@@ -249,11 +250,11 @@ def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndar
         label = "quasi-static"
     n = len(t)
     out = np.full(n, label, dtype=object)
+    dt = float(np.median(np.diff(t))) if n > 1 else 1.0
     base_speed = np.hypot(*features[:, _BASE_VEL].T)
     foot_speed = np.maximum(np.linalg.norm(features[:, _LEFT_VEL], axis=1), np.linalg.norm(features[:, _RIGHT_VEL], axis=1))
     if label in EDGE_STILL or label == "quasi-static":
         still = (base_speed < STILL_BASE) & (foot_speed < STILL_FOOT) & valid
-        dt = float(np.median(np.diff(t))) if n > 1 else 1.0
         margin = int(round(MARGIN_S / dt))
         height = -features[:, _FEET_Z].mean(axis=1)  # the pelvis above the feet (SI)
         upright = height >= UPRIGHT * (height[valid].max() if valid.any() else 0.0)
@@ -267,7 +268,7 @@ def label_frames(label: str, t: np.ndarray, features: np.ndarray, valid: np.ndar
             out[max(0, start - margin) : start] = UNLABELLED
             out[end : end + margin] = UNLABELLED
     if label == "jog" and feet_height is not None:
-        out = _runs_that_walk(t, feet_height, valid, out)
+        out = _runs_that_walk(dt, feet_height, valid, out)
     if label == "jump":
         out = np.where(out == "stand", "stand", UNLABELLED).astype(object)
         out[_around_flights(t, features, valid)] = "jump"
